@@ -1,0 +1,68 @@
+"""The project's column dictionary: one name, unit and frame per signal.
+
+Simulated signals (``signals.csv``), measured tables (``measured.csv``) and metrics all use these
+names. Frames: ``W`` = world (right-handed, z up), ``B`` = body/IMU frame of the chassis (x forward,
+y left, z up; REP-103), ``-`` = scalar. Angles follow the Z-Y-X (yaw, pitch, roll) convention in the
+FLU body frame: yaw CCW positive seen from above (unwrapped), **pitch positive nose down** (rotation
+about +y left; the paper's Fig 21 plots nose-up positive, i.e. ``-pitch``), roll positive right side
+down. Positions are those of the reference point RP (MODEL.md §12.1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Column:
+    """One signal: name, SI unit, frame and meaning."""
+
+    name: str
+    unit: str
+    frame: str
+    description: str
+
+
+_COLUMNS = [
+    Column("t", "s", "-", "time since the start of the simulation (or of the aligned recording)"),
+    Column("x", "m", "W", "RP position, world x"),
+    Column("y", "m", "W", "RP position, world y (authors' -z)"),
+    Column("z", "m", "W", "RP position, world z (up)"),
+    Column("roll", "rad", "W", "roll angle (Z-Y-X Euler), positive right side down"),
+    Column("pitch", "rad", "W", "pitch angle (Z-Y-X Euler), positive nose down"),
+    Column("yaw", "rad", "W", "yaw angle about world z, CCW positive, unwrapped"),
+    Column("vx", "m/s", "W", "RP velocity, world x"),
+    Column("vy", "m/s", "W", "RP velocity, world y"),
+    Column("speed", "m/s", "W", "horizontal speed of RP, sqrt(vx^2 + vy^2)"),
+    Column("v_forward", "m/s", "B", "RP velocity along the chassis x axis (signed)"),
+    Column("yaw_rate", "rad/s", "W", "rate of the unwrapped yaw (chassis angular velocity about world z)"),
+    Column("pitch_rate", "rad/s", "B", "chassis angular velocity about body y (positive nose down)"),
+    Column("roll_rate", "rad/s", "B", "chassis angular velocity about body x"),
+    Column("imu_ax", "m/s^2", "B", "IMU specific force along body x (forward)"),
+    Column("imu_ay", "m/s^2", "B", "IMU specific force along body y (left)"),
+    Column("imu_az", "m/s^2", "B", "IMU specific force along body z (up); +9.81 at rest"),
+    Column("imu_gx", "rad/s", "B", "IMU angular velocity about body x"),
+    Column("imu_gy", "rad/s", "B", "IMU angular velocity about body y"),
+    Column("imu_gz", "rad/s", "B", "IMU angular velocity about body z"),
+    Column("sprocket_ref_right", "rad/s", "-", "right sprocket speed reference (motor input), positive forward"),
+    Column("sprocket_ref_left", "rad/s", "-", "left sprocket speed reference (motor input), positive forward"),
+    Column("sprocket_right", "rad/s", "-", "right sprocket speed relative to the chassis, positive forward"),
+    Column("sprocket_left", "rad/s", "-", "left sprocket speed relative to the chassis, positive forward"),
+    Column("sinkage_grouser13_left", "m", "-", "soil sinkage at the grouser points of element 13, left track (mean of patches)"),
+    Column("sinkage_grouser13_right", "m", "-", "soil sinkage at the grouser points of element 13, right track (mean of patches)"),
+    Column("long_accel", "m/s^2", "B", "longitudinal acceleration (measured: derived; simulated: imu_ax)"),
+]
+
+COLUMNS: dict[str, Column] = {c.name: c for c in _COLUMNS}
+"""All known columns by name."""
+
+SIGNAL_COLUMNS: tuple[str, ...] = tuple(c.name for c in _COLUMNS if c.name != "long_accel")
+"""Columns of ``signals.csv`` in order (the public interface of ``bunker simulate``)."""
+
+
+def unit(name: str) -> str:
+    """SI unit of a column; raises KeyError naming the valid columns."""
+    try:
+        return COLUMNS[name].unit
+    except KeyError:
+        raise KeyError(f"unknown column {name!r}; known columns: {', '.join(COLUMNS)}") from None
