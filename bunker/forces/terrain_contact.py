@@ -1,0 +1,879 @@
+"""Per-element track-terrain contact law (MODEL.md §8), as allocation-free numba code.
+
+One call of :func:`element_terrain_load` evaluates the contact of ONE track element with the soil: the
+four contact points of the authors' model (``nz = 2`` lateral patches, a base point and, on elements that
+carry a grouser, a grouser-tip point per patch), their soil-rubber pressure split (§8.2), Janosi shear
+(§8.3), bulldozing and grouser traction (§8.4) and the resultant cut vector (§8.5).
+
+Frame: everything is in the **authors' S frame** of the element (MODEL.md §6.1): origin at the element's
+x = 0 end, on the outer (ground-side) surface, at the -z edge; ``x_S`` along the track, ``y_S`` the inner
+normal (away from the ground on the lower run), ``z_S`` lateral. The caller does all frame work (world
+positions, terrain elevation, velocities, the cosine of the tilt) and converts the result.
+
+Point order everywhere (index ``k`` of the per-point arrays)::
+
+    0: O1,1  base point, patch 1 (z = 0.0375 m)      2: O2,1  grouser tip, patch 1
+    1: O1,2  base point, patch 2 (z = 0.1125 m)      3: O2,2  grouser tip, patch 2
+
+Soil parameters per point (columns of ``soil``, see ``SOIL_*``): ``mu`` [-], ``kc`` [N/m^(n+1)], ``kphi``
+[N/m^(n+2)], ``kv`` [Pa s/m], ``n`` [-], ``c`` [Pa], ``tanphi`` [-], ``K`` [m], ``gamma_s`` [N/m^3]
+(MODEL.md §9.2 units). Numerical constants come in one float64 vector built by :func:`terrain_consts`
+(indices ``C_*``).
+
+Sign convention (MODEL.md §1, §8.5): the function returns the authors' *code cut vector*
+``QM = (Qx, Qy, Qz, Mx, My, Mz)``; the **load on the element is -QM** (force -Q and torque -M at the S
+origin). Pressure therefore gives ``Qy < 0`` (load +y_S, out of the ground) and shear gives ``Qx`` with the
+sign of the sliding velocity ``vx`` (the load opposes sliding).
+
+Soil-rubber split rule (MODEL.md §14 ambiguity 6)
+-------------------------------------------------
+Per point in contact, with the delayed values ``dZ_d, dl_d`` frozen, the two series springs give the
+scalar equation ``g(dZ) = S(dZ) - R(dZ) = 0`` on ``dZ in [0, sigma]``, ``dl = (sigma - dZ)/cos(theta)``,
+where ``S = k dZ^n + kv (dZ - dZ_d)/delay`` (soil bracket) and ``R = k_r dl + k_vr (dl - dl_d)/delay``
+(rubber bracket). ``g`` is strictly increasing, so its root is unique; it is found to machine precision
+by safeguarded Newton + bisection on the bracket.
+
+* If the root exists in ``[0, sigma]`` and ``S = R >= 0`` there: ``P = S``, ``dZ`` = the root.
+* Otherwise ``P = 0`` (both brackets <= 0: fast unloading) and every ``dZ`` of the interval
+  ``[dZ_lo, dZ_hi] = {S <= 0} ∩ {R <= 0} ∩ [0, sigma]`` solves the pair ``max(0, S) = max(0, R)``. We keep
+  the previous split scaled to ``sigma``, ``dZ_p = sigma dZ_d / (dZ_d + dl_d cos(theta))`` (``dZ_p = sigma``
+  when both delayed values are 0), and **project it onto that interval**:
+  ``dZ = clip(dZ_p, dZ_lo, dZ_hi)``. The projection keeps both equations satisfied and makes the split
+  continuous where ``P`` reaches 0 (the interval shrinks to the root there).
+
+Delayed values are clipped to ``>= 0`` (they are outputs of this law, which are never negative).
+
+Robustness: nothing here raises. NaN inputs are replaced by neutral values (NaN penetration means "not in
+contact") and every input is clipped to a wide physical range (``_GUARD_*``; never active in a sane
+simulation), so all outputs are finite.
+
+Known non-smooth points that come from the authors' model itself (not from the numerics): the contact
+switch at ``sigma = 0`` (force continuous, derivative not), the ``min()`` friction cap, the 1 mm
+rigid-ground threshold of bulldozing and grouser traction (a *jump*: the force switches on at its full
+value at a depth of 1 mm, see :func:`bulldozing_force`), ``min(depth, h_max)``, the speed ramp at
+``|v| = v_ramp`` and the direction floor at ``|v| = v_floor``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# ---------------------------------------------------------------------------------------------------------
+# Index constants
+# ---------------------------------------------------------------------------------------------------------
+
+C_LE = 0
+"""consts index: element length l_e [m] (0.027835)."""
+C_WE = 1
+"""consts index: element (track) width w_e [m] (0.15); also the b of k = kc/b + kphi."""
+C_HE = 2
+"""consts index: element thickness h_e [m] (0.012); cap of the side-face bulldozing depth."""
+C_HG = 3
+"""consts index: grouser height h_g [m] (0.0125)."""
+C_ER = 4
+"""consts index: rubber Young's modulus E_r [Pa] (1e7); k_r = E_r/(h_e/2) base, E_r/(h_e/2 + h_g) grouser."""
+C_KVR = 5
+"""consts index: rubber damping k_vr [Pa s/m] (1000)."""
+C_NZ = 6
+"""consts index: number of lateral patches n_z [-] (must be 2)."""
+C_DELAY = 7
+"""consts index: delay of the backward-difference rates [s] (1e-3)."""
+C_KAPPA_J = 8
+"""consts index: shear-displacement decay rate out of contact kappa_j [1/s] (1000)."""
+C_V_FLOOR = 9
+"""consts index: speed floor of the shear direction [m/s] (0.01)."""
+C_V_RAMP = 10
+"""consts index: speed of the bulldozing ramp min(|v_z|/v_ramp, 1) [m/s] (0.01)."""
+C_W_STEP = 11
+"""consts index: sharpness of the smooth step H(v) = (tanh(w v) + 1)/2 [s/m] (1000)."""
+C_RIGID_THRESHOLD = 12
+"""consts index: depth threshold (along the normal) of bulldozing and grouser traction [m] (1e-3)."""
+C_SHEAR_SCHEME = 13
+"""consts index: shear update in contact: 0 = backward Euler, 1 = trapezoidal."""
+N_CONSTS = 14
+"""Length of the consts vector."""
+
+SHEAR_BACKWARD_EULER = 0
+"""Shear scheme: j = j_n + h v (in contact)."""
+SHEAR_TRAPEZOIDAL = 1
+"""Shear scheme: j = j_n + h/2 (v_n + v) (in contact)."""
+
+SOIL_MU = 0
+"""soil column: friction coefficient mu_s [-]."""
+SOIL_KC = 1
+"""soil column: cohesive modulus k_c [N/m^(n+1)]."""
+SOIL_KPHI = 2
+"""soil column: frictional modulus k_phi [N/m^(n+2)]."""
+SOIL_KV = 3
+"""soil column: soil damping k_v [Pa s/m]."""
+SOIL_N = 4
+"""soil column: sinkage exponent n [-]."""
+SOIL_C = 5
+"""soil column: cohesion c_s [Pa]."""
+SOIL_TANPHI = 6
+"""soil column: tangent of the internal friction angle [-]."""
+SOIL_K = 7
+"""soil column: Janosi shear modulus K [m]."""
+SOIL_GAMMA = 8
+"""soil column: soil weight density gamma_s [N/m^3]."""
+N_SOIL = 9
+"""Number of soil columns."""
+
+PT_O1_1 = 0
+"""Point index: base point of patch 1."""
+PT_O1_2 = 1
+"""Point index: base point of patch 2."""
+PT_O2_1 = 2
+"""Point index: grouser tip of patch 1."""
+PT_O2_2 = 3
+"""Point index: grouser tip of patch 2."""
+N_POINTS = 4
+"""Number of contact points per element."""
+
+QM_QX, QM_QY, QM_QZ, QM_MX, QM_MY, QM_MZ = 0, 1, 2, 3, 4, 5
+"""Indices of the cut vector QM_out."""
+
+# Numerical guards (never active in a sane simulation; they only keep outputs finite).
+_GUARD_SIGMA = 1.0  # max penetration [m]
+_GUARD_DL = 1.0e6  # max delayed rubber deflection [m] (sigma/cos_theta with cos_theta >= 1e-6)
+_GUARD_V = 1.0e3  # max |velocity| [m/s]
+_GUARD_J = 1.0e3  # max |shear displacement| [m]
+_GUARD_H = 1.0e3  # max time since the committed state [s]
+_GUARD_PARAM = 1.0e20  # max soil parameter
+_GUARD_N = (0.05, 10.0)  # range of the sinkage exponent
+_GUARD_K = 1.0e-12  # min Janosi modulus [m]
+_COS_FLOOR = 1.0e-6  # floor of cos(theta) (MODEL.md §8.1; the caller applies it too)
+
+_EPS = 2.220446049250313e-16
+_MAX_IT = 60
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Python helpers (parameter vectors and closed-form references)
+# ---------------------------------------------------------------------------------------------------------
+
+_SCHEME_NAMES = {"backward_euler": SHEAR_BACKWARD_EULER, "trapezoidal": SHEAR_TRAPEZOIDAL}
+
+
+def _check(name: str, value: float, *, positive: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"terrain contact: {name} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v < 0.0 or (positive and v == 0.0):
+        allowed = "> 0" if positive else ">= 0"
+        raise ValueError(f"terrain contact: {name} must be finite and {allowed}, got {value!r}")
+    return v
+
+
+def terrain_consts(
+    *,
+    l_e: float,
+    w_e: float,
+    h_e: float,
+    h_g: float,
+    E_r: float,
+    k_vr: float,
+    n_z: int,
+    delay: float,
+    kappa_j: float,
+    v_floor: float,
+    v_ramp: float,
+    w_step: float,
+    rigid_threshold: float,
+    shear_scheme: int | str,
+) -> np.ndarray:
+    """Build the consts vector of :func:`element_terrain_load` (MODEL.md §8, YAML ``terrain_contact``).
+
+    Args:
+        l_e: element length [m] (authors: 0.027835).
+        w_e: element width [m] (0.15); also the plate width b in k = kc/b + kphi.
+        h_e: element thickness [m] (0.012).
+        h_g: grouser height [m] (0.0125).
+        E_r: rubber Young's modulus [Pa] (1e7).
+        k_vr: rubber damping [Pa s/m] (1000).
+        n_z: number of lateral patches [-]; the kernel implements exactly 2.
+        delay: delay of the backward-difference rates [s] (1e-3).
+        kappa_j: decay rate of the shear displacement out of contact [1/s] (1000).
+        v_floor: speed floor of the shear direction [m/s] (0.01).
+        v_ramp: speed of the bulldozing ramp [m/s] (0.01).
+        w_step: sharpness of H(v) = (tanh(w v) + 1)/2 [s/m] (1000).
+        rigid_threshold: depth along the normal below which bulldozing and grouser traction are off [m]
+            (1e-3).
+        shear_scheme: 0 or ``"backward_euler"`` (j = j_n + h v), 1 or ``"trapezoidal"``
+            (j = j_n + h/2 (v_n + v)).
+
+    Returns:
+        float64 array of length ``N_CONSTS``, indexed by the ``C_*`` constants.
+
+    Raises:
+        ValueError: naming the argument, its value and what is allowed.
+    """
+    out = np.empty(N_CONSTS)
+    out[C_LE] = _check("l_e", l_e, positive=True)
+    out[C_WE] = _check("w_e", w_e, positive=True)
+    out[C_HE] = _check("h_e", h_e, positive=True)
+    out[C_HG] = _check("h_g", h_g)
+    out[C_ER] = _check("E_r", E_r, positive=True)
+    out[C_KVR] = _check("k_vr", k_vr)
+    if n_z != 2:
+        raise ValueError(f"terrain contact: n_z must be 2 (the kernel has two lateral patches), got {n_z!r}")
+    out[C_NZ] = 2.0
+    out[C_DELAY] = _check("delay", delay, positive=True)
+    out[C_KAPPA_J] = _check("kappa_j", kappa_j)
+    out[C_V_FLOOR] = _check("v_floor", v_floor, positive=True)
+    out[C_V_RAMP] = _check("v_ramp", v_ramp, positive=True)
+    out[C_W_STEP] = _check("w_step", w_step, positive=True)
+    out[C_RIGID_THRESHOLD] = _check("rigid_threshold", rigid_threshold)
+    if isinstance(shear_scheme, str):
+        if shear_scheme not in _SCHEME_NAMES:
+            raise ValueError(
+                f"terrain contact: shear_scheme {shear_scheme!r} unknown; valid: {sorted(_SCHEME_NAMES)} or 0, 1"
+            )
+        scheme = _SCHEME_NAMES[shear_scheme]
+    elif shear_scheme in (SHEAR_BACKWARD_EULER, SHEAR_TRAPEZOIDAL) and not isinstance(shear_scheme, bool):
+        scheme = int(shear_scheme)
+    else:
+        raise ValueError(
+            f"terrain contact: shear_scheme must be 0, 1, 'backward_euler' or 'trapezoidal', got {shear_scheme!r}"
+        )
+    out[C_SHEAR_SCHEME] = float(scheme)
+    return out
+
+
+def soil_params(
+    *,
+    mu: float,
+    kc: float,
+    kphi: float,
+    kv: float,
+    n: float,
+    c: float,
+    tanphi: float,
+    K: float,
+    gamma_s: float,
+) -> np.ndarray:
+    """One row of the ``soil`` table (MODEL.md §9.2, YAML ``terrain_presets``), in ``SOIL_*`` order.
+
+    Args:
+        mu: friction coefficient mu_s [-].
+        kc: cohesive modulus [N/m^(n+1)].
+        kphi: frictional modulus [N/m^(n+2)].
+        kv: soil damping [Pa s/m].
+        n: sinkage exponent [-], > 0.
+        c: cohesion [Pa].
+        tanphi: tangent of the internal friction angle [-].
+        K: Janosi shear modulus [m], > 0.
+        gamma_s: weight density [N/m^3].
+
+    Returns:
+        float64 array of length ``N_SOIL``.
+
+    Raises:
+        ValueError: naming the parameter and its value.
+    """
+    row = np.empty(N_SOIL)
+    row[SOIL_MU] = _check("mu", mu)
+    row[SOIL_KC] = _check("kc", kc)
+    row[SOIL_KPHI] = _check("kphi", kphi)
+    row[SOIL_KV] = _check("kv", kv)
+    row[SOIL_N] = _check("n", n, positive=True)
+    row[SOIL_C] = _check("c", c)
+    row[SOIL_TANPHI] = _check("tanphi", tanphi)
+    row[SOIL_K] = _check("K", K, positive=True)
+    row[SOIL_GAMMA] = _check("gamma_s", gamma_s)
+    return row
+
+
+def bekker_static_sinkage(p: float, kc: float, kphi: float, n: float, b: float) -> float:
+    """Static Bekker sinkage under a pressure: z = (p/(kc/b + kphi))^(1/n) [m].
+
+    Args:
+        p: pressure [Pa], >= 0.
+        kc: cohesive modulus [N/m^(n+1)].
+        kphi: frictional modulus [N/m^(n+2)].
+        n: sinkage exponent [-].
+        b: plate width [m] (the authors use the full track width 0.15 m).
+    """
+    return (p / (kc / b + kphi)) ** (1.0 / n)
+
+
+def static_soil_rubber_split(
+    sigma: float, cos_theta: float, k: float, n: float, k_r: float
+) -> tuple[float, float, float]:
+    """Reference static series-spring split by plain bisection (pure Python, for tests).
+
+    Solves k dZ^n = k_r dl, dZ + dl cos_theta = sigma (no rate terms).
+
+    Args:
+        sigma: vertical penetration [m], > 0.
+        cos_theta: cosine of the element tilt [-].
+        k: Bekker stiffness kc/b + kphi [N/m^(n+2)].
+        n: sinkage exponent [-].
+        k_r: rubber stiffness [Pa/m].
+
+    Returns:
+        (dZ [m], dl [m], P [Pa]).
+    """
+    lo, hi = 0.0, sigma
+    for _ in range(2000):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        if k * mid**n - k_r * (sigma - mid) / cos_theta < 0.0:
+            lo = mid
+        else:
+            hi = mid
+    dz = 0.5 * (lo + hi)
+    return dz, (sigma - dz) / cos_theta, k * dz**n
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Small numba pieces
+# ---------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _clean(x, default, lo, hi):
+    """x clipped to [lo, hi]; NaN -> default."""
+    if math.isnan(x):
+        return default
+    if x < lo:
+        return lo
+    if x > hi:
+        return hi
+    return x
+
+
+@njit(cache=True)
+def smooth_step(v, w):
+    """Smooth step H_w(v) = (tanh(w v) + 1)/2 [-] (v [m/s], w [s/m])."""
+    return 0.5 * (math.tanh(w * v) + 1.0)
+
+
+@njit(cache=True)
+def speed_ramp(v, v_ramp):
+    """Linear ramp sat(|v|/v_ramp) = min(|v|/v_ramp, 1) [-] (v, v_ramp [m/s])."""
+    return min(abs(v) / v_ramp, 1.0)
+
+
+@njit(cache=True)
+def n_phi(tanphi):
+    """Passive earth-pressure coefficient N_phi = tan^2(pi/4 + atan(tanphi)/2) [-]."""
+    t = math.tan(0.25 * math.pi + 0.5 * math.atan(tanphi))
+    return t * t
+
+
+@njit(cache=True)
+def bekker_pressure(dz, dz_delay, k, n, kv, delay):
+    """Soil pressure P = max(0, k |dZ|^n + kv (dZ - dZ_delay)/delay) [Pa] (MODEL.md §8.2).
+
+    Args:
+        dz: soil sinkage [m].
+        dz_delay: sinkage at t - delay [m].
+        k: Bekker stiffness kc/w_e + kphi [N/m^(n+2)].
+        n: sinkage exponent [-].
+        kv: soil damping [Pa s/m].
+        delay: rate delay [s].
+    """
+    return max(0.0, k * abs(dz) ** n + kv * (dz - dz_delay) / delay)
+
+
+@njit(cache=True)
+def rubber_pressure(dl, dl_delay, kr, kvr, delay):
+    """Rubber pressure P = max(0, k_r dl + k_vr (dl - dl_delay)/delay) [Pa] (MODEL.md §8.2).
+
+    Args:
+        dl: rubber deflection [m].
+        dl_delay: deflection at t - delay [m].
+        kr: rubber stiffness [Pa/m].
+        kvr: rubber damping [Pa s/m].
+        delay: rate delay [s].
+    """
+    return max(0.0, kr * dl + kvr * (dl - dl_delay) / delay)
+
+
+@njit(cache=True)
+def _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r):
+    """g(z) = S(z) - w_r R(z), dg/dz, S(z) and a rounding-noise scale of g (see soil_rubber_split)."""
+    if z > 0.0:
+        zn = z**n
+        s = k * zn + kv * (z - dz_delay) * inv_delay
+        ds = k * n * zn / z + kv * inv_delay
+    else:
+        s = -kv * dz_delay * inv_delay
+        ds = math.inf
+    dl = (sigma - z) / cos_theta
+    r = kr * dl + kvr * (dl - dl_delay) * inv_delay
+    dr = -(kr + kvr * inv_delay) / cos_theta
+    noise = abs(k * (z**n if z > 0.0 else 0.0)) + abs(kv * z * inv_delay) + abs(kv * dz_delay * inv_delay)
+    noise += w_r * (abs(kr * dl) + abs(kvr * dl * inv_delay) + abs(kvr * dl_delay * inv_delay))
+    return s - w_r * r, ds - w_r * dr, s, noise
+
+
+@njit(cache=True)
+def _solve_increasing(lo, hi, f_lo, f_hi, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r):
+    """Root of the increasing g on [lo, hi] (g(lo) < 0 < g(hi)): safeguarded Newton + bisection.
+
+    Deterministic; stops when the Newton step is below the rounding noise of g (relative 4 eps of z, or
+    4 eps of the magnitudes that cancel in g, divided by g'), or the bracket is exhausted.
+    """
+    z = lo + (hi - lo) * (-f_lo / (f_hi - f_lo))
+    if not (z > lo and z < hi):
+        z = 0.5 * (lo + hi)
+    for _ in range(_MAX_IT):
+        f, df, _s, noise = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r)
+        if f == 0.0:
+            return z
+        if f < 0.0:
+            lo = z
+        else:
+            hi = z
+        newton_ok = df > 0.0 and df < math.inf
+        z_new = z - f / df if newton_ok else z
+        if newton_ok and z_new >= lo and z_new <= hi:
+            if abs(z_new - z) <= 4.0 * _EPS * (abs(z) + noise / df):
+                return z_new
+            z = z_new
+        else:
+            z = 0.5 * (lo + hi)
+            if z <= lo or z >= hi:
+                return z
+        if hi - lo <= 4.0 * _EPS * hi:
+            return z
+    return z
+
+
+@njit(cache=True)
+def soil_rubber_split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, delay):
+    """Soil sinkage, rubber deflection and common pressure of one point in contact (MODEL.md §8.2).
+
+    Solves dZ + dl cos_theta = sigma, max(0, S(dZ)) = max(0, R(dl)) for dZ in [0, sigma] with the rule of
+    the module docstring (root of S = R if P >= 0 there, else the previous split scaled to sigma, projected
+    onto the interval where both brackets are <= 0).
+
+    Args:
+        sigma: vertical penetration [m], > 0.
+        cos_theta: cosine of the element tilt [-], in [1e-6, 1].
+        k: Bekker stiffness kc/w_e + kphi [N/m^(n+2)], >= 0.
+        n: sinkage exponent [-], > 0.
+        kv: soil damping [Pa s/m], >= 0.
+        dz_delay: sinkage at t - delay [m], >= 0.
+        kr: rubber stiffness [Pa/m], > 0.
+        kvr: rubber damping [Pa s/m], >= 0.
+        dl_delay: rubber deflection at t - delay [m], >= 0.
+        delay: rate delay [s], > 0.
+
+    Returns:
+        (dZ [m], dl [m], P [Pa]) with 0 <= dZ <= sigma, dl = (sigma - dZ)/cos_theta, P >= 0.
+    """
+    inv_delay = 1.0 / delay
+    g0, _d0, _s0, _n0 = _split_eval(0.0, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0)
+    gs, _ds, s_sig, _ns = _split_eval(sigma, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0)
+    if g0 <= 0.0 and gs >= 0.0:
+        if g0 == 0.0:
+            z = 0.0
+        elif gs == 0.0:
+            z = sigma
+        else:
+            z = _solve_increasing(
+                0.0, sigma, g0, gs, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
+            )
+        _g, _dg, s, _nz = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0)
+        if s >= 0.0:
+            return z, (sigma - z) / cos_theta, s
+    # P = 0: previous split scaled to sigma, projected onto {S <= 0} ∩ {R <= 0} ∩ [0, sigma].
+    den = dz_delay + cos_theta * dl_delay
+    z = sigma * (dz_delay / den) if den > 0.0 else sigma
+    c_r = kvr * inv_delay
+    dl_r = c_r * dl_delay / (kr + c_r)  # deflection where the rubber bracket vanishes
+    z_lo = max(0.0, sigma - cos_theta * dl_r)
+    z = min(max(z, z_lo), sigma)
+    _g, _dg, s, _nz = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 0.0)
+    if s > 0.0:
+        s0 = -kv * dz_delay * inv_delay
+        if s0 >= 0.0:
+            z_hi = 0.0
+        else:
+            z_hi = _solve_increasing(
+                0.0, z, s0, s, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 0.0
+            )
+        z = max(z_lo, z_hi)
+    return z, (sigma - z) / cos_theta, 0.0
+
+
+@njit(cache=True)
+def shear_update(j_n, v, v_n, h, in_contact, kappa_j, scheme):
+    """Shear displacement at t_n + h (MODEL.md §8.3; one component).
+
+    In contact: j = j_n + h v (scheme 0, backward Euler) or j = j_n + h/2 (v_n + v) (scheme 1,
+    trapezoidal). Out of contact: the exact decay j = j_n exp(-kappa_j h).
+
+    Args:
+        j_n: committed shear displacement [m].
+        v: current material velocity of the point along the component [m/s].
+        v_n: committed velocity [m/s] (used by scheme 1 only).
+        h: time since the committed state [s].
+        in_contact: whether the point is in contact now.
+        kappa_j: decay rate out of contact [1/s].
+        scheme: SHEAR_BACKWARD_EULER or SHEAR_TRAPEZOIDAL.
+    """
+    if in_contact:
+        if scheme == SHEAR_TRAPEZOIDAL:
+            return j_n + 0.5 * h * (v_n + v)
+        return j_n + h * v
+    return j_n * math.exp(-kappa_j * h)
+
+
+@njit(cache=True)
+def shear_direction(vx, vz, v_floor):
+    """Direction cosines (c, s) = (vx, vz)/max(v_floor, |v|) [-] (MODEL.md §8.3; shrink below v_floor)."""
+    d = max(v_floor, math.hypot(vx, vz))
+    return vx / d, vz / d
+
+
+@njit(cache=True)
+def janosi_shear_stress(p, j, mu, c, tanphi, K):
+    """Janosi-Hanamoto shear stress tau = min(mu P, c + tanphi P)(1 - exp(-j/K)) [Pa] (MODEL.md §8.3).
+
+    Args:
+        p: normal pressure P >= 0 [Pa].
+        j: magnitude of the shear displacement [m], >= 0.
+        mu: friction coefficient [-].
+        c: cohesion [Pa].
+        tanphi: tangent of the internal friction angle [-].
+        K: shear modulus [m], > 0.
+    """
+    return min(mu * p, c + tanphi * p) * -math.expm1(-j / K)
+
+
+@njit(cache=True)
+def bulldozing_force(depth, depth_max, gamma, c, nphi, length, threshold):
+    """Bulldozing force magnitude on a face (MODEL.md §8.4; Wong's form, MODEL.md §13 item 5) [N].
+
+    F = (gamma h^2 N_phi/2 + 2 c h sqrt(N_phi)) length with h = min(depth, depth_max), and F = 0 unless
+    depth > threshold. **Jump at the threshold** (as in the authors' code): F switches from 0 to the full
+    value at depth = threshold (for depth_max >= threshold it is the bracket at h = threshold times length).
+
+    Args:
+        depth: sinkage along the element normal dZ/cos(theta) [m].
+        depth_max: face height (h_e for element side faces, h_g for grouser end faces) [m].
+        gamma: soil weight density [N/m^3].
+        c: cohesion [Pa].
+        nphi: N_phi [-].
+        length: face length (l_e or the grouser part length lg) [m].
+        threshold: rigid-ground depth threshold [m].
+    """
+    if not depth > threshold:
+        return 0.0
+    hc = min(depth, depth_max)
+    return (0.5 * gamma * hc * hc * nphi + 2.0 * c * hc * math.sqrt(nphi)) * length
+
+
+@njit(cache=True)
+def grouser_traction(depth, h_g, p_base, gamma, c, nphi, K, jx, width, threshold):
+    """Grouser traction magnitude F_t of one patch (MODEL.md §8.4) [N].
+
+    F_t = (gamma h^2 N_phi/2 + P1 h N_phi + 2 c h sqrt(N_phi)) width (1 - exp(-|jx|/K)) with
+    h = min(depth, h_g), and F_t = 0 unless depth > threshold (jump at the threshold, as in the code).
+    The caller applies the direction: F_gr = F_t H(vx) if fr, F_gl = -F_t H(-vx) if fl.
+
+    Args:
+        depth: grouser-tip sinkage along the element normal dZ2/cos(theta) [m].
+        h_g: grouser height [m].
+        p_base: base-point pressure P1 of the same patch [Pa].
+        gamma: soil weight density [N/m^3] (at the grouser point).
+        c: cohesion [Pa] (grouser point).
+        nphi: N_phi [-] (grouser point).
+        K: Janosi modulus [m] (grouser point).
+        jx: longitudinal shear displacement of the grouser point [m].
+        width: patch width w_e/n_z [m].
+        threshold: rigid-ground depth threshold [m].
+    """
+    if not depth > threshold:
+        return 0.0
+    ht = min(depth, h_g)
+    bracket = 0.5 * gamma * ht * ht * nphi + p_base * ht * nphi + 2.0 * c * ht * math.sqrt(nphi)
+    return bracket * width * -math.expm1(-abs(jx) / K)
+
+
+@njit(cache=True)
+def _soil(soil, k, col):
+    """Cleaned soil parameter of point k (NaN -> neutral, clipped to the guard range)."""
+    x = soil[k, col]
+    if col == SOIL_N:
+        return _clean(x, 1.0, _GUARD_N[0], _GUARD_N[1])
+    if col == SOIL_K:
+        return _clean(x, _GUARD_K, _GUARD_K, _GUARD_PARAM)
+    return _clean(x, 0.0, 0.0, _GUARD_PARAM)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The element law
+# ---------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def element_terrain_load(
+    sigma,
+    cos_theta,
+    vx,
+    vz,
+    soil,
+    has_grouser,
+    cm1,
+    cm2,
+    lg,
+    fr,
+    fl,
+    consts,
+    h,
+    jx_n,
+    jz_n,
+    vx_n,
+    vz_n,
+    dZ_delay,
+    dl_delay,
+    QM_out,
+    jx_out,
+    jz_out,
+    dZ_out,
+    dl_out,
+    P_out,
+):
+    """Track-terrain load of one element (MODEL.md §8), in the S frame; writes into the ``*_out`` arrays.
+
+    Per-point arrays have length 4 in the order O1,1, O1,2, O2,1, O2,2 (``PT_*``). Frame: S of the element
+    (x along the track, y inner normal, z lateral; origin at the x = 0 end, outer surface, -z edge).
+
+    Args:
+        sigma: (4,) vertical penetration [m] = terrain elevation below the point minus the point's vertical
+            coordinate; > 0 means below the surface (in contact). NaN = not in contact.
+        cos_theta: cosine between the element normal y_S and the world vertical [-] (floored at 1e-6).
+        vx: (4,) material velocity of the point along x_S [m/s].
+        vz: (4,) material velocity of the point along z_S [m/s].
+        soil: (4, 9) soil parameters at the points, columns ``SOIL_*`` (mu [-], kc [N/m^(n+1)],
+            kphi [N/m^(n+2)], kv [Pa s/m], n [-], c [Pa], tanphi [-], K [m], gamma_s [N/m^3]).
+        has_grouser: whether the element carries (part of) a grouser; without one O2 points are inactive.
+        cm1: x_S of the base points O1 [m] (l_e/2 when there is no grouser).
+        cm2: x_S of the grouser points O2 [m] (ignored without grouser).
+        lg: length of the grouser part in the element [m] (ignored without grouser).
+        fr: the grouser face at the larger-x end lies in the element (traction F_gr acts).
+        fl: the grouser face at the smaller-x end lies in the element (traction F_gl acts).
+        consts: (N_CONSTS,) float64 vector from :func:`terrain_consts` (``C_*``).
+        h: time since the committed state [s] (>= 0).
+        jx_n: (4,) committed shear displacement along x_S [m].
+        jz_n: (4,) committed shear displacement along z_S [m].
+        vx_n: (4,) committed velocity along x_S [m/s] (trapezoidal shear scheme only).
+        vz_n: (4,) committed velocity along z_S [m/s] (trapezoidal shear scheme only).
+        dZ_delay: (4,) soil sinkage at t - delay [m].
+        dl_delay: (4,) rubber deflection at t - delay [m].
+        QM_out: (6,) output: code cut vector (Qx, Qy, Qz [N], Mx, My, Mz [N m]) in S components about the
+            S origin. The LOAD ON THE ELEMENT is -QM.
+        jx_out: (4,) output: shear displacement along x_S at t [m].
+        jz_out: (4,) output: shear displacement along z_S at t [m].
+        dZ_out: (4,) output: soil sinkage [m] (0 out of contact).
+        dl_out: (4,) output: rubber deflection [m] (0 out of contact).
+        P_out: (4,) output: normal pressure P >= 0 [Pa].
+    """
+    l_e = consts[C_LE]
+    w_e = consts[C_WE]
+    h_e = consts[C_HE]
+    h_g = consts[C_HG]
+    e_r = consts[C_ER]
+    k_vr = consts[C_KVR]
+    n_z = consts[C_NZ]
+    delay = consts[C_DELAY]
+    kappa_j = consts[C_KAPPA_J]
+    v_floor = consts[C_V_FLOOR]
+    v_ramp = consts[C_V_RAMP]
+    w_step = consts[C_W_STEP]
+    thr = consts[C_RIGID_THRESHOLD]
+    scheme = int(consts[C_SHEAR_SCHEME])
+
+    grouser = bool(has_grouser)
+    cth = _clean(cos_theta, 1.0, _COS_FLOOR, 1.0)
+    hs = _clean(h, 0.0, 0.0, _GUARD_H)
+    x1 = _clean(cm1, 0.5 * l_e, 0.0, l_e)
+    if grouser:
+        lgc = _clean(lg, 0.0, 0.0, l_e)
+        x2 = _clean(cm2, 0.5 * l_e, 0.0, l_e)
+    else:
+        lgc = 0.0
+        x2 = 0.0
+    a_g = lgc * w_e / n_z
+    a_f = l_e * w_e / n_z - a_g
+    kr_base = e_r / (0.5 * h_e)
+    kr_grouser = e_r / (0.5 * h_e + h_g)
+    decay = math.exp(-kappa_j * hs)
+
+    qx = 0.0
+    qy = 0.0
+    qz = 0.0
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+
+    # Pressure and shear at the four points (§8.2, §8.3) and their share of §8.5.
+    for k in range(N_POINTS):
+        on_grouser = k >= PT_O2_1
+        m = k - PT_O2_1 if on_grouser else k
+        z_m = w_e * (m + 0.5) / n_z
+        vxk = _clean(vx[k], 0.0, -_GUARD_V, _GUARD_V)
+        vzk = _clean(vz[k], 0.0, -_GUARD_V, _GUARD_V)
+        jxn = _clean(jx_n[k], 0.0, -_GUARD_J, _GUARD_J)
+        jzn = _clean(jz_n[k], 0.0, -_GUARD_J, _GUARD_J)
+        sig = sigma[k]
+        active = sig > 0.0 and (grouser or not on_grouser)
+        dz = 0.0
+        dl = 0.0
+        p = 0.0
+        tau = 0.0
+        if active:
+            sig = min(sig, _GUARD_SIGMA)
+            kb = _soil(soil, k, SOIL_KC) / w_e + _soil(soil, k, SOIL_KPHI)
+            kr = kr_grouser if on_grouser else kr_base
+            zd = _clean(dZ_delay[k], 0.0, 0.0, _GUARD_SIGMA)
+            dld = _clean(dl_delay[k], 0.0, 0.0, _GUARD_DL)
+            dz, dl, p = soil_rubber_split(
+                sig, cth, kb, _soil(soil, k, SOIL_N), _soil(soil, k, SOIL_KV), zd, kr, k_vr, dld, delay
+            )
+            vxnk = _clean(vx_n[k], 0.0, -_GUARD_V, _GUARD_V)
+            vznk = _clean(vz_n[k], 0.0, -_GUARD_V, _GUARD_V)
+            jx = shear_update(jxn, vxk, vxnk, hs, True, kappa_j, scheme)
+            jz = shear_update(jzn, vzk, vznk, hs, True, kappa_j, scheme)
+            jx = _clean(jx, 0.0, -_GUARD_J, _GUARD_J)
+            jz = _clean(jz, 0.0, -_GUARD_J, _GUARD_J)
+            tau = janosi_shear_stress(
+                p,
+                math.hypot(jx, jz),
+                _soil(soil, k, SOIL_MU),
+                _soil(soil, k, SOIL_C),
+                _soil(soil, k, SOIL_TANPHI),
+                _soil(soil, k, SOIL_K),
+            )
+        else:
+            jx = jxn * decay
+            jz = jzn * decay
+        jx_out[k] = jx
+        jz_out[k] = jz
+        dZ_out[k] = dz
+        dl_out[k] = dl
+        P_out[k] = p
+
+        cd, sd = shear_direction(vxk, vzk, v_floor)
+        area = a_g if on_grouser else a_f
+        fp = area * p  # pressure force magnitude (acts as Qy = -fp)
+        fx = area * tau * cd
+        fz = area * tau * sd
+        qx += fx
+        qy -= fp
+        qz += fz
+        if on_grouser:  # applied at the grouser tip (x2, -h_g, z_m)
+            mx += fp * z_m - h_g * fz
+            my += z_m * fx - x2 * fz
+            mz += -x2 * fp + h_g * fx
+        else:  # applied at the base point (x1, 0, z_m)
+            mx += fp * z_m
+            my += z_m * fx - x1 * fz
+            mz += -x1 * fp
+
+    # Lateral bulldozing on the element side faces (§8.4): F1 at the +z edge (patch 2), F2 at the -z edge.
+    d12 = dZ_out[PT_O1_2] / cth
+    d11 = dZ_out[PT_O1_1] / cth
+    h1 = min(d12, h_e)
+    h2 = min(d11, h_e)
+    f1 = bulldozing_force(
+        d12,
+        h_e,
+        _soil(soil, PT_O1_2, SOIL_GAMMA),
+        _soil(soil, PT_O1_2, SOIL_C),
+        n_phi(_soil(soil, PT_O1_2, SOIL_TANPHI)),
+        l_e,
+        thr,
+    )
+    f2 = bulldozing_force(
+        d11,
+        h_e,
+        _soil(soil, PT_O1_1, SOIL_GAMMA),
+        _soil(soil, PT_O1_1, SOIL_C),
+        n_phi(_soil(soil, PT_O1_1, SOIL_TANPHI)),
+        l_e,
+        thr,
+    )
+    vz12 = _clean(vz[PT_O1_2], 0.0, -_GUARD_V, _GUARD_V)
+    vz11 = _clean(vz[PT_O1_1], 0.0, -_GUARD_V, _GUARD_V)
+    f_br = f1 * speed_ramp(vz12, v_ramp) * smooth_step(vz12, w_step)
+    f_bl = -f2 * speed_ramp(vz11, v_ramp) * smooth_step(-vz11, w_step)
+
+    fg_br = 0.0
+    fg_bl = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    if grouser:
+        # Grouser levers b_m (§8.5) and end-face bulldozing F3 (patch 2), F4 (patch 1).
+        b1 = h_g - dl_out[PT_O2_1] - 0.5 * min(dZ_out[PT_O2_1] / cth, h_g - dl_out[PT_O2_1])
+        b2 = h_g - dl_out[PT_O2_2] - 0.5 * min(dZ_out[PT_O2_2] / cth, h_g - dl_out[PT_O2_2])
+        f3 = bulldozing_force(
+            dZ_out[PT_O2_2] / cth,
+            h_g,
+            _soil(soil, PT_O2_2, SOIL_GAMMA),
+            _soil(soil, PT_O2_2, SOIL_C),
+            n_phi(_soil(soil, PT_O2_2, SOIL_TANPHI)),
+            lgc,
+            thr,
+        )
+        f4 = bulldozing_force(
+            dZ_out[PT_O2_1] / cth,
+            h_g,
+            _soil(soil, PT_O2_1, SOIL_GAMMA),
+            _soil(soil, PT_O2_1, SOIL_C),
+            n_phi(_soil(soil, PT_O2_1, SOIL_TANPHI)),
+            lgc,
+            thr,
+        )
+        vz22 = _clean(vz[PT_O2_2], 0.0, -_GUARD_V, _GUARD_V)
+        vz21 = _clean(vz[PT_O2_1], 0.0, -_GUARD_V, _GUARD_V)
+        fg_br = f3 * speed_ramp(vz22, v_ramp) * smooth_step(vz22, w_step)
+        fg_bl = -f4 * speed_ramp(vz21, v_ramp) * smooth_step(-vz21, w_step)
+
+        # Longitudinal grouser traction per patch, applied at (x2, -b_m, z_m).
+        for m in range(2):
+            k = PT_O2_1 + m
+            z_m = w_e * (m + 0.5) / n_z
+            b_m = b1 if m == 0 else b2
+            ft = grouser_traction(
+                dZ_out[k] / cth,
+                h_g,
+                P_out[PT_O1_1 + m],
+                _soil(soil, k, SOIL_GAMMA),
+                _soil(soil, k, SOIL_C),
+                n_phi(_soil(soil, k, SOIL_TANPHI)),
+                _soil(soil, k, SOIL_K),
+                jx_out[k],
+                w_e / n_z,
+                thr,
+            )
+            vxk = _clean(vx[k], 0.0, -_GUARD_V, _GUARD_V)
+            f_t = 0.0
+            if fr:
+                f_t += ft * smooth_step(vxk, w_step)
+            if fl:
+                f_t -= ft * smooth_step(-vxk, w_step)
+            qx += f_t
+            my += f_t * z_m
+            mz += f_t * b_m
+
+    qz += f_br + f_bl + fg_br + fg_bl
+    mx += -fg_br * b2 - fg_bl * b1 + 0.5 * (f_br * h1 + f_bl * h2)
+    my += -x1 * (f_br + f_bl) - x2 * (fg_br + fg_bl)
+
+    QM_out[QM_QX] = qx
+    QM_out[QM_QY] = qy
+    QM_out[QM_QZ] = qz
+    QM_out[QM_MX] = mx
+    QM_out[QM_MY] = my
+    QM_out[QM_MZ] = mz

@@ -1,0 +1,217 @@
+"""Paper-style report figures (matplotlib, Agg, no display, deterministic PNG bytes).
+
+Simulation is drawn solid red and measurement dashed blue (the paper: red = simulation, blue =
+experiment). Figures are built on a private :class:`matplotlib.figure.Figure` under the default style
+(no pyplot, no global figure state) and written atomically (temporary file, then rename).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib as mpl
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from bunker.viz.panels import (
+    MEASURED_COLOR,
+    SIM_COLOR,
+    SINKAGE_PANELS,
+    Panel,
+    check_measured,
+    check_table,
+    check_signals,
+    figure_number,
+    is_step,
+    main_panels,
+)
+
+__all__ = ["DPI", "plot_experiment", "plot_metrics_table", "plot_sinkage"]
+
+DPI = 110
+"""Resolution of every figure [dots per inch]."""
+
+_SIM = {"color": np.array(SIM_COLOR) / 255.0, "linestyle": "-", "linewidth": 1.4, "label": "simulation"}
+_MEAS = {"color": np.array(MEASURED_COLOR) / 255.0, "linestyle": "--", "linewidth": 1.4, "label": "measurement"}
+_PNG_METADATA = {"Software": None}
+
+
+def _save(fig: Figure, out_png: str | Path) -> Path:
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, format="png", dpi=DPI, metadata=_PNG_METADATA)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
+
+
+def _time(table: pd.DataFrame) -> np.ndarray:
+    return pd.to_numeric(table["t"], errors="coerce").to_numpy(dtype=float)
+
+
+def _column(table: pd.DataFrame | None, name: str) -> np.ndarray | None:
+    if table is None or name not in table.columns:
+        return None
+    return pd.to_numeric(table[name], errors="coerce").to_numpy(dtype=float)
+
+
+def _title(p: Panel, tic: Mapping[str, float] | None) -> str:
+    text = f"({p.letter}) {p.title}" if p.letter else p.title
+    value = None if tic is None else tic.get(p.key, tic.get(p.column))
+    return text if value is None else f"{text}, TIC = {float(value):.3f}"
+
+
+def _plot_series(ax: Axes, p: Panel, signals: pd.DataFrame, measured: pd.DataFrame | None, tic) -> None:
+    for table, style in ((signals, _SIM), (measured, _MEAS)):
+        values = p.values(table)
+        if values is not None:
+            ax.plot(_time(table), values, **style)
+    ax.set_title(_title(p, tic), fontsize=10)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(p.label)
+    ax.grid(True, linewidth=0.4, alpha=0.6)
+    ax.legend(fontsize=8, loc="best")
+
+
+def _plot_path(ax: Axes, signals, measured, horizontal: str, vertical: str, title: str) -> None:
+    for table, style in ((signals, _SIM), (measured, _MEAS)):
+        h, v = _column(table, horizontal), _column(table, vertical)
+        if h is None or v is None:
+            continue
+        ok = np.isfinite(h) & np.isfinite(v)
+        if not np.any(ok):
+            continue
+        h, v = h[ok], v[ok]
+        ax.plot(h, v, **style)
+        ax.plot(h[0], v[0], marker="o", color=style["color"], linestyle="none", fillstyle="none")
+        ax.plot(h[-1], v[-1], marker="x", color=style["color"], linestyle="none")
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel(f"{horizontal} [m]")
+    ax.set_ylabel(f"{vertical} [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, linewidth=0.4, alpha=0.6)
+    ax.legend(fontsize=8, loc="best")
+
+
+def plot_experiment(
+    signals: pd.DataFrame,
+    measured: pd.DataFrame | None,
+    experiment: str,
+    out_png: str | Path,
+    *,
+    tic: Mapping[str, float] | None = None,
+) -> Path:
+    """The paper figure of one experiment: simulation (solid) vs measurement (dashed).
+
+    Figs 15, 16, 18, 20 (and any name without ``fig21``): (a) trajectory of RP in the horizontal plane
+    (o start, x end), (b) yaw, (c) vx, (d) vy, (e) speed, (f) yaw rate. Fig 21: (a) RP path in the
+    vertical x-z plane (the paper shows a 3-D screenshot here), (b) pitch rate, (c) pitch, both nose-up
+    positive (``-pitch_rate``, ``-pitch``), (d) longitudinal acceleration (``long_accel``, else
+    ``imu_ax``).
+
+    Args:
+        signals: simulated table (``bunker.columns`` names, SI units, ``t`` in s).
+        measured: measured table (any subset of the columns with ``t``), or None.
+        experiment: experiment name; ``fig<NN>`` in it picks the layout.
+        out_png: output PNG path (directory created if needed).
+        tic: optional TIC per panel (keyed by column or panel key) shown in the titles.
+
+    Returns:
+        ``out_png`` as a Path. Raises ValueError (and writes nothing) on bad tables.
+    """
+    signals = check_signals(signals, experiment)
+    measured = check_measured(measured)
+    panels = main_panels(experiment)
+    fig_no = figure_number(experiment)
+    heading = f"{experiment}" + (f" (paper Fig. {fig_no})" if fig_no else "")
+    with mpl.style.context("default"):
+        if is_step(experiment):
+            fig = Figure(figsize=(11.0, 7.5))
+            axes = fig.subplots(2, 2).ravel()
+            _plot_path(axes[0], signals, measured, "x", "z", "(a) RP path, side view")
+        else:
+            fig = Figure(figsize=(15.0, 8.0))
+            axes = fig.subplots(2, 3).ravel()
+            _plot_path(axes[0], signals, measured, "x", "y", "(a) trajectory in the horizontal plane")
+        for ax, p in zip(axes[1:], panels, strict=True):
+            _plot_series(ax, p, signals, measured, tic)
+        fig.suptitle(heading)
+        fig.tight_layout()
+        return _save(fig, out_png)
+
+
+def plot_sinkage(
+    signals: pd.DataFrame,
+    experiment: str,
+    out_png: str | Path,
+    measured: pd.DataFrame | None = None,
+) -> Path:
+    """Fig 19: sinkage of the grouser of the 13th element, (a) left and (b) right track, vs time.
+
+    Args:
+        signals: simulated table with ``sinkage_grouser13_left`` and ``sinkage_grouser13_right`` [m].
+        experiment: experiment name (shown in the title; the paper shows this for Figs 18 and 20).
+        out_png: output PNG path.
+        measured: optional table with the same columns (the paper has no measured sinkage).
+
+    Returns:
+        ``out_png`` as a Path. Raises ValueError (and writes nothing) if the columns are missing.
+    """
+    signals = check_table("signals", signals, tuple(p.column for p in SINKAGE_PANELS))
+    measured = check_measured(measured)
+    with mpl.style.context("default"):
+        fig = Figure(figsize=(11.0, 4.0))
+        axes = fig.subplots(1, 2).ravel()
+        for ax, p in zip(axes, SINKAGE_PANELS, strict=True):
+            _plot_series(ax, p, signals, measured, None)
+        fig.suptitle(f"{experiment}: grouser sinkage (paper Fig. 19)")
+        fig.tight_layout()
+        return _save(fig, out_png)
+
+
+def plot_metrics_table(scores_df: pd.DataFrame, out_png: str | Path, *, title: str = "") -> Path:
+    """Render a table of scores (e.g. TIC per experiment and signal) as a PNG.
+
+    Args:
+        scores_df: any DataFrame; its index and columns become the row and column labels, floats are
+            printed with 3 decimals.
+        out_png: output PNG path.
+        title: optional heading.
+
+    Returns:
+        ``out_png`` as a Path. Raises ValueError (and writes nothing) for a non-DataFrame or empty one.
+    """
+    if not isinstance(scores_df, pd.DataFrame) or scores_df.empty:
+        raise ValueError("scores_df: expected a non-empty pandas DataFrame")
+
+    def fmt(v: object) -> str:
+        if isinstance(v, float | np.floating):
+            return "" if np.isnan(v) else f"{float(v):.3f}"
+        return str(v)
+
+    cells = [[fmt(v) for v in row] for row in scores_df.itertuples(index=False)]
+    n_rows, n_cols = scores_df.shape
+    with mpl.style.context("default"):
+        fig = Figure(figsize=(max(4.0, 1.3 * (n_cols + 1)), 0.8 + 0.32 * (n_rows + 1)))
+        ax = fig.subplots()
+        ax.axis("off")
+        table = ax.table(
+            cellText=cells,
+            rowLabels=[str(i) for i in scores_df.index],
+            colLabels=[str(c) for c in scores_df.columns],
+            loc="center",
+            cellLoc="center",
+        )
+        table.auto_set_font_size(False)
+        table.set_fontsize(9)
+        table.scale(1.0, 1.2)
+        if title:
+            ax.set_title(title)
+        return _save(fig, out_png)

@@ -1,0 +1,16 @@
+# Fig 21: climbing a 0.153 m step on concrete. MODEL.md §10.2, §11, .mo L9516-9520, L9686-9711.
+# No recording: both sprockets get a step to 5.72846083117084 rad/s (forward) at t = 3 s.
+name: fig21
+description: "step climbing, 0.153 m step at x = 0.3 m, concrete, both sprockets 5.728 rad/s from 3 s"
+vehicle: as_published
+terrain: concrete_step
+solver: default
+frame: authors_y_up
+start_rp_m: [-1.0601, 0.45838, 0.0]
+yaw_rad: 0.0
+stop_time_s: 12.0
+output_interval_s: 0.02
+inputs:
+  commanded:
+    sprocket_right_rad_s: [[0.0, 0.0], [3.0, 0.0], [3.0, 5.72846083117084], [12.0, 5.72846083117084]]
+    sprocket_left_rad_s: [[0.0, 0.0], [3.0, 0.0], [3.0, 5.72846083117084], [12.0, 5.72846083117084]]

@@ -1,0 +1,34 @@
+# Soil parameter sets, keys and units exactly as the authors' code uses them (MODEL.md §9.2, §13.1-2).
+#   mu: friction cap mu_s [-]; kc [N/m^(n+1)]; kphi [N/m^(n+2)]; kv: soil damping [Pa s/m]; n [-];
+#   c: cohesion [Pa]; phi_deg: internal friction angle [deg]; K: shear modulus (Janosi) [m];
+#   gamma_s: soil weight density [N/m^3].
+rigid_default:            # Surface_base built-in defaults ("rigid"); linoleum (Fig 15/16) and outside every area
+  mu: 0.7
+  kc: 0.0
+  kphi: 1.0e+10
+  kv: 1.0e+5
+  n: 1.0
+  c: 2.2539e+6
+  phi_deg: 44.5
+  K: 0.0002
+  gamma_s: 14126.4
+sandy_loam:               # Fig 18/20 (Wong's sandy loam; the paper's Table 1 prints kN-based values)
+  mu: 0.9
+  kc: 52530.0
+  kphi: 1127970.0
+  kv: 530100.0
+  n: 0.9
+  c: 0.0
+  phi_deg: 20.0
+  K: 0.025
+  gamma_s: 11000.0
+concrete:                 # Fig 21: the defaults except mu
+  mu: 0.9
+  kc: 0.0
+  kphi: 1.0e+10
+  kv: 1.0e+5
+  n: 1.0
+  c: 2.2539e+6
+  phi_deg: 44.5
+  K: 0.0002
+  gamma_s: 14126.4
