@@ -231,14 +231,16 @@ def terrain_consts(
     if isinstance(shear_scheme, str):
         if shear_scheme not in _SCHEME_NAMES:
             raise ValueError(
-                f"terrain contact: shear_scheme {shear_scheme!r} unknown; valid: {sorted(_SCHEME_NAMES)} or 0, 1"
+                f"terrain contact: shear_scheme {shear_scheme!r} unknown; "
+                f"valid: {sorted(_SCHEME_NAMES)} or 0, 1"
             )
         scheme = _SCHEME_NAMES[shear_scheme]
     elif shear_scheme in (SHEAR_BACKWARD_EULER, SHEAR_TRAPEZOIDAL) and not isinstance(shear_scheme, bool):
         scheme = int(shear_scheme)
     else:
         raise ValueError(
-            f"terrain contact: shear_scheme must be 0, 1, 'backward_euler' or 'trapezoidal', got {shear_scheme!r}"
+            "terrain contact: shear_scheme must be 0, 1, 'backward_euler' or 'trapezoidal', "
+            f"got {shear_scheme!r}"
         )
     out[C_SHEAR_SCHEME] = float(scheme)
     return out
@@ -415,7 +417,9 @@ def _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_
 
 
 @njit(cache=True)
-def _solve_increasing(lo, hi, f_lo, f_hi, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r):
+def _solve_increasing(
+    lo, hi, f_lo, f_hi, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r
+):
     """Root of the increasing g on [lo, hi] (g(lo) < 0 < g(hi)): safeguarded Newton + bisection.
 
     Deterministic; stops when the Newton step is below the rounding noise of g (relative 4 eps of z, or
@@ -425,7 +429,9 @@ def _solve_increasing(lo, hi, f_lo, f_hi, sigma, cos_theta, k, n, kv, dz_delay, 
     if not (z > lo and z < hi):
         z = 0.5 * (lo + hi)
     for _ in range(_MAX_IT):
-        f, df, _s, noise = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r)
+        f, df, _s, noise = _split_eval(
+            z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r
+        )
         if f == 0.0:
             return z
         if f < 0.0:
@@ -471,8 +477,12 @@ def soil_rubber_split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, d
         (dZ [m], dl [m], P [Pa]) with 0 <= dZ <= sigma, dl = (sigma - dZ)/cos_theta, P >= 0.
     """
     inv_delay = 1.0 / delay
-    g0, _d0, _s0, _n0 = _split_eval(0.0, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0)
-    gs, _ds, s_sig, _ns = _split_eval(sigma, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0)
+    g0, _d0, _s0, _n0 = _split_eval(
+        0.0, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
+    )
+    gs, _ds, s_sig, _ns = _split_eval(
+        sigma, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
+    )
     if g0 <= 0.0 and gs >= 0.0:
         if g0 == 0.0:
             z = 0.0
@@ -482,7 +492,9 @@ def soil_rubber_split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, d
             z = _solve_increasing(
                 0.0, sigma, g0, gs, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
             )
-        _g, _dg, s, _nz = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0)
+        _g, _dg, s, _nz = _split_eval(
+            z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
+        )
         if s >= 0.0:
             return z, (sigma - z) / cos_theta, s
     # P = 0: previous split scaled to sigma, projected onto {S <= 0} ∩ {R <= 0} ∩ [0, sigma].
