@@ -23,8 +23,8 @@ from bunker.viz.panels import (
     SINKAGE_PANELS,
     Panel,
     check_measured,
-    check_table,
     check_signals,
+    check_table,
     figure_number,
     is_step,
     main_panels,
@@ -36,7 +36,12 @@ DPI = 110
 """Resolution of every figure [dots per inch]."""
 
 _SIM = {"color": np.array(SIM_COLOR) / 255.0, "linestyle": "-", "linewidth": 1.4, "label": "simulation"}
-_MEAS = {"color": np.array(MEASURED_COLOR) / 255.0, "linestyle": "--", "linewidth": 1.4, "label": "measurement"}
+_MEAS = {
+    "color": np.array(MEASURED_COLOR) / 255.0,
+    "linestyle": "--",
+    "linewidth": 1.4,
+    "label": "measurement",
+}
 _PNG_METADATA = {"Software": None}
 
 

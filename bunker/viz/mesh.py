@@ -18,7 +18,7 @@ MM_TO_M = 1e-3
 
 _STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 _FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_ASCII_VERTEX = re.compile(rb"vertex\s+(" + _FLOAT.encode() + rb")\s+(" + _FLOAT.encode() + rb")\s+(" + _FLOAT.encode() + rb")")
+_ASCII_VERTEX = re.compile(rb"vertex" + 3 * (rb"\s+(" + _FLOAT.encode() + rb")"))
 
 
 def _read_stl_triangles(path: Path) -> np.ndarray:

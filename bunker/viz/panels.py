@@ -59,7 +59,9 @@ class Panel:
         return None
 
 
-def _p(letter: str, column: str, title: str, *, key: str | None = None, sign: float = 1.0, fallbacks=()) -> Panel:
+def _p(
+    letter: str, column: str, title: str, *, key: str | None = None, sign: float = 1.0, fallbacks=()
+) -> Panel:
     return Panel(letter, key or column, title, column, COLUMNS[column].unit, sign, tuple(fallbacks))
 
 

@@ -84,9 +84,7 @@ class _Prepared:
     panels: tuple[Panel, ...] = field(default_factory=tuple)
 
 
-def _prepare(
-    signals: object, scene: object, measured: object, experiment: str
-) -> _Prepared:
+def _prepare(signals: object, scene: object, measured: object, experiment: str) -> _Prepared:
     if not isinstance(experiment, str) or not experiment:
         raise ValueError(f"experiment: expected a non-empty name, got {experiment!r}")
     sig = check_signals(signals, experiment)

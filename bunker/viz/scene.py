@@ -32,14 +32,16 @@ _QUAT_NORM_TOL = 1e-2
 """Allowed deviation of a quaternion's norm from 1 (catches (w, x, y, z) mix-ups only partly)."""
 
 
-def _array(name: str, value: object, ndim_shape: tuple[int | None, ...], *, dtype: type = float) -> np.ndarray:
+def _array(name: str, value: object, shape: tuple[int | None, ...], *, dtype: type = float) -> np.ndarray:
     """Convert to a read-only array of the given shape (``None`` = any length) or raise ValueError."""
     try:
         arr = np.array(value, dtype=dtype, copy=True)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: cannot convert to a {dtype.__name__} array ({exc})") from None
-    want = "(" + ", ".join("*" if n is None else str(n) for n in ndim_shape) + ")"
-    if arr.ndim != len(ndim_shape) or any(n is not None and n != s for n, s in zip(ndim_shape, arr.shape)):
+    want = (
+        "(" + ", ".join("*" if n is None else str(n) for n in shape) + ("," if len(shape) == 1 else "") + ")"
+    )
+    if arr.ndim != len(shape) or any(n is not None and n != s for n, s in zip(shape, arr.shape, strict=True)):
         raise ValueError(f"{name}: expected shape {want}, got {arr.shape}")
     if arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: contains NaN or infinite values")
