@@ -11,7 +11,7 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-import matplotlib as mpl
+import matplotlib.style as mpl_style
 import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
@@ -35,22 +35,31 @@ __all__ = ["DPI", "plot_experiment", "plot_metrics_table", "plot_sinkage"]
 DPI = 110
 """Resolution of every figure [dots per inch]."""
 
-_SIM = {"color": np.array(SIM_COLOR) / 255.0, "linestyle": "-", "linewidth": 1.4, "label": "simulation"}
+_SIM = {
+    "color": np.array(SIM_COLOR) / 255.0,
+    "linestyle": "-",
+    "linewidth": 1.4,
+    "label": "simulation",
+    "zorder": 3,
+}
 _MEAS = {
     "color": np.array(MEASURED_COLOR) / 255.0,
     "linestyle": "--",
     "linewidth": 1.4,
     "label": "measurement",
+    "zorder": 2,
 }
 _PNG_METADATA = {"Software": None}
 
 
-def _save(fig: Figure, out_png: str | Path) -> Path:
+def _save(fig: Figure, out_png: str | Path, *, tight: bool = False) -> Path:
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     try:
-        fig.savefig(tmp, format="png", dpi=DPI, metadata=_PNG_METADATA)
+        fig.savefig(
+            tmp, format="png", dpi=DPI, metadata=_PNG_METADATA, bbox_inches="tight" if tight else None
+        )
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)
@@ -85,7 +94,9 @@ def _plot_series(ax: Axes, p: Panel, signals: pd.DataFrame, measured: pd.DataFra
     ax.legend(fontsize=8, loc="best")
 
 
-def _plot_path(ax: Axes, signals, measured, horizontal: str, vertical: str, title: str) -> None:
+def _plot_path(
+    ax: Axes, signals, measured, horizontal: str, vertical: str, title: str, *, equal: bool = True
+) -> None:
     for table, style in ((signals, _SIM), (measured, _MEAS)):
         h, v = _column(table, horizontal), _column(table, vertical)
         if h is None or v is None:
@@ -100,7 +111,8 @@ def _plot_path(ax: Axes, signals, measured, horizontal: str, vertical: str, titl
     ax.set_title(title, fontsize=10)
     ax.set_xlabel(f"{horizontal} [m]")
     ax.set_ylabel(f"{vertical} [m]")
-    ax.set_aspect("equal", adjustable="datalim")
+    if equal:
+        ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, linewidth=0.4, alpha=0.6)
     ax.legend(fontsize=8, loc="best")
 
@@ -136,11 +148,11 @@ def plot_experiment(
     panels = main_panels(experiment)
     fig_no = figure_number(experiment)
     heading = f"{experiment}" + (f" (paper Fig. {fig_no})" if fig_no else "")
-    with mpl.style.context("default"):
+    with mpl_style.context("default"):
         if is_step(experiment):
             fig = Figure(figsize=(11.0, 7.5))
             axes = fig.subplots(2, 2).ravel()
-            _plot_path(axes[0], signals, measured, "x", "z", "(a) RP path, side view")
+            _plot_path(axes[0], signals, measured, "x", "z", "(a) RP path, side view", equal=False)
         else:
             fig = Figure(figsize=(15.0, 8.0))
             axes = fig.subplots(2, 3).ravel()
@@ -171,7 +183,7 @@ def plot_sinkage(
     """
     signals = check_table("signals", signals, tuple(p.column for p in SINKAGE_PANELS))
     measured = check_measured(measured)
-    with mpl.style.context("default"):
+    with mpl_style.context("default"):
         fig = Figure(figsize=(11.0, 4.0))
         axes = fig.subplots(1, 2).ravel()
         for ax, p in zip(axes, SINKAGE_PANELS, strict=True):
@@ -203,7 +215,7 @@ def plot_metrics_table(scores_df: pd.DataFrame, out_png: str | Path, *, title: s
 
     cells = [[fmt(v) for v in row] for row in scores_df.itertuples(index=False)]
     n_rows, n_cols = scores_df.shape
-    with mpl.style.context("default"):
+    with mpl_style.context("default"):
         fig = Figure(figsize=(max(4.0, 1.3 * (n_cols + 1)), 0.8 + 0.32 * (n_rows + 1)))
         ax = fig.subplots()
         ax.axis("off")
@@ -219,4 +231,4 @@ def plot_metrics_table(scores_df: pd.DataFrame, out_png: str | Path, *, title: s
         table.scale(1.0, 1.2)
         if title:
             ax.set_title(title)
-        return _save(fig, out_png)
+        return _save(fig, out_png, tight=True)

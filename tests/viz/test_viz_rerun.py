@@ -13,6 +13,7 @@ from rerun.chunk import RrdReader
 from vizfixtures import make_measured, make_scene, make_signals
 
 from bunker.viz.rerun_log import APPLICATION_ID, default_blueprint, log_run, recording_id_for, write_rrd
+from bunker.viz.scene import TerrainSurface
 
 
 def _summary(path: Path) -> dict[str, list[tuple[int, bool, str]]]:
@@ -132,7 +133,8 @@ def test_timing_full_run(tmp_path):
     """39 s at 50 Hz with 2 x 80 elements: printed, not asserted."""
     n_t = 39 * 50 + 1
     t0 = time.perf_counter()
-    scene = make_scene(n_t=n_t, n_el=80)
+    flat = TerrainSurface.flat((-5.0, 5.0), (-3.0, 7.0), soil="linoleum")
+    scene = make_scene(n_t=n_t, n_el=80, terrain=flat)
     signals = make_signals(n_t)
     t1 = time.perf_counter()
     out = write_rrd(tmp_path / "full.rrd", "fig15_step_steering", signals, scene, make_measured(1800))

@@ -50,7 +50,13 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
 
 
-def make_scene(n_t: int = 50, n_el: int = 80, dt: float = 0.02, mesh: Path | None = None) -> SceneTrajectory:
+def make_scene(
+    n_t: int = 50,
+    n_el: int = 80,
+    dt: float = 0.02,
+    mesh: Path | None = None,
+    terrain: TerrainSurface | None = None,
+) -> SceneTrajectory:
     t = np.arange(n_t) * dt
     yaw = YAW_RATE * t
     radius = SPEED / YAW_RATE
@@ -97,7 +103,7 @@ def make_scene(n_t: int = 50, n_el: int = 80, dt: float = 0.02, mesh: Path | Non
     ys = np.linspace(-2.0, 6.0, 9)
     heights = 0.01 * np.sin(xs)[None, :] * np.cos(ys)[:, None]
     face_soil = (np.arange(8)[None, :] >= 4).astype(int).repeat(8, axis=0)
-    terrain = TerrainSurface(
+    terrain = terrain or TerrainSurface(
         xs,
         ys,
         heights,
