@@ -120,6 +120,11 @@ def main_panels(experiment: str) -> tuple[Panel, ...]:
     return STEP_PANELS if is_step(experiment) else STANDARD_PANELS
 
 
+def all_panels(experiment: str) -> tuple[Panel, ...]:
+    """All time-series panels of an experiment: its figure's, Fig 19 sinkage (Figs 18, 20), sprockets."""
+    return main_panels(experiment) + (SINKAGE_PANELS if has_sinkage(experiment) else ()) + SPROCKET_PANELS
+
+
 def check_table(name: str, table: object, required: tuple[str, ...]) -> pd.DataFrame:
     """Check ``table`` is a DataFrame with ``t`` (finite, non-decreasing) and ``required`` columns."""
     if not isinstance(table, pd.DataFrame):

@@ -20,7 +20,7 @@ from __future__ import annotations
 import contextlib
 import os
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,13 +32,10 @@ from bunker.viz.mesh import box_mesh, cylinder_mesh, heightfield_mesh, load_chas
 from bunker.viz.panels import (
     MEASURED_COLOR,
     SIM_COLOR,
-    SINKAGE_PANELS,
-    SPROCKET_PANELS,
     Panel,
+    all_panels,
     check_measured,
     check_signals,
-    has_sinkage,
-    main_panels,
 )
 from bunker.viz.scene import SIDES, SceneTrajectory, TerrainSurface
 
@@ -62,7 +59,6 @@ _CHASSIS_COLOR = (120, 130, 145)
 _ELEMENT_COLOR = (45, 45, 48)
 _ROLLER_COLORS = ((170, 170, 175), (90, 90, 95))
 _SOIL_PALETTE = ((150, 120, 90), (110, 140, 80), (120, 120, 120), (180, 160, 110), (90, 90, 70))
-_SOURCES = ("sim", "measured")
 
 
 def recording_id_for(experiment: str) -> str:
@@ -74,14 +70,14 @@ def recording_id_for(experiment: str) -> str:
 # Preparation (all validation and file reading happens before anything is logged)
 
 
-@dataclass
+@dataclass(frozen=True)
 class _Prepared:
     experiment: str
     signals: pd.DataFrame
     measured: pd.DataFrame | None
     scene: SceneTrajectory | None
-    chassis_mesh: tuple[np.ndarray, np.ndarray] | None = None
-    panels: tuple[Panel, ...] = field(default_factory=tuple)
+    chassis_mesh: tuple[np.ndarray, np.ndarray] | None
+    panels: tuple[Panel, ...]
 
 
 def _prepare(signals: object, scene: object, measured: object, experiment: str) -> _Prepared:
@@ -94,11 +90,7 @@ def _prepare(signals: object, scene: object, measured: object, experiment: str) 
     mesh = None
     if scene is not None and scene.chassis_mesh_path is not None:
         mesh = load_chassis_mesh(scene.chassis_mesh_path)
-    panels = list(main_panels(experiment))
-    if has_sinkage(experiment):
-        panels += SINKAGE_PANELS
-    panels += SPROCKET_PANELS
-    return _Prepared(experiment, sig, meas, scene, mesh, tuple(panels))
+    return _Prepared(experiment, sig, meas, scene, mesh, all_panels(experiment))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -142,7 +134,9 @@ def _log_terrain(rec: rr.RecordingStream, terrain: TerrainSurface) -> None:
     )
 
 
-def _log_scene(rec: rr.RecordingStream, scene: SceneTrajectory, chassis_mesh) -> None:
+def _log_scene(
+    rec: rr.RecordingStream, scene: SceneTrajectory, chassis_mesh: tuple[np.ndarray, np.ndarray] | None
+) -> None:
     index = _time(scene.t)
     n_t = scene.n_samples
     rec.send_columns(
@@ -287,10 +281,7 @@ def default_blueprint(
         experiment: experiment name; ``fig21*`` gets the step panels, ``fig18*``/``fig20*`` sinkage.
         signals, measured: optional tables, used to aim the top view at the trajectories.
     """
-    panels = list(main_panels(experiment))
-    if has_sinkage(experiment):
-        panels += SINKAGE_PANELS
-    panels += SPROCKET_PANELS
+    panels = all_panels(experiment)
     pts = [p for p in (None if t is None else _xyz(t) for t in (signals, measured)) if p is not None]
     if pts:
         allp = np.concatenate(pts)
