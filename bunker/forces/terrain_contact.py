@@ -43,6 +43,9 @@ by safeguarded Newton + bisection on the bracket.
 
 Delayed values are clipped to ``>= 0`` (they are outputs of this law, which are never negative).
 
+Moments are about the S origin, which lies at the -z edge: a laterally symmetric pressure gives
+``Mx = -Qy w_e/2`` (zero about the element centre line), not ``Mx = 0``.
+
 Robustness: nothing here raises. NaN inputs are replaced by neutral values (NaN penetration means "not in
 contact") and every input is clipped to a wide physical range (``_GUARD_*``; never active in a sane
 simulation), so all outputs are finite.
@@ -402,17 +405,18 @@ def rubber_pressure(dl, dl_delay, kr, kvr, delay):
 def _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r):
     """g(z) = S(z) - w_r R(z), dg/dz, S(z) and a rounding-noise scale of g (see soil_rubber_split)."""
     if z > 0.0:
-        zn = z**n
+        zn = z if n == 1.0 else z**n
         s = k * zn + kv * (z - dz_delay) * inv_delay
         ds = k * n * zn / z + kv * inv_delay
     else:
+        zn = 0.0
         s = -kv * dz_delay * inv_delay
         ds = math.inf
     dl = (sigma - z) / cos_theta
     r = kr * dl + kvr * (dl - dl_delay) * inv_delay
     dr = -(kr + kvr * inv_delay) / cos_theta
-    noise = abs(k * (z**n if z > 0.0 else 0.0)) + abs(kv * z * inv_delay) + abs(kv * dz_delay * inv_delay)
-    noise += w_r * (abs(kr * dl) + abs(kvr * dl * inv_delay) + abs(kvr * dl_delay * inv_delay))
+    noise = k * zn + kv * (z + dz_delay) * inv_delay
+    noise += w_r * (kr * abs(dl) + kvr * (abs(dl) + dl_delay) * inv_delay)
     return s - w_r * r, ds - w_r * dr, s, noise
 
 
@@ -522,7 +526,9 @@ def shear_update(j_n, v, v_n, h, in_contact, kappa_j, scheme):
     """Shear displacement at t_n + h (MODEL.md §8.3; one component).
 
     In contact: j = j_n + h v (scheme 0, backward Euler) or j = j_n + h/2 (v_n + v) (scheme 1,
-    trapezoidal). Out of contact: the exact decay j = j_n exp(-kappa_j h).
+    trapezoidal). Out of contact: the exact decay j = j_n exp(-kappa_j h). The contact state is the one at
+    t_n + h only (the authors' switch has no event); the trapezoidal form uses v_n also when the point
+    was out of contact at t_n.
 
     Args:
         j_n: committed shear displacement [m].
