@@ -689,3 +689,52 @@ def test_terrain_consts_validation():
     assert c.shape == (tc.N_CONSTS,)
     assert c[tc.C_LE] == 0.027835 and c[tc.C_SHEAR_SCHEME] == 0.0
     assert CONSTS_TRAP[tc.C_SHEAR_SCHEME] == 1.0
+
+
+def test_callable_from_a_numba_kernel_with_array_views():
+    """The caller's kernel passes row views of its per-element tables; results equal the direct call."""
+    from numba import njit
+
+    @njit
+    def kernel(sigma, vx, soil, consts, state, out_qm, out_pts):
+        for e in range(sigma.shape[0]):
+            tc.element_terrain_load(
+                sigma[e],
+                1.0,
+                vx[e],
+                vx[e],
+                soil[e],
+                True,
+                0.019573828,
+                0.00879,
+                0.0146,
+                True,
+                True,
+                consts,
+                1e-3,
+                state[e, 0],
+                state[e, 1],
+                state[e, 2],
+                state[e, 3],
+                state[e, 4],
+                state[e, 5],
+                out_qm[e],
+                out_pts[e, 0],
+                out_pts[e, 1],
+                out_pts[e, 2],
+                out_pts[e, 3],
+                out_pts[e, 4],
+            )
+
+    n_el = 3
+    sigma = np.array([[0.01, 0.008, 0.012, 0.011], [-1.0, 0.002, 0.004, -0.001], [0.0, 0.0, 0.0, 0.0]])
+    vx = np.array([[0.2] * 4, [-0.1] * 4, [0.0] * 4])
+    soil = np.tile(tc.soil_params(**SANDY), (n_el, 4, 1))
+    state = np.zeros((n_el, 6, 4))
+    state[:, 0, :] = 0.003
+    out_qm, out_pts = np.zeros((n_el, 6)), np.zeros((n_el, 5, 4))
+    kernel(sigma, vx, soil, CONSTS, state, out_qm, out_pts)
+    for e in range(n_el):
+        o = run(sigma[e], vx=vx[e], vz=vx[e], jx_n=0.003, element=FULL)
+        np.testing.assert_array_equal(out_qm[e], o.QM)
+        np.testing.assert_array_equal(out_pts[e, 4], o.P)
