@@ -115,9 +115,9 @@ class SourceInfo:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Recording:
-    """One stream of one source: a tidy table and its description.
+    """One stream of one source: a tidy table and its description (compared by identity).
 
     Attributes:
         table: column ``t`` [s, source clock] (strictly increasing) and project/extra columns in SI units.
