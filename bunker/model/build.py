@@ -1,0 +1,382 @@
+"""Build the Exudyn multibody model of the Bunker Pro from a :class:`bunker.spec.VehicleSpec`.
+
+Topology per side (MODEL.md §4): sprocket on the spring-loaded swing arm (tensioner), idler bracket
+with both idlers, upper wheel on the chassis, two bogie arms on a common pivot with their spring,
+two carts with +-3 deg rotational stops, four road wheels; the motor drives the sprocket through the
+compliant 1:1 chain (a torsional spring-damper whose reference angle and rate are the 50 Hz filtered
+input, precomputed by :mod:`bunker.sim.inputs`); the track is a closed chain of N rigid elements
+joined by 6-DOF bushings (``ObjectConnectorRigidBodySpringDamper``, the authors' element axes so that
+stiffness order and Cardan angles match MODEL.md §6.3). Roller-track and track-terrain contacts are
+one ``ObjectGenericODE2`` driven by :class:`bunker.model.adapter.ContactKernel`.
+
+Massless links (arms, bracket, carts) are rigid bodies with small stand-in masses joined by revolute
+constraints; their mass is taken from the chassis so total mass and CoM are those of the spec
+(see params/README.md and tests/model/test_build.py for the sensitivity check). The drive frame needs
+no body: its angle is a known function of time.
+
+All bodies use Euler-parameter nodes (no singularity for any yaw or the 360 deg element rotations).
+This module builds topology only: it reads no files and picks no solver settings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import exudyn as exu
+import numpy as np
+from exudyn.itemInterface import (
+    MarkerBodyRigid,
+    ObjectConnectorRigidBodySpringDamper,
+    ObjectGenericODE2,
+)
+from exudyn.utilities import RigidBodyInertia
+
+from bunker.conventions import GRAVITY_W, M_AUTHORS, rot_y, rot_z
+from bunker.model.adapter import ContactKernel
+from bunker.spec import SIDES, TerrainSpec, VehicleSpec
+
+LINK_PARENT = {
+    "sprocket_arm": ("chassis", "sprocket_arm_pivot"),
+    "idler_bracket": ("chassis", "idler_bracket_pivot"),
+    "front_arm": ("chassis", "bogie_pivot"),
+    "rear_arm": ("chassis", "bogie_pivot"),
+    "front_cart": ("front_arm", "front_cart_pivot"),
+    "rear_cart": ("rear_arm", "rear_cart_pivot"),
+}
+ROLLER_PARENT = {
+    "sprocket": "sprocket_arm",
+    "idler_1": "idler_bracket",
+    "idler_2": "idler_bracket",
+    "upper_wheel": "chassis",
+    "road_wheel_1": "front_cart",
+    "road_wheel_2": "front_cart",
+    "road_wheel_3": "rear_cart",
+    "road_wheel_4": "rear_cart",
+}
+
+
+@dataclass
+class SideHandles:
+    """Exudyn indices of one track side."""
+
+    links: dict[str, int] = field(default_factory=dict)
+    rollers: list[int] = field(default_factory=list)
+    roller_nodes: list[int] = field(default_factory=list)
+    elements: list[int] = field(default_factory=list)
+    element_nodes: list[int] = field(default_factory=list)
+    chain: int = -1
+    stops: list[int] = field(default_factory=list)
+
+
+@dataclass
+class DriveFunctions:
+    """Motor angle phi_d(t) [rad] and speed w(t) [rad/s] per side (after the 50 Hz filter)."""
+
+    angle: dict[str, Callable[[float], float]]
+    speed: dict[str, Callable[[float], float]]
+
+
+@dataclass
+class BuiltModel:
+    """The assembled Exudyn system with grouped handles.
+
+    Attributes:
+        sc, mbs: Exudyn SystemContainer and MainSystem.
+        vehicle: the spec it was built from.
+        chassis, chassis_node: chassis body and node index.
+        sides: "left"/"right" -> SideHandles.
+        kernel: the contact kernel (states, user functions).
+        contact_object: the GenericODE2 index.
+        R0: initial chassis rotation (3x3); origin0: initial chassis frame origin (world) [m].
+        n_joints: revolute joints; n_bushings: bushing connectors.
+    """
+
+    sc: exu.SystemContainer
+    mbs: exu.MainSystem
+    vehicle: VehicleSpec
+    chassis: int
+    chassis_node: int
+    sides: dict[str, SideHandles]
+    kernel: ContactKernel
+    contact_object: int
+    R0: np.ndarray
+    origin0: np.ndarray
+    n_joints: int = 0
+    n_bushings: int = 0
+    bodies: list[int] = field(default_factory=list)
+
+
+def _inertia(mass: float, inertia_com: np.ndarray, com: np.ndarray) -> RigidBodyInertia:
+    return RigidBodyInertia(mass=mass, inertiaTensor=np.asarray(inertia_com), com=np.asarray(com), inertiaTensorAtCOM=True)
+
+
+def initial_chassis_pose(vehicle: VehicleSpec, start_rp: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    """Initial chassis frame origin (world) [m] and rotation from the RP start position and yaw."""
+    R0 = rot_z(yaw)
+    origin = np.asarray(start_rp, float) - R0 @ vehicle.chassis.reference_point
+    return origin, R0
+
+
+def build_model(
+    vehicle: VehicleSpec,
+    terrain: TerrainSpec,
+    start_rp: np.ndarray,
+    yaw: float,
+    drive: DriveFunctions,
+    sides: tuple[str, ...] = SIDES,
+    contacts: bool = True,
+) -> BuiltModel:
+    """Create the Exudyn system (not yet assembled) for the vehicle at its initial pose.
+
+    Args:
+        vehicle: vehicle spec (project frame).
+        terrain: terrain spec used by the contact kernel.
+        start_rp: initial world position of the reference point RP [m].
+        yaw: initial yaw about world z [rad].
+        drive: filtered motor angle/speed functions of time per side.
+        sides: which tracks to build (both for the vehicle).
+        contacts: add the roller-track / track-terrain contact object (False only for topology tests).
+    """
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    origin, R0 = initial_chassis_pose(vehicle, start_rp, yaw)
+    lateral = R0 @ np.array([0.0, 1.0, 0.0])
+    g = list(GRAVITY_W)
+    ep = exu.NodeType.RotationEulerParameters
+
+    def world(p_c: np.ndarray) -> np.ndarray:
+        return origin + R0 @ p_c
+
+    ch = vehicle.chassis
+    chassis = mbs.CreateRigidBody(
+        name="chassis",
+        referencePosition=list(origin),
+        referenceRotationMatrix=R0,
+        inertia=_inertia(ch.mass, ch.inertia, ch.com),
+        gravity=g,
+        nodeType=ep,
+    )
+    bodies = [chassis]
+    n_joints = 0
+    n_bushings = 0
+    handles: dict[str, SideHandles] = {}
+    susp = vehicle.suspension
+    tr = vehicle.track
+    link_pos = vehicle.link_positions()
+    axis_rot = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # marker z -> body +y (lateral)
+
+    for side in sides:
+        off = vehicle.side_offset(side)
+        h = SideHandles()
+
+        def pc(xz, off=off):
+            return np.array([xz[0], off, xz[1]])
+
+        body_of = {"chassis": chassis}
+        ref_of = {"chassis": origin}
+        for name in LINK_PARENT:
+            pos = world(pc(link_pos[name]))
+            inertia = np.eye(3) * susp.link_inertia
+            b = mbs.CreateRigidBody(
+                name=f"{side}_{name}",
+                referencePosition=list(pos),
+                referenceRotationMatrix=R0,
+                inertia=_inertia(susp.link_mass, inertia, np.zeros(3)),
+                gravity=g,
+                nodeType=ep,
+            )
+            h.links[name] = b
+            body_of[name] = b
+            ref_of[name] = pos
+            bodies.append(b)
+        for name, (parent, pivot) in LINK_PARENT.items():
+            mbs.CreateRevoluteJoint(
+                name=f"{side}_{name}_joint",
+                bodyNumbers=[body_of[parent], body_of[name]],
+                position=list(world(pc(susp.points[pivot]))),
+                axis=list(lateral),
+                useGlobalFrame=True,
+                show=False,
+            )
+            n_joints += 1
+        for r in vehicle.rollers:
+            pos = world(pc(r.center))
+            b = mbs.CreateRigidBody(
+                name=f"{side}_{r.name}",
+                referencePosition=list(pos),
+                referenceRotationMatrix=R0,
+                inertia=_inertia(r.mass, np.diag(r.inertia), np.zeros(3)),
+                gravity=g,
+                nodeType=ep,
+            )
+            h.rollers.append(b)
+            h.roller_nodes.append(mbs.GetObject(b)["nodeNumber"])
+            bodies.append(b)
+            mbs.CreateRevoluteJoint(
+                name=f"{side}_{r.name}_joint",
+                bodyNumbers=[body_of[ROLLER_PARENT[r.name]], b],
+                position=list(pos),
+                axis=list(lateral),
+                useGlobalFrame=True,
+                show=False,
+            )
+            n_joints += 1
+        # springs (MODEL.md §4.4)
+        for s in susp.springs:
+            pa, pb = world(pc(s.point_a)), world(pc(s.point_b))
+            ba, bb = body_of[s.body_a], body_of[s.body_b]
+            mbs.CreateSpringDamper(
+                name=f"{side}_{s.name}_spring",
+                bodyNumbers=[ba, bb],
+                localPosition0=list(R0.T @ (pa - ref_of[s.body_a])),
+                localPosition1=list(R0.T @ (pb - ref_of[s.body_b])),
+                referenceLength=s.rest_length,
+                stiffness=s.stiffness,
+                damping=s.damping,
+                show=False,
+            )
+        # cart stops (MODEL.md §4.5): torque about the lateral axis between arm and cart
+        lim, ks, ds = susp.stop_limit, susp.stop_stiffness, susp.stop_damping
+
+        def stop_uf(mbs_, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):  # noqa: N803
+            if rotation > lim:
+                return max(0.0, ks * (rotation - lim) + ds * angularVelocity)
+            if rotation < -lim:
+                return min(0.0, ks * (rotation + lim) + ds * angularVelocity)
+            return 0.0
+
+        for arm, cart in (("front_arm", "front_cart"), ("rear_arm", "rear_cart")):
+            pivot = world(pc(susp.points[LINK_PARENT[cart][1]]))
+            m0 = mbs.AddMarker(
+                MarkerBodyRigid(
+                    bodyNumber=body_of[arm], localHT=exu.HT(axis_rot, R0.T @ (pivot - ref_of[arm])), visualization={"show": False}
+                )
+            )
+            m1 = mbs.AddMarker(
+                MarkerBodyRigid(
+                    bodyNumber=body_of[cart], localHT=exu.HT(axis_rot, R0.T @ (pivot - ref_of[cart])), visualization={"show": False}
+                )
+            )
+            nd = mbs.AddNode(exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0]))
+            h.stops.append(
+                mbs.AddObject(
+                    exu.itemInterface.ObjectConnectorTorsionalSpringDamper(
+                        name=f"{side}_{cart}_stop",
+                        markerNumbers=[m0, m1],
+                        nodeNumber=nd,
+                        springTorqueUserFunction=stop_uf,
+                    )
+                )
+            )
+        # chain (MODEL.md §4.6): torque k (phi - phi_d(t)) + d (w - w_d(t)) between chassis and sprocket
+        sprocket = h.rollers[0]
+        spos = world(pc(vehicle.rollers[0].center))
+        kch, dch = vehicle.drive.chain_stiffness, vehicle.drive.chain_damping
+        ang, spd = drive.angle[side], drive.speed[side]
+
+        def chain_uf(mbs_, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset, ang=ang, spd=spd):  # noqa: N803
+            return kch * (rotation - ang(t)) + dch * (angularVelocity - spd(t))
+
+        m0 = mbs.AddMarker(
+            MarkerBodyRigid(bodyNumber=chassis, localHT=exu.HT(axis_rot, R0.T @ (spos - origin)), visualization={"show": False})
+        )
+        m1 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=sprocket, localHT=exu.HT(axis_rot, np.zeros(3)), visualization={"show": False}))
+        nd = mbs.AddNode(exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0]))
+        h.chain = mbs.AddObject(
+            exu.itemInterface.ObjectConnectorTorsionalSpringDamper(
+                name=f"{side}_chain",
+                markerNumbers=[m0, m1],
+                nodeNumber=nd,
+                springTorqueUserFunction=chain_uf,
+            )
+        )
+        # track elements (MODEL.md §6)
+        for i in range(tr.n):
+            p = world(pc(tr.layout_xz[i]))
+            Ri = R0 @ rot_y(tr.layout_pitch[i])
+            b = mbs.CreateRigidBody(
+                name=f"{side}_element_{i + 1}",
+                referencePosition=list(p),
+                referenceRotationMatrix=Ri,
+                inertia=_inertia(tr.element_mass[i], tr.element_inertia[i], tr.element_com[i]),
+                gravity=g,
+                nodeType=ep,
+                show=False,
+            )
+            h.elements.append(b)
+            h.element_nodes.append(mbs.GetObject(b)["nodeNumber"])
+            bodies.append(b)
+        K = np.diag(tr.bushing_stiffness)
+        D = np.diag(tr.bushing_damping)
+        for i in range(tr.n):
+            j = (i + 1) % tr.n
+            ma = mbs.AddMarker(
+                MarkerBodyRigid(
+                    bodyNumber=h.elements[i],
+                    localHT=exu.HT(M_AUTHORS, np.array([tr.element_length, 0.0, 0.0])),
+                    visualization={"show": False},
+                )
+            )
+            mb = mbs.AddMarker(
+                MarkerBodyRigid(bodyNumber=h.elements[j], localHT=exu.HT(M_AUTHORS, np.zeros(3)), visualization={"show": False})
+            )
+            mbs.AddObject(
+                ObjectConnectorRigidBodySpringDamper(
+                    name=f"{side}_bushing_{i + 1}",
+                    markerNumbers=[ma, mb],
+                    stiffness=K,
+                    damping=D,
+                    useIntrinsicFormulation=False,
+                )
+            )
+            n_bushings += 1
+        handles[side] = h
+
+    # one GenericODE2 over every element and roller node (local order: per side elements then rollers)
+    nodes: list[int] = []
+    for side in sides:
+        nodes += handles[side].element_nodes + handles[side].roller_nodes
+    ref = np.concatenate([np.asarray(mbs.GetNode(n)["referenceCoordinates"], float) for n in nodes])
+    kernel = ContactKernel(vehicle, terrain, ref, n_sides=len(sides))
+    contact = -1
+    if contacts:
+        contact = mbs.AddObject(
+            ObjectGenericODE2(
+                name="contacts",
+                nodeNumbers=nodes,
+                forceUserFunction=kernel.force,
+                jacobianUserFunction=kernel.jacobian,
+            )
+        )
+    chassis_node = mbs.GetObject(chassis)["nodeNumber"]
+    return BuiltModel(
+        sc=sc,
+        mbs=mbs,
+        vehicle=vehicle,
+        chassis=chassis,
+        chassis_node=chassis_node,
+        sides=handles,
+        kernel=kernel,
+        contact_object=contact,
+        R0=R0,
+        origin0=origin,
+        n_joints=n_joints,
+        n_bushings=n_bushings,
+        bodies=bodies,
+    )
+
+
+def mass_properties(model: BuiltModel) -> tuple[float, np.ndarray]:
+    """Total mass [kg] and CoM (world) [m] of the built model, from Exudyn's own bodies."""
+    mbs = model.mbs
+    m_tot = 0.0
+    mc = np.zeros(3)
+    for b in model.bodies:
+        obj = mbs.GetObject(b)
+        m = float(obj["mass"])
+        com_local = np.asarray(obj["centerOfMass"], float)
+        pos = np.asarray(mbs.GetObjectOutputBody(b, exu.OutputVariableType.Position, localPosition=list(com_local), configuration=exu.ConfigurationType.Reference))
+        m_tot += m
+        mc += m * pos
+    return m_tot, mc / m_tot

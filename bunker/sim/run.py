@@ -1,0 +1,328 @@
+"""Run an experiment: inputs, solver settings, sensors -> :class:`Result` (no files, no printing)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from bunker.columns import SIGNAL_COLUMNS
+from bunker.conventions import GRAVITY_W
+from bunker.sim.inputs import FilteredDrive, SprocketInput, filter_drive, select_input
+from bunker.spec import SIDES, Setup
+
+
+class SimulationError(RuntimeError):
+    """The solver failed (Newton divergence, step size below the minimum, non-finite state)."""
+
+
+@dataclass
+class Result:
+    """Outcome of a run.
+
+    Attributes:
+        signals: DataFrame with the columns of :data:`bunker.columns.SIGNAL_COLUMNS` at the output interval.
+        info: run metadata (the content of run.json).
+        scene: raw arrays for the 3D scene (t, chassis pose, element and roller poses) or None.
+    """
+
+    signals: pd.DataFrame
+    info: dict
+    scene: dict | None = None
+
+
+@dataclass
+class _Recorder:
+    t: list = field(default_factory=list)
+    rows: list = field(default_factory=list)
+    scene: list = field(default_factory=list)
+
+
+def prepare(setup: Setup, data_dir: Path | None, input_source: str = "auto", stop_time: float | None = None):
+    """Inputs and the built (assembled) model of a setup. Returns (model, sprocket_input, drives, t_end)."""
+    from bunker.model.build import DriveFunctions, build_model
+
+    exp = setup.experiment
+    t_end = float(stop_time if stop_time is not None else exp.stop_time)
+    if not (t_end > 0 and math.isfinite(t_end)):
+        raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
+    sin = select_input(exp, data_dir, input_source)
+    wc = setup.vehicle.drive.filter_omega
+    drives: dict[str, FilteredDrive] = {
+        "right": filter_drive(sin.t, sin.right, wc, t_end + 0.1),
+        "left": filter_drive(sin.t, sin.left, wc, t_end + 0.1),
+    }
+    fns = DriveFunctions(
+        angle={s: drives[s].angle_at for s in SIDES},
+        speed={s: drives[s].speed_at for s in SIDES},
+    )
+    model = build_model(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns)
+    model.mbs.Assemble()
+    return model, sin, drives, t_end
+
+
+def _settings(setup: Setup, t_end: float):
+    import exudyn as exu
+
+    sol = setup.solver
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.endTime = t_end
+    ti.numberOfSteps = max(1, int(round(t_end / sol.step_size)))
+    ti.verboseMode = 0
+    ti.adaptiveStep = sol.adaptive_step
+    ti.minimumStepSize = sol.minimum_step_size
+    ti.newton.relativeTolerance = sol.relative_tolerance
+    ti.newton.absoluteTolerance = sol.absolute_tolerance
+    ti.newton.useModifiedNewton = sol.modified_newton
+    ti.newton.modifiedNewtonContractivity = sol.contractivity
+    ti.newton.maxModifiedNewtonIterations = sol.max_modified_iterations
+    ti.newton.maxIterations = sol.max_iterations
+    if sol.integrator == "generalized_alpha":
+        ti.generalizedAlpha.spectralRadius = sol.spectral_radius
+        solver_type = exu.DynamicSolverType.GeneralizedAlpha
+    else:
+        solver_type = exu.DynamicSolverType.TrapezoidalIndex2
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.parallel.numberOfThreads = sol.threads
+    return ss, solver_type
+
+
+def run(
+    setup: Setup,
+    data_dir: Path | None = None,
+    input_source: str = "auto",
+    stop_time: float | None = None,
+    record_scene: bool = False,
+    progress: Callable[[float, float, float], None] | None = None,
+) -> Result:
+    """Simulate an experiment.
+
+    Args:
+        setup: the loaded experiment (:func:`bunker.spec.load_setup`).
+        data_dir: directory with the published recordings (None: commanded inputs).
+        input_source: "auto" | "recorded" | "commanded".
+        stop_time: override of the experiment's stop time [s].
+        record_scene: also return element/roller poses at the output interval (for Rerun).
+        progress: called as progress(t_sim, t_end, wall_seconds) about every 2 s of wall time.
+
+    Raises:
+        SimulationError: the solver failed; the message gives the simulated time reached.
+    """
+    import exudyn as exu
+
+    wall0 = time.perf_counter()
+    model, sin, drives, t_end = prepare(setup, data_dir, input_source, stop_time)
+    mbs = model.mbs
+    kernel = model.kernel
+    exp = setup.experiment
+    dt_out = exp.output_interval
+    rp = setup.vehicle.chassis.reference_point
+    rec = _Recorder()
+    state = {"next": 0.0, "last_print": time.perf_counter()}
+    side_idx = {s: i for i, s in enumerate(SIDES)}
+    ovt = exu.OutputVariableType
+
+    def sample(t: float) -> None:
+        R = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.RotationMatrix, localPosition=[0, 0, 0])).reshape(3, 3)
+        p = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Position, localPosition=list(rp)))
+        v = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Velocity, localPosition=list(rp)))
+        a = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Acceleration, localPosition=list(rp)))
+        w = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.AngularVelocity, localPosition=[0, 0, 0]))
+        spr = []
+        for s in ("right", "left"):
+            ws = np.asarray(mbs.GetObjectOutputBody(model.sides[s].rollers[0], ovt.AngularVelocity, localPosition=[0, 0, 0]))
+            spr.append(float((ws - w) @ R[:, 1]))
+        sink = [kernel.grouser_sinkage(side_idx[s], 12) for s in ("left", "right")]
+        rec.t.append(t)
+        rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink]))
+        if record_scene:
+            rec.scene.append(_scene_sample(mbs, model))
+
+    def post_step(mbs_, t):
+        kernel.commit(t)
+        if t >= state["next"] - 1e-9:
+            sample(t)
+            while state["next"] <= t + 1e-9:
+                state["next"] += dt_out
+        if progress is not None:
+            now = time.perf_counter()
+            if now - state["last_print"] > 2.0:
+                state["last_print"] = now
+                progress(t, t_end, now - wall0)
+        return True
+
+    mbs.SetPostStepUserFunction(post_step)
+    ss, solver_type = _settings(setup, t_end)
+    sample(0.0)
+    state["next"] = dt_out
+    t_build = time.perf_counter() - wall0
+    solver = exu.MainSolverImplicitSecondOrder()
+    if solver_type == exu.DynamicSolverType.TrapezoidalIndex2:
+        ss.timeIntegration.generalizedAlpha.useNewmark = True
+        ss.timeIntegration.generalizedAlpha.useIndex2Constraints = True
+        ss.timeIntegration.generalizedAlpha.spectralRadius = 1.0
+    t0 = time.perf_counter()
+    try:
+        ok = solver.SolveSystem(mbs, ss)
+    except Exception as exc:  # Exudyn raises its own error family
+        raise SimulationError(
+            f"experiment {exp.name}: solver failed at t = {solver.it.currentTime:.4f} s ({type(exc).__name__}: {exc})"
+        ) from None
+    wall_solve = time.perf_counter() - t0
+    t_reached = float(solver.it.currentTime)
+    if not ok or t_reached < t_end - 1e-6:
+        raise SimulationError(
+            f"experiment {exp.name}: solver stopped at t = {t_reached:.4f} s of {t_end} s "
+            f"({solver.GetErrorString() if hasattr(solver, 'GetErrorString') else 'no convergence'})"
+        )
+    data = np.array(rec.rows)
+    if not np.all(np.isfinite(data)):
+        raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
+    signals = _signals(np.array(rec.t), data, sin, dt_out, t_end)
+    mass = _total_mass(model)
+    info = {
+        "experiment": exp.name,
+        "variant": setup.vehicle.variant,
+        "terrain": setup.terrain.name,
+        "solver": Path(setup.solver.source).stem,
+        "input_source": sin.source,
+        "input_description": sin.description,
+        "stop_time_s": t_end,
+        "output_interval_s": dt_out,
+        "wall_time_s": time.perf_counter() - wall0,
+        "wall_time_solve_s": wall_solve,
+        "wall_time_build_s": t_build,
+        "real_time_factor": wall_solve / t_end,
+        "steps": int(solver.it.currentStepIndex),
+        "newton_iterations": int(solver.it.newtonStepsCount),
+        "jacobians": int(solver.it.newtonJacobiCount),
+        "contact_force_calls": kernel.n_force,
+        "contact_jacobian_calls": kernel.n_jac,
+        "total_mass_kg": mass,
+        "overrides": list(setup.overrides),
+        "parameter_files": [str(p) for p in setup.files],
+        "versions": _versions(),
+    }
+    scene = _scene_arrays(np.array(rec.t), rec.scene, model) if record_scene else None
+    return Result(signals=signals, info=info, scene=scene)
+
+
+def _versions() -> dict:
+    import exudyn
+    import numba
+
+    import bunker
+
+    return {
+        "bunker": bunker.__version__,
+        "exudyn": exudyn.__version__,
+        "exudyn_module": exudyn.exudynCPP.__name__ if hasattr(exudyn, "exudynCPP") else "",
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "pandas": pd.__version__,
+    }
+
+
+def _total_mass(model) -> float:
+    from bunker.model.build import mass_properties
+
+    return float(mass_properties(model)[0])
+
+
+def _signals(t: np.ndarray, d: np.ndarray, sin: SprocketInput, dt_out: float, t_end: float) -> pd.DataFrame:
+    """Signals on the exact output grid (interpolated from the accepted steps nearest to it)."""
+    grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
+    grid = grid[grid <= t_end + 1e-9]
+    # unique, increasing sample times
+    t, keep = np.unique(t, return_index=True)
+    d = d[keep]
+
+    def col(j):
+        return np.interp(grid, t, d[:, j])
+
+    p = np.stack([col(j) for j in range(0, 3)], 1)
+    v = np.stack([col(j) for j in range(3, 6)], 1)
+    a = np.stack([col(j) for j in range(6, 9)], 1)
+    w = np.stack([col(j) for j in range(9, 12)], 1)
+    Rs = d[:, 12:21].reshape(-1, 3, 3)
+    # orientation: interpolate angles after unwrapping at the sample times
+    yaw_s = np.unwrap(np.arctan2(Rs[:, 1, 0], Rs[:, 0, 0]))
+    pitch_s = np.arcsin(np.clip(-Rs[:, 2, 0], -1, 1))
+    roll_s = np.arctan2(Rs[:, 2, 1], Rs[:, 2, 2])
+    yaw = np.interp(grid, t, yaw_s)
+    pitch = np.interp(grid, t, pitch_s)
+    roll = np.interp(grid, t, roll_s)
+    R = np.stack([np.stack([np.interp(grid, t, Rs[:, i, j]) for j in range(3)], -1) for i in range(3)], -2)
+    # body-frame quantities
+    wb = np.einsum("nji,nj->ni", R, w)
+    f = np.einsum("nji,nj->ni", R, a - GRAVITY_W)
+    vf = np.einsum("nj,nj->n", v, R[:, :, 0])
+    ref_r, ref_l = sin.at(grid)
+    out = {
+        "t": grid,
+        "x": p[:, 0],
+        "y": p[:, 1],
+        "z": p[:, 2],
+        "roll": roll,
+        "pitch": pitch,
+        "yaw": yaw,
+        "vx": v[:, 0],
+        "vy": v[:, 1],
+        "speed": np.hypot(v[:, 0], v[:, 1]),
+        "v_forward": vf,
+        "yaw_rate": w[:, 2],
+        "pitch_rate": wb[:, 1],
+        "roll_rate": wb[:, 0],
+        "imu_ax": f[:, 0],
+        "imu_ay": f[:, 1],
+        "imu_az": f[:, 2],
+        "imu_gx": wb[:, 0],
+        "imu_gy": wb[:, 1],
+        "imu_gz": wb[:, 2],
+        "sprocket_ref_right": ref_r,
+        "sprocket_ref_left": ref_l,
+        "sprocket_right": col(21),
+        "sprocket_left": col(22),
+        "sinkage_grouser13_left": col(23),
+        "sinkage_grouser13_right": col(24),
+    }
+    return pd.DataFrame({c: out[c] for c in SIGNAL_COLUMNS})
+
+
+def _scene_sample(mbs, model) -> np.ndarray:
+    import exudyn as exu
+
+    ref = mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference)
+    return np.asarray(mbs.systemData.GetODE2Coordinates()) + np.asarray(ref)
+
+
+def _scene_arrays(t: np.ndarray, samples: list, model) -> dict:
+    """Poses of chassis, elements and rollers (position + quaternion xyzw) at the sample times."""
+    mbs = model.mbs
+    q = np.array(samples)
+
+    def node_pose(node):
+        i0 = mbs.GetNodeODE2Index(node)
+        pos = q[:, i0 : i0 + 3]
+        ep = q[:, i0 + 3 : i0 + 7]
+        ep = ep / np.linalg.norm(ep, axis=1, keepdims=True)
+        quat = np.concatenate([ep[:, 1:4], ep[:, 0:1]], axis=1)  # (e0, e1, e2, e3) -> xyzw
+        return pos, quat
+
+    cpos, cquat = node_pose(model.chassis_node)
+    out = {"t": t, "chassis_pos": cpos, "chassis_quat_xyzw": cquat}
+    for key in ("elements", "rollers"):
+        out[f"{key}_pos"], out[f"{key}_quat_xyzw"] = {}, {}
+    for s, hnd in model.sides.items():
+        for key, nodes in (("elements", hnd.element_nodes), ("rollers", hnd.roller_nodes)):
+            poses = [node_pose(n) for n in nodes]
+            out[f"{key}_pos"][s] = np.stack([p for p, _ in poses], axis=1)
+            out[f"{key}_quat_xyzw"][s] = np.stack([qq for _, qq in poses], axis=1)
+    return out
