@@ -22,7 +22,8 @@
 5. **aligns the frame** (with ``initial_pose``): rotates about z and translates positions and yaw so
    that the mean pose over the first ``initial_window_s`` matches ``initial_pose`` (x, y[, yaw]).
 6. **derives** vx, vy, speed, v_forward, yaw_rate, pitch_rate, roll_rate, long_accel
-   (:mod:`bunker.data.signals`, same definitions as the simulated columns).
+   (:mod:`bunker.data.signals`, same definitions as the simulated columns); Savitzky-Golay derivative
+   windows are ``savgol_window_s`` but span at least 5 samples of the source (0.5 s for a 10 Hz GNSS).
 
 It writes ``out_dir/measured.csv`` (column ``t`` and the project columns the sources provide, in the
 order of :mod:`bunker.columns`) and ``out_dir/preprocess.json`` (sources, rates, gaps, clock offsets,
@@ -491,10 +492,11 @@ def _with_body_offset(table: pd.DataFrame, offset: tuple[float, float, float]) -
 
 def _base_table(
     roles: dict[str, Recording], shifts: dict[str, float], t_grid_ref: np.ndarray, opt: PreprocessOptions
-) -> tuple[pd.DataFrame, dict[str, str]]:
+) -> tuple[pd.DataFrame, dict[str, str], dict[str, float | None]]:
     dt = 1.0 / opt.rate_hz
     cols: dict[str, np.ndarray] = {}
     origin: dict[str, str] = {}
+    rates: dict[str, float | None] = {}
 
     def take(role: str, names: list[str], max_gap: float, table: pd.DataFrame | None = None) -> None:
         rec = roles[role]
@@ -512,6 +514,7 @@ def _base_table(
         for n in names:
             cols[n] = res[n]
             origin[n] = f"{role}: {rec.info.path}:{rec.info.stream}"
+            rates[n] = rec.info.rate_hz
 
     if "pose" in roles:
         take(
@@ -533,13 +536,25 @@ def _base_table(
     if "cmd" in roles:
         take("cmd", ["cmd_v", "cmd_omega"], opt.max_gap_s)
     df = pd.DataFrame({"t": t_grid_ref, **cols})
-    return df, origin
+    return df, origin, rates
 
 
-def _derive(df: pd.DataFrame, opt: PreprocessOptions) -> tuple[pd.DataFrame, dict[str, str]]:
+MIN_SOURCE_SAMPLES_PER_WINDOW = 5
+"""A derivative window spans at least this many samples of the source (e.g. 0.5 s for a 10 Hz GNSS)."""
+
+
+def _derive(
+    df: pd.DataFrame, opt: PreprocessOptions, rates: dict[str, float | None]
+) -> tuple[pd.DataFrame, dict[str, str]]:
     dt = 1.0 / opt.rate_hz
     window = savgol_samples(opt.savgol_window_s, dt, opt.savgol_polyorder)
-    return derive_signals(df, dt, method=opt.derivative, window=window, polyorder=opt.savgol_polyorder)
+    windows = {}
+    for col, rate in rates.items():
+        w_s = max(opt.savgol_window_s, MIN_SOURCE_SAMPLES_PER_WINDOW / rate) if rate else opt.savgol_window_s
+        windows[col] = savgol_samples(w_s, dt, opt.savgol_polyorder)
+    return derive_signals(
+        df, dt, method=opt.derivative, window=window, polyorder=opt.savgol_polyorder, windows=windows
+    )
 
 
 def _onset(df: pd.DataFrame, opt: PreprocessOptions) -> dict[str, Any]:
@@ -653,7 +668,8 @@ def preprocess(
     if opt.sim_onset_time is None:
         t0_ref = t_lo  # t = t_ref - t0_ref
     else:
-        pre, _ = _derive(_base_table(roles, shifts, t_lo + time_grid(0.0, t_hi - t_lo, dt), opt)[0], opt)
+        pre_base, _, pre_rates = _base_table(roles, shifts, t_lo + time_grid(0.0, t_hi - t_lo, dt), opt)
+        pre, _ = _derive(pre_base, opt, pre_rates)
         onset = _onset(pre, opt)
         onset["sim_onset_time"] = opt.sim_onset_time
         t0_ref = onset["t_onset_reference_clock"] - opt.sim_onset_time
@@ -663,7 +679,7 @@ def preprocess(
     if tau_hi < tau_lo:
         raise ValueError(f"preprocess: no data at t >= 0 (recording ends at t = {tau_hi:.3f} s)")
     tau = time_grid(tau_lo, tau_hi, dt)
-    base, origin = _base_table(roles, shifts, tau + t0_ref, opt)
+    base, origin, rates = _base_table(roles, shifts, tau + t0_ref, opt)
     base["t"] = tau
 
     fa_report = None
@@ -688,7 +704,7 @@ def preprocess(
             base["yaw"] = yaw2
         fa_report = fa.to_dict() | {"window_s": opt.initial_window_s}
 
-    table, derivations = _derive(base, opt)
+    table, derivations = _derive(base, opt, rates)
     keep = [c for c in COLUMNS if c in table and c != "t" and np.isfinite(table[c].to_numpy(float)).any()]
     measured = table[["t", *keep]]
     empty = [c for c in COLUMNS if c in table and c != "t" and c not in keep]

@@ -60,14 +60,23 @@ def interp_nan(t_src: np.ndarray, v: np.ndarray, t_new: np.ndarray) -> np.ndarra
 
 
 def box_mean(t: np.ndarray, v: np.ndarray, width: float) -> np.ndarray:
-    """Centred moving average over a time window of ``width`` [s] (NaN samples ignored)."""
+    """Centred moving average over ``[t - width/2, t + width/2]`` [s] (NaN samples ignored).
+
+    The window holds as many samples before as after each sample; it shrinks near the ends of the
+    record, so a linear signal passes unchanged.
+    """
     t = np.asarray(t, dtype=float)
     v = np.asarray(v, dtype=float)
     m = np.isfinite(v)
     cs = np.concatenate([[0.0], np.cumsum(np.where(m, v, 0.0))])
     cn = np.concatenate([[0], np.cumsum(m)])
-    lo = np.searchsorted(t, t - width / 2, side="left")
-    hi = np.searchsorted(t, t + width / 2, side="right")
+    eps = 1e-6  # > rounding of epoch times (~2e-7 s), so that both window ends count alike
+    lo = np.searchsorted(t, t - width / 2 - eps, side="left")
+    hi = np.searchsorted(t, t + width / 2 + eps, side="right")
+    # as many samples on each side (truncated at record ends and gaps): no shift of sloped signals
+    i = np.arange(t.size)
+    k = np.minimum(i - lo, hi - 1 - i)
+    lo, hi = i - k, i + k + 1
     n = cn[hi] - cn[lo]
     with np.errstate(invalid="ignore", divide="ignore"):
         out = (cs[hi] - cs[lo]) / n
@@ -194,7 +203,13 @@ def savgol_samples(window_s: float, dt: float, polyorder: int) -> int:
 
 
 def derive_signals(
-    df: pd.DataFrame, dt: float, *, method: str = "savgol", window: int = 11, polyorder: int = 2
+    df: pd.DataFrame,
+    dt: float,
+    *,
+    method: str = "savgol",
+    window: int = 11,
+    polyorder: int = 2,
+    windows: Mapping[str, int] | None = None,
 ) -> tuple[pd.DataFrame, dict[str, str]]:
     """Add the derived columns to a table on a uniform grid (see the module docstring).
 
@@ -202,6 +217,8 @@ def derive_signals(
         df: column ``t`` [s] (uniform, spacing ``dt``) and any of x, y, z, roll, pitch, yaw, imu_*.
         dt: grid spacing [s].
         method, window, polyorder: derivative settings (:func:`derivative`).
+        windows: Savitzky-Golay window [samples] per differentiated column (x, y, z, roll, pitch, yaw,
+            v_forward), overriding ``window``; e.g. longer for positions from a 5-10 Hz GNSS.
 
     Returns:
         A new table with the derived columns that the inputs allow, and for each derived column the
@@ -210,19 +227,25 @@ def derive_signals(
     out = df.copy()
     how: dict[str, str] = {}
 
+    win = dict(windows or {})
+    win.setdefault("v_forward", max(win.get("x", window), win.get("y", window)))
+
     def d(name: str) -> np.ndarray:
-        return derivative(out[name].to_numpy(float), dt, method=method, window=window, polyorder=polyorder)
+        n = win.get(name, window)
+        return derivative(out[name].to_numpy(float), dt, method=method, window=n, polyorder=polyorder)
+
+    def deriv_of(name: str) -> str:
+        if method != "savgol":
+            return f"central-difference derivative of {name}"
+        return f"savgol derivative of {name} (window {win.get(name, window)} samples, order {polyorder})"
 
     def col(name: str) -> np.ndarray | None:
         return out[name].to_numpy(float) if name in out else None
 
-    deriv = f"{method} derivative" + (
-        f" (window {window} samples, order {polyorder})" if method == "savgol" else ""
-    )
     if "x" in out and "y" in out:
         out["vx"], out["vy"] = d("x"), d("y")
         out["speed"] = np.hypot(out["vx"], out["vy"])
-        how["vx"], how["vy"] = f"{deriv} of x", f"{deriv} of y"
+        how["vx"], how["vy"] = deriv_of("x"), deriv_of("y")
         how["speed"] = "sqrt(vx^2 + vy^2)"
         if "yaw" in out:
             yaw = out["yaw"].to_numpy(float)
@@ -239,7 +262,7 @@ def derive_signals(
     roll, pitch = col("roll"), col("pitch")
     if "yaw" in out:
         out["yaw_rate"] = d("yaw")
-        how["yaw_rate"] = f"{deriv} of the unwrapped yaw"
+        how["yaw_rate"] = deriv_of("yaw") + " (unwrapped)"
     elif "imu_gz" in out:
         r = roll if roll is not None else 0.0
         p = pitch if pitch is not None else 0.0
@@ -255,9 +278,9 @@ def derive_signals(
         pr = d("pitch")
         if roll is not None and yaw_dot is not None:
             pr = np.cos(roll) * pr + np.sin(roll) * np.cos(pitch) * yaw_dot
-            how["pitch_rate"] = f"cos(roll) pitch' + sin(roll) cos(pitch) yaw' ({deriv})"
+            how["pitch_rate"] = f"cos(roll) pitch' + sin(roll) cos(pitch) yaw' ({deriv_of('pitch')})"
         else:
-            how["pitch_rate"] = f"{deriv} of pitch"
+            how["pitch_rate"] = deriv_of("pitch")
         out["pitch_rate"] = pr
     if "imu_gx" in out:
         out["roll_rate"] = out["imu_gx"]
@@ -266,9 +289,9 @@ def derive_signals(
         rr = d("roll")
         if pitch is not None and yaw_dot is not None:
             rr = rr - np.sin(pitch) * yaw_dot
-            how["roll_rate"] = f"roll' - sin(pitch) yaw' ({deriv})"
+            how["roll_rate"] = f"roll' - sin(pitch) yaw' ({deriv_of('roll')})"
         else:
-            how["roll_rate"] = f"{deriv} of roll"
+            how["roll_rate"] = deriv_of("roll")
         out["roll_rate"] = rr
     if "imu_ax" in out:
         out["long_accel"] = out["imu_ax"]
@@ -276,7 +299,7 @@ def derive_signals(
     elif "v_forward" in out:
         p = pitch if pitch is not None else 0.0
         out["long_accel"] = d("v_forward") - G_N * np.sin(p)
-        how["long_accel"] = f"{deriv} of v_forward - g sin(pitch)" + (
+        how["long_accel"] = f"{deriv_of('v_forward')} - g sin(pitch)" + (
             "" if pitch is not None else " (pitch = 0)"
         )
     return out, how
