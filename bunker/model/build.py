@@ -193,7 +193,7 @@ def build_model(
         for name, (parent, pivot) in LINK_PARENT.items():
             mbs.CreateRevoluteJoint(
                 name=f"{side}_{name}_joint",
-                bodyNumbers=[body_of[parent], body_of[name]],
+                itemNumbers=[body_of[parent], body_of[name]],
                 position=list(world(pc(susp.points[pivot]))),
                 axis=list(lateral),
                 useGlobalFrame=True,
@@ -215,7 +215,7 @@ def build_model(
             bodies.append(b)
             mbs.CreateRevoluteJoint(
                 name=f"{side}_{r.name}_joint",
-                bodyNumbers=[body_of[ROLLER_PARENT[r.name]], b],
+                itemNumbers=[body_of[ROLLER_PARENT[r.name]], b],
                 position=list(pos),
                 axis=list(lateral),
                 useGlobalFrame=True,
@@ -228,7 +228,7 @@ def build_model(
             ba, bb = body_of[s.body_a], body_of[s.body_b]
             mbs.CreateSpringDamper(
                 name=f"{side}_{s.name}_spring",
-                bodyNumbers=[ba, bb],
+                itemNumbers=[ba, bb],
                 localPosition0=list(R0.T @ (pa - ref_of[s.body_a])),
                 localPosition1=list(R0.T @ (pb - ref_of[s.body_b])),
                 referenceLength=s.rest_length,
