@@ -603,6 +603,17 @@ def _atomic_write(out_dir: Path, files: dict[str, str]) -> None:
                 p.unlink()
 
 
+def _true_runs(table: pd.DataFrame, col: str) -> list[tuple[float, float]]:
+    """(first, last) sample times of the runs where a boolean column is True."""
+    m = table[col].to_numpy(bool)
+    t = table["t"].to_numpy(float)
+    d = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
+    return [
+        (float(t[a]), float(t[b - 1]))
+        for a, b in zip(np.nonzero(d == 1)[0], np.nonzero(d == -1)[0], strict=True)
+    ]
+
+
 def _jsonable(o: Any) -> Any:
     if isinstance(o, dict):
         return {str(k): _jsonable(v) for k, v in o.items()}
@@ -610,11 +621,60 @@ def _jsonable(o: Any) -> Any:
         return [_jsonable(v) for v in o]
     if isinstance(o, (np.floating, float)):
         return None if not math.isfinite(float(o)) else float(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
     if isinstance(o, (np.integer,)):
         return int(o)
     if isinstance(o, Path):
         return str(o)
     return o
+
+
+def _align_initial_pose(base: pd.DataFrame, opt: PreprocessOptions) -> tuple[pd.DataFrame, dict | None]:
+    """Rotate/translate x, y, yaw so that the initial pose matches ``opt.initial_pose`` (if set)."""
+    if opt.initial_pose is None:
+        return base, None
+    if "x" not in base or "y" not in base:
+        raise ValueError("initial_pose is set but no source provides x, y")
+    p = opt.initial_pose
+    target = (p[0], p[1], p[2] if len(p) == 3 else None)
+    x, y = base["x"].to_numpy(float), base["y"].to_numpy(float)
+    yaw = base["yaw"].to_numpy(float) if "yaw" in base else None
+    init = initial_pose(base["t"].to_numpy(float), x, y, yaw, opt.initial_window_s)
+    if target[2] is None:
+        init = (init[0], init[1], None)
+    fa = frame_alignment(init, target)
+    x2, y2, yaw2 = apply_frame_alignment(fa, x, y, yaw)
+    out = base.copy()
+    out["x"], out["y"] = x2, y2
+    if yaw2 is not None:
+        out["yaw"] = yaw2
+    return out, fa.to_dict() | {"window_s": opt.initial_window_s}
+
+
+def _stream_report(
+    rec: Recording,
+    roles: dict[str, Recording],
+    shifts: dict[str, float],
+    t0_ref: float,
+    opt: PreprocessOptions,
+) -> dict[str, Any]:
+    """A stream's description for preprocess.json, times on the output time base where known."""
+    role = next((k for k, v in roles.items() if v is rec), None)
+    shift = shifts.get(rec.info.clock_domain)
+    d = rec.info.to_dict()
+    d["role"] = role or "ignored"
+    d["clock_shift_s"] = shift
+    if shift is None:
+        return d
+    k = shift - t0_ref
+    max_gap = opt.max_gnss_gap_s if rec.info.kind == "gnss" else opt.max_gap_s
+    d["gaps"] = [g.to_dict() for g in gap_reports([(g.start + k, g.end + k) for g in rec.info.gaps], max_gap)]
+    d["gap_times"] = "s on the output time base"
+    d["t_start"], d["t_end"] = rec.info.t_start + k, rec.info.t_end + k
+    if "rtk_float" in rec.table:
+        d["rtk_float_intervals"] = [[a + k, b + k] for a, b in _true_runs(rec.table, "rtk_float")]
+    return d
 
 
 # ------------------------------------------------------------------------------------------- top level
@@ -655,6 +715,12 @@ def preprocess(
             {"path": str(src), "format": recs[0].info.format, "streams": [r.info.stream for r in recs]}
         )
 
+    unmatched = [
+        k for k in opt.clock_offsets if not any(_offset_for(r, {k: 0.0}) is not None for r in all_recs)
+    ]
+    if unmatched:
+        names = sorted({Path(r.info.path).name for r in all_recs})
+        raise KeyError(f"clock_offsets: key(s) {unmatched} match no source; source file names: {names}")
     roles, sel_notes = _select(all_recs, opt)
     if not roles:
         raise ValueError(f"preprocess: no usable stream in {[str(s) for s in sources]}")
@@ -679,55 +745,19 @@ def preprocess(
     if tau_hi < tau_lo:
         raise ValueError(f"preprocess: no data at t >= 0 (recording ends at t = {tau_hi:.3f} s)")
     tau = time_grid(tau_lo, tau_hi, dt)
+    if tau.size < 2:
+        raise ValueError(f"preprocess: fewer than 2 samples on the time base [{tau_lo:.3f}, {tau_hi:.3f}] s")
     base, origin, rates = _base_table(roles, shifts, tau + t0_ref, opt)
     base["t"] = tau
 
-    fa_report = None
-    if opt.initial_pose is not None:
-        if "x" not in base or "y" not in base:
-            raise ValueError("initial_pose is set but no source provides x, y")
-        target = (
-            opt.initial_pose[0],
-            opt.initial_pose[1],
-            opt.initial_pose[2] if len(opt.initial_pose) == 3 else None,
-        )
-        yaw = base["yaw"].to_numpy(float) if "yaw" in base else None
-        init = initial_pose(
-            tau, base["x"].to_numpy(float), base["y"].to_numpy(float), yaw, opt.initial_window_s
-        )
-        if target[2] is None:
-            init = (init[0], init[1], None)
-        fa = frame_alignment(init, target)
-        x2, y2, yaw2 = apply_frame_alignment(fa, base["x"].to_numpy(float), base["y"].to_numpy(float), yaw)
-        base["x"], base["y"] = x2, y2
-        if yaw2 is not None:
-            base["yaw"] = yaw2
-        fa_report = fa.to_dict() | {"window_s": opt.initial_window_s}
+    base, fa_report = _align_initial_pose(base, opt)
 
     table, derivations = _derive(base, opt, rates)
     keep = [c for c in COLUMNS if c in table and c != "t" and np.isfinite(table[c].to_numpy(float)).any()]
     measured = table[["t", *keep]]
     empty = [c for c in COLUMNS if c in table and c != "t" and c not in keep]
 
-    streams = []
-    for rec in all_recs:
-        role = next((k for k, v in roles.items() if v is rec), None)
-        shift = shifts.get(rec.info.clock_domain)
-        d = rec.info.to_dict()
-        d["role"] = role or "ignored"
-        d["clock_shift_s"] = shift
-        if shift is not None:
-            max_gap = opt.max_gnss_gap_s if rec.info.kind == "gnss" else opt.max_gap_s
-            d["gaps"] = [
-                g.to_dict()
-                for g in gap_reports(
-                    [(g.start + shift - t0_ref, g.end + shift - t0_ref) for g in rec.info.gaps], max_gap
-                )
-            ]
-            d["gap_times"] = "s on the output time base"
-            d["t_start"] = rec.info.t_start + shift - t0_ref
-            d["t_end"] = rec.info.t_end + shift - t0_ref
-        streams.append(d)
+    streams = [_stream_report(rec, roles, shifts, t0_ref, opt) for rec in all_recs]
     summary: dict[str, Any] = {
         "format": "bunker-preprocess/1",
         "sources": detected,

@@ -12,7 +12,8 @@ tf2_msgs/msg/TFMessage                pose     same, one child frame (``tf_child
 geometry_msgs/msg/Pose2D              pose2d   x, y, yaw (= theta); bag receive time
 sensor_msgs/msg/Imu                   imu      imu_ax..imu_az, imu_gx..imu_gz, and roll/pitch/yaw when the
                                                orientation is given (covariance[0] != -1); header stamp
-sensor_msgs/msg/NavSatFix             gnss     x, y, z in a local ENU frame (pymap3d), fix_quality;
+sensor_msgs/msg/NavSatFix             gnss     x, y, z in a local ENU frame (pymap3d; the altitude is
+                                               ellipsoidal by the message definition), fix_quality;
                                                fixes with status -1 (no fix) are dropped; header stamp
 bunker_msgs/msg/BunkerStatus          motors   sprocket_right, sprocket_left from the motor rpm;
                                                odom_v, odom_omega; header stamp

@@ -78,3 +78,17 @@ def test_bad_manifests(tmp_path, text, match):
 def test_missing_manifest(tmp_path):
     with pytest.raises(FileNotFoundError):
         load_measurement_manifest(tmp_path / "none.yaml")
+
+
+def test_readme_example_config_is_valid():
+    import re
+
+    import yaml
+
+    from bunker.data.preprocess import options_from_dict
+
+    text = (REPO / "raw_data" / "README.md").read_text()
+    block = re.search(r"```yaml\n(.*?)```", text, re.S)
+    assert block is not None
+    opt = options_from_dict(yaml.safe_load(block.group(1)), where="raw_data/README.md")
+    assert opt.gear_ratio == 30.0 and opt.initial_pose == (0.0, 0.0, 0.0)

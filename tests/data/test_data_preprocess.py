@@ -210,3 +210,32 @@ def test_config_validation(tmp_path, capsys, nmea_log):
     empty = tmp_path / "empty.yaml"
     empty.write_text("")
     assert load_options(empty) == PreprocessOptions()
+
+
+def test_stream_selection_body_offset_and_rtk_flags(vicon_csv, ros2_sqlite_bag, nmea_log, truth, tmp_path):
+    plain, shifted = tmp_path / "plain", tmp_path / "shifted"
+    preprocess([vicon_csv], plain, PreprocessOptions(vicon_object="Bunker"))
+    preprocess(
+        [vicon_csv], shifted, PreprocessOptions(vicon_object="Bunker", pose_offset_body=(0.1, 0.0, 0.0))
+    )
+    a, b = pd.read_csv(plain / "measured.csv"), pd.read_csv(shifted / "measured.csv")
+    ok = a["x"].notna()
+    expect = 0.1 * np.cos(a["yaw"][ok]) * np.cos(a["pitch"][ok])
+    assert np.max(np.abs(b["x"][ok] - a["x"][ok] - expect)) < 1e-3  # RP 0.1 m ahead of the marker origin
+
+    out = tmp_path / "sel"
+    opt = PreprocessOptions(pose_source="/vicon/bunker/pose2d", tf_child_frame="bunker")
+    summary = preprocess([ros2_sqlite_bag], out, opt)
+    assert summary["selection"]["pose"].endswith("/vicon/bunker/pose2d")
+    df = pd.read_csv(out / "measured.csv")
+    assert "pitch" in df  # a planar pose: pitch and roll come from the IMU orientation
+    with pytest.raises(KeyError, match=r"imu_source = 'nope' matches no imu stream"):
+        preprocess([ros2_sqlite_bag], tmp_path / "x", PreprocessOptions(imu_source="nope"))
+    with pytest.raises(KeyError, match=r"clock_offsets: key\(s\) \['imu.cvs'\] match no source"):
+        preprocess([ros2_sqlite_bag], tmp_path / "x", PreprocessOptions(clock_offsets={"imu.cvs": 1.0}))
+    assert not (tmp_path / "x").exists()
+
+    summary = preprocess([nmea_log], tmp_path / "gnss")
+    (gnss,) = [s for s in summary["streams"] if s["role"] == "gnss"]
+    (interval,) = gnss["rtk_float_intervals"]
+    assert interval == pytest.approx([4.0, 4.9], abs=1e-3)  # GPS_FLOAT, on the output time base
