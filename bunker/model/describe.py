@@ -1,0 +1,38 @@
+"""Summary of a built model: mass, centre of mass, bodies, joints, coordinates and DOF."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bunker.model.build import DriveFunctions, build_model, mass_properties
+from bunker.spec import SIDES, TerrainSpec, VehicleSpec
+
+
+def describe(vehicle: VehicleSpec, terrain: TerrainSpec, start_rp=(0.0, 0.0, 0.45838), yaw: float = 0.0) -> dict:
+    """Build the model at a pose and report what Exudyn holds (JSON-ready dict, SI units).
+
+    The centre of mass is given in the chassis frame C (x forward, y left, z up, origin at the left
+    track attachment point).
+    """
+    zero = DriveFunctions(angle={s: (lambda t: 0.0) for s in SIDES}, speed={s: (lambda t: 0.0) for s in SIDES})
+    model = build_model(vehicle, terrain, np.asarray(start_rp, float), yaw, zero)
+    mbs = model.mbs
+    mbs.Assemble()
+    m, com_w = mass_properties(model)
+    com_c = model.R0.T @ (com_w - model.origin0)
+    n2 = len(mbs.systemData.GetODE2Coordinates())
+    nae = len(mbs.systemData.GetAECoordinates())
+    m_spec, com_spec = vehicle.mass_properties()
+    return {
+        "variant": vehicle.variant,
+        "total_mass_kg": round(m, 6),
+        "center_of_mass_chassis_m": [round(float(v), 6) for v in com_c],
+        "spec_total_mass_kg": round(m_spec, 6),
+        "bodies": len(model.bodies),
+        "track_elements_per_side": vehicle.track.n,
+        "revolute_joints": model.n_joints,
+        "bushings": model.n_bushings,
+        "ode2_coordinates": n2,
+        "algebraic_equations": nae,
+        "dof": n2 - nae,
+    }
