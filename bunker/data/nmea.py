@@ -4,8 +4,9 @@
   a logger's time stamp, is ignored); empty lines and lines starting with ``#`` are skipped. The
   checksum (``*hh``) is **required and verified**.
 * A line with a missing or wrong checksum, or that pynmea2 cannot parse, is **rejected and counted**
-  (``info.n_rejected``, first line numbers in ``info.notes``); with ``strict=True`` it raises ValueError
-  naming the file and line instead. A file without any valid GGA sentence is always an error.
+  (first line numbers and reasons in ``info.notes``); with ``strict=True`` it raises ValueError naming
+  the file and line instead. A file without any valid GGA sentence is always an error.
+  ``info.n_rejected`` = rejected lines + fixes dropped for their quality.
 * GGA fix quality: 4 (RTK fixed) is kept, 5 (RTK float) is kept and flagged (``rtk_float``), 0 (no
   fix) is dropped; other qualities (1 GPS, 2 DGPS, 3 PPS, 6 dead reckoning, ...) are dropped unless listed
   in ``accept_quality``. Dropped fixes appear as gaps (GPS dropouts).

@@ -148,8 +148,10 @@ def resample(
         tv = t_src[m]
         if tv.size > 1:
             idx = np.nonzero(np.diff(tv) > limit)[0]
-            for i in idx:
-                r[(t_new > tv[i]) & (t_new < tv[i + 1])] = np.nan
+            lo = np.searchsorted(t_new, tv[idx], side="right")
+            hi = np.searchsorted(t_new, tv[idx + 1], side="left")
+            for a, b in zip(lo, hi, strict=True):
+                r[a:b] = np.nan
         out[name] = r
     return out
 

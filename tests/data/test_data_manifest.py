@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 from bunker.data.manifest import load_measurement_manifest, sha256_of, verify_manifest_entry
+from bunker.data.preprocess import options_from_dict
 
 REPO = Path(__file__).resolve().parents[2]
 MANIFEST = REPO / "raw_data" / "manifest.yaml"
@@ -81,12 +84,6 @@ def test_missing_manifest(tmp_path):
 
 
 def test_readme_example_config_is_valid():
-    import re
-
-    import yaml
-
-    from bunker.data.preprocess import options_from_dict
-
     text = (REPO / "raw_data" / "README.md").read_text()
     block = re.search(r"```yaml\n(.*?)```", text, re.S)
     assert block is not None
