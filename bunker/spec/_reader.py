@@ -41,9 +41,15 @@ def deep_merge(base: dict, over: dict) -> dict:
 def parse_scalar(text: str) -> Any:
     """Parse the value of a ``--set key=value`` override with YAML scalar rules."""
     try:
-        return yaml.safe_load(text)
+        value = yaml.safe_load(text)
     except yaml.YAMLError:
         return text
+    if isinstance(value, str):  # YAML 1.1 reads "5e-4" as a string
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def apply_override(data: dict, dotted: str, value: Any, source: str) -> None:
