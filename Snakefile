@@ -1,0 +1,31 @@
+# bunker: reproduction of the AgileX Bunker Pro validation experiments (paper Figs 15-21).
+#   snakemake --cores 2                      # everything in config/config.yaml
+#   snakemake --cores 2 --report report.html # HTML report of the results
+#   snakemake --profile profiles/slurm       # on a SLURM cluster (profiles/slurm/README.md)
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/inputs.smk"
+include: "workflow/rules/preprocess.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/metrics.smk"
+include: "workflow/rules/visualize.smk"
+include: "workflow/rules/sweeps.smk"
+
+
+rule all:
+    input:
+        all_targets(),
+    default_target: True

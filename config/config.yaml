@@ -1,0 +1,44 @@
+# Reproduction of the paper's validation experiments. Every key is described, with its default, in
+# workflow/schemas/config.schema.yaml. Relative paths are relative to the working directory (the repo).
+experiments: [fig15, fig16, fig18, fig20, fig21]
+variants: [as_published, corrected]
+reference_variant: as_published   # the variant the others are compared with (TIC between variants)
+stop_time: null                   # [s]; null = each experiment's full duration
+input: auto                       # recorded sprocket speeds when published, else the commanded profile
+overrides: []                     # "section.key=value" for every run, e.g. solver.step_size_s=5e-4
+
+data:
+  published_dir: null             # null = $BUNKER_DATA_DIR, else raw_data/published (CI: ../shared/raw_data/published)
+  download: true                  # download what is missing into results/published (checksums verified)
+  download_timeout_s: 30
+  measured_dir: raw_data/measured # <measured_dir>/<experiment>/: recordings + optional preprocess.yaml
+
+measured: {}                      # or declare recordings per experiment: {fig15: {sources: [...], options: ...}}
+
+outputs:
+  rrd: true
+  figures: true
+
+metrics:
+  signals: null                   # null = the signals with a TIC in the paper
+  dt: 0.02
+
+sweeps:
+  - name: step_size               # numerical convergence of the indoor step steering
+    experiment: fig15
+    variant: as_published
+    stop_time: 10.0
+    table: config/sweeps/step_size.tsv
+    outputs: [final_yaw, mean_speed, mean_yaw_rate]
+  - name: roller_friction         # roller-track kinetic friction, outdoor step steering
+    experiment: fig20
+    variant: as_published
+    stop_time: 10.0
+    rows:
+      - {vehicle.roller_contact.friction.mu_k: 0.2}
+      - {vehicle.roller_contact.friction.mu_k: 0.3}
+      - {vehicle.roller_contact.friction.mu_k: 0.4}
+    outputs: [final_yaw, mean_speed, max_sinkage_grouser13_left]
+
+report:
+  title: "bunker: reproduction of the AgileX Bunker Pro validation experiments"

@@ -1,0 +1,64 @@
+# Parse-time checks, names and target lists; all logic lives in bunker.pipeline.
+from bunker import pipeline
+from bunker.spec import experiment_files
+
+
+pipeline.check_config(config)
+
+EXPERIMENTS = config["experiments"]
+VARIANTS = config["variants"]
+REFERENCE = config["reference_variant"] or VARIANTS[0]
+STOP_TIME = config["stop_time"]
+MEASURED = {e: pipeline.measured_spec(config, e) for e in EXPERIMENTS}
+SWEEPS = {s["name"]: s for s in config["sweeps"]}
+SWEEP_TABLES = {name: pipeline.sweep_table(s) for name, s in SWEEPS.items()}
+SINKAGE_EXPERIMENTS = [e for e in EXPERIMENTS if e in ("fig18", "fig20")]
+PUBLISHED = "results/published/inputs.json"
+
+
+wildcard_constraints:
+    experiment="|".join(EXPERIMENTS),
+    variant="|".join(VARIANTS),
+    sweep="|".join(SWEEPS) or "no_sweep",
+    run="[A-Za-z0-9_.-]+",
+
+
+def param_files(experiment, variant):
+    """Every params/ file the run reads (its inputs: editing one reruns it)."""
+    return [str(p) for p in experiment_files(experiment, variant)]
+
+
+def measured_input(wildcards):
+    """The experiment's measured.csv, or nothing when it has no measurement."""
+    if MEASURED[wildcards.experiment] is None:
+        return []
+    return f"results/measured/{wildcards.experiment}/measured.csv"
+
+
+def measured_sources(wildcards):
+    spec = MEASURED.get(wildcards.experiment)
+    if spec is None:
+        raise ValueError(f"experiment {wildcards.experiment} has no measurement recordings")
+    return spec["sources"]
+
+
+def run_targets(name):
+    return expand(f"results/{{variant}}/{{experiment}}/{name}", variant=VARIANTS, experiment=EXPERIMENTS)
+
+
+def all_targets():
+    targets = run_targets("signals.csv") + run_targets("run.json") + run_targets("scores.csv")
+    targets += ["results/metrics/summary.csv", "results/metrics/summary.png", "results/metrics/runs.csv"]
+    if len(VARIANTS) > 1:
+        targets += ["results/metrics/variant_tic.csv", "results/metrics/variant_tic.png"]
+    if config["outputs"]["figures"]:
+        targets += run_targets("figure.png")
+        targets += expand(
+            "results/{variant}/{experiment}/sinkage.png", variant=VARIANTS, experiment=SINKAGE_EXPERIMENTS
+        )
+    if config["outputs"]["rrd"]:
+        targets += expand(
+            "results/{variant}/{experiment}/{experiment}_{variant}.rrd", variant=VARIANTS, experiment=EXPERIMENTS
+        )
+    targets += expand("results/sweeps/{sweep}/summary.{ext}", sweep=SWEEPS, ext=("csv", "png"))
+    return targets

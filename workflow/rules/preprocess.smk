@@ -1,0 +1,17 @@
+# Measurement recordings (when an experiment has them) -> results/measured/{experiment}/measured.csv.
+
+
+rule preprocess:
+    input:
+        sources=measured_sources,
+    output:
+        measured="results/measured/{experiment}/measured.csv",
+        summary="results/measured/{experiment}/preprocess.json",
+    log:
+        "logs/measured/{experiment}/preprocess.log",
+    params:
+        options=lambda wildcards: MEASURED[wildcards.experiment]["options"],
+    conda:
+        "../envs/bunker.yaml"
+    script:
+        "../scripts/preprocess.py"

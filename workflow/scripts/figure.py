@@ -1,0 +1,19 @@
+"""Snakemake adapter: the paper-style figure of one run (bunker.pipeline.visualize_experiment)."""
+
+from contextlib import redirect_stderr, redirect_stdout
+
+from bunker.pipeline import visualize_experiment
+
+
+def main(smk) -> None:
+    with open(smk.log[0], "w") as log, redirect_stdout(log), redirect_stderr(log):
+        visualize_experiment(
+            smk.input.signals,
+            smk.params.experiment,
+            smk.output.figure,
+            measured_csv=smk.input.measured or None,
+            scores_csv=smk.input.scores,
+        )
+
+
+main(snakemake)  # noqa: F821

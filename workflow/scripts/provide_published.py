@@ -1,0 +1,20 @@
+"""Snakemake adapter: verified copies of the published inputs (bunker.pipeline.provide_published)."""
+
+import os
+from contextlib import redirect_stderr, redirect_stdout
+
+from bunker.pipeline import provide_published
+
+
+def main(smk) -> None:
+    with open(smk.log[0], "w") as log, redirect_stdout(log), redirect_stderr(log):
+        info = provide_published(
+            os.path.dirname(smk.output.inputs),
+            source_dir=smk.params.source_dir,
+            download=smk.params.download,
+            timeout=smk.params.timeout,
+        )
+        print(f"published inputs: {info['source']}; notes: {info['notes']}")
+
+
+main(snakemake)  # noqa: F821
