@@ -289,10 +289,10 @@ def measured_spec(config: Mapping[str, Any], experiment: str) -> dict[str, Any] 
     return {"sources": sources, "options": str(opts) if opts.is_file() else None}
 
 
-def runtime_minutes(experiment: str, stop_time: float | None, seconds_per_second: float = 15.0) -> int:
+def runtime_minutes(experiment: str, stop_time: float | None, seconds_per_second: float = 30.0) -> int:
     """Wall-time budget of one run [min] for cluster schedulers: ``seconds_per_second`` x simulated time.
 
-    With the default (15 s of wall time per simulated second, about twice the typical cost) plus 5 min
+    With the default (30 s of wall time per simulated second, 3-6 times the typical cost) plus 5 min
     for start-up, rounded up.
     """
     from bunker.spec import load_setup
@@ -561,14 +561,20 @@ def summarise(
     if summary.empty:
         shown = pd.DataFrame({"status": ["no experiment with a published TIC"]})
     else:
-        shown = summary.assign(project_tic=summary["project_tic"].map(_fmt_tic))
-        shown = shown.pivot_table(
-            index=["figure", "signal", "paper_tic"], columns="variant", values="project_tic", aggfunc="first"
-        ).reset_index()
-        shown.columns.name = None
-        shown = shown.set_index(["figure", "signal"])
+        shown = _summary_display(summary)
     plot_metrics_table(shown, out_png, title="TIC: paper vs project (per variant)")
     return summary
+
+
+def _summary_display(summary: pd.DataFrame) -> pd.DataFrame:
+    """One row per published TIC (paper order), the paper's value and one column per variant."""
+    rows: dict[str, dict[str, Any]] = {}
+    for r in summary.itertuples(index=False):
+        row = rows.setdefault(
+            f"{r.figure} {r.signal}", {"paper label": r.paper_label, "paper TIC": r.paper_tic}
+        )
+        row[str(r.variant)] = _fmt_tic(r.project_tic)
+    return pd.DataFrame.from_dict(rows, orient="index")
 
 
 def _fmt_tic(v: Any) -> str:

@@ -1,0 +1,417 @@
+"""bunker.pipeline and bunker.viz.from_result without Snakemake and without simulating (synthetic tables)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bunker import pipeline
+from bunker.columns import SIGNAL_COLUMNS
+from bunker.pipeline import ConfigError
+from bunker.spec import load_setup
+
+
+def _signals(duration: float = 2.0, dt: float = 0.02, yaw_rate: float = 0.5, v: float = 0.4) -> pd.DataFrame:
+    t = np.round(np.arange(0.0, duration + 1e-9, dt), 10)
+    yaw = 0.1 + yaw_rate * t
+    data = {c: np.zeros_like(t) for c in SIGNAL_COLUMNS}
+    data.update(
+        t=t,
+        x=v * t,
+        y=0.1 * t,
+        z=np.full_like(t, 0.45),
+        yaw=yaw,
+        pitch=0.01 * np.sin(t),
+        vx=v * np.cos(yaw),
+        vy=v * np.sin(yaw),
+        speed=np.full_like(t, v),
+        yaw_rate=np.full_like(t, yaw_rate),
+        pitch_rate=0.01 * np.cos(t),
+        imu_ax=0.2 * np.sin(3 * t),
+        imu_az=np.full_like(t, 9.81),
+        sinkage_grouser13_left=0.01 + 0.001 * t,
+        sinkage_grouser13_right=0.012 + 0.001 * t,
+    )
+    return pd.DataFrame(data)[list(SIGNAL_COLUMNS)]
+
+
+def _csv(df: pd.DataFrame, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    df.to_csv(path, index=False)
+    return path
+
+
+def _base_config(**kw) -> dict:
+    cfg = {
+        "experiments": ["fig15"],
+        "variants": ["as_published"],
+        "reference_variant": None,
+        "overrides": [],
+        "measured": {},
+        "metrics": {"signals": None, "dt": 0.02},
+        "sweeps": [],
+    }
+    cfg.update(kw)
+    return cfg
+
+
+# ------------------------------------------------------------------------------------------ check_config
+
+
+def test_check_config_accepts_a_good_config():
+    pipeline.check_config(
+        _base_config(variants=["as_published", "corrected"], overrides=["solver.step_size_s=5e-4"])
+    )
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"experiments": ["fig99"]}, "unknown experiment 'fig99'; valid: fig15, fig16, fig18, fig20, fig21"),
+        ({"variants": ["light"]}, "unknown vehicle variant 'light'; valid: as_published, corrected"),
+        ({"reference_variant": "corrected"}, "reference_variant: 'corrected' is not one of variants"),
+        ({"overrides": ["solver.no_such_key=1"]}, "no_such_key"),
+        ({"metrics": {"signals": ["yaww"]}}, "metrics.signals: unknown column 'yaww'"),
+        ({"measured": {"fig77": {"sources": ["a.csv"]}}}, "measured: unknown experiment 'fig77'"),
+        (
+            {
+                "sweeps": [
+                    {"name": "s", "experiment": "fig15", "rows": [{"a.b": 1}], "outputs": ["final_yawn"]}
+                ]
+            },
+            "output 'final_yawn' must be <stat>_<column>",
+        ),
+        (
+            {
+                "sweeps": [
+                    {
+                        "name": "s",
+                        "experiment": "fig15",
+                        "rows": [{"solver.bad": 1}],
+                        "outputs": ["final_yaw"],
+                    }
+                ]
+            },
+            "sweep 's', run run000",
+        ),
+        (
+            {
+                "sweeps": [
+                    {"name": "s", "experiment": "fig15", "table": "missing.tsv", "outputs": ["final_yaw"]}
+                ]
+            },
+            "table missing.tsv not found",
+        ),
+    ],
+)
+def test_check_config_names_the_problem(changes, message):
+    with pytest.raises(ConfigError) as err:
+        pipeline.check_config(_base_config(**changes))
+    assert message in str(err.value)
+
+
+# ---------------------------------------------------------------------------------------------- sweeps
+
+
+def test_sweep_table_from_tsv_and_rows(tmp_path):
+    tsv = tmp_path / "s.tsv"
+    tsv.write_text(
+        "id\tsolver.step_size_s\tvehicle.track.bushing.stiffening_factor\na\t1e-3\t50\nb\t5e-4\t100\n"
+    )
+    table = pipeline.sweep_table({"name": "s", "table": str(tsv)})
+    assert list(table.index) == ["a", "b"] and table.index.name == "id"
+    assert pipeline.sweep_overrides(table, "b") == [
+        "solver.step_size_s=5e-4",
+        "vehicle.track.bushing.stiffening_factor=100",
+    ]
+    rows = pipeline.sweep_table({"name": "r", "rows": [{"x.y": 0.3}, {"x.y": True}]})
+    assert list(rows.index) == ["run000", "run001"]
+    assert pipeline.sweep_overrides(rows, "run001") == ["x.y=true"]
+
+
+@pytest.mark.parametrize(
+    ("sweep", "message"),
+    [
+        ({"name": "s", "rows": [{"a.b": 1}, {"a.c": 2}]}, "every row must set the same keys"),
+        ({"name": "s", "rows": [{"id": "x", "a.b": 1}, {"id": "x", "a.b": 2}]}, "run ids must be unique"),
+        ({"name": "s", "rows": [{"id": "x"}]}, "no parameter column"),
+    ],
+)
+def test_sweep_table_errors(sweep, message):
+    with pytest.raises(ConfigError, match=message):
+        pipeline.sweep_table(sweep)
+
+
+def test_sweep_summary_stats_and_plot(tmp_path):
+    sweep = {"name": "s", "experiment": "fig15", "rows": [{"p.q": 1.0}, {"p.q": 2.0}, {"p.q": 3.0}]}
+    sweep["outputs"] = ["final_yaw", "mean_speed", "absmax_imu_ax", "min_x"]
+    csvs = [
+        _csv(_signals(yaw_rate=w, v=v), tmp_path / f"r{i}.csv")
+        for i, (w, v) in enumerate([(0.1, 1), (0.2, 2), (0.3, 3)])
+    ]
+    out = pipeline.sweep_summary(sweep, csvs, tmp_path / "sum.csv", tmp_path / "sum.png")
+    assert list(out["id"]) == ["run000", "run001", "run002"]
+    np.testing.assert_allclose(out["final_yaw"], [0.1 + 2 * w for w in (0.1, 0.2, 0.3)])
+    np.testing.assert_allclose(out["mean_speed"], [1, 2, 3])
+    np.testing.assert_allclose(out["min_x"], 0.0)
+    assert out["absmax_imu_ax"].between(0.19, 0.2).all()
+    assert pd.read_csv(tmp_path / "sum.csv").shape == (3, 6)
+    assert (tmp_path / "sum.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(ValueError, match="3 runs but 2 signal tables"):
+        pipeline.sweep_summary(sweep, csvs[:2], tmp_path / "x.csv", tmp_path / "x.png")
+
+
+def test_sweep_summary_two_parameters(tmp_path):
+    rows = [{"a.b": a, "c.d": c} for a in (1, 2) for c in ("soft", "hard")]
+    sweep = {"name": "s2", "experiment": "fig15", "rows": rows, "outputs": ["final_x"]}
+    csvs = [_csv(_signals(v=0.1 * (i + 1)), tmp_path / f"r{i}.csv") for i in range(4)]
+    out = pipeline.sweep_summary(sweep, csvs, tmp_path / "sum.csv", tmp_path / "sum.png")
+    np.testing.assert_allclose(out["final_x"], [0.2, 0.4, 0.6, 0.8])
+
+
+# ---------------------------------------------------------------------------------------------- metrics
+
+
+def test_score_experiment_with_and_without_measurement(tmp_path):
+    sim = _csv(_signals(), tmp_path / "signals.csv")
+    meas = _signals(duration=1.0)[["t", "x", "y", "yaw", "vx", "vy", "speed"]].iloc[::1]
+    meas["yaw"] += 0.01
+    mpath = _csv(meas, tmp_path / "measured.csv")
+    scored = pipeline.score_experiment(sim, tmp_path / "scores.csv", "fig15", "as_published", mpath)
+    assert list(scored.columns[:3]) == ["experiment", "variant", "signal"]
+    s = scored.set_index("signal")
+    assert list(s.index) == ["yaw", "vx", "vy", "speed", "yaw_rate"]
+    assert (s.loc[["yaw", "vx", "vy", "speed"], "status"] == "ok").all()
+    assert s.loc["yaw_rate", "status"] == "no measurement"  # the measured table lacks it
+    assert s.loc["yaw", "bias"] == pytest.approx(-0.01) and s.loc["vx", "tic"] == pytest.approx(
+        0.0, abs=1e-12
+    )
+    assert s.loc["yaw", "n"] == 51
+    assert pd.read_csv(tmp_path / "scores.csv").shape == scored.shape
+
+    none = pipeline.score_experiment(sim, tmp_path / "s2.csv", "fig21")
+    assert list(none["signal"]) == ["pitch_rate", "pitch", "long_accel"]
+    assert (none["status"] == "no measurement").all() and none["tic"].isna().all()
+
+    late = meas.assign(t=meas["t"] + 10.0)
+    shifted = pipeline.score_experiment(
+        sim, tmp_path / "s3.csv", "fig15", measured_csv=_csv(late, tmp_path / "late.csv")
+    )
+    assert (shifted["status"] == "no common time").all()
+
+    custom = pipeline.score_experiment(
+        sim, tmp_path / "s4.csv", "fig21", signals=["x", "long_accel"], measured_csv=mpath
+    )
+    assert list(custom["status"]) == ["ok", "no measurement"]
+
+
+def test_summarise_and_compare_variants(tmp_path):
+    runs, scores = [], []
+    for var, w in (("as_published", 0.5), ("corrected", 0.55)):
+        for exp in ("fig15", "fig21"):
+            d = tmp_path / var / exp
+            sig = _csv(_signals(yaw_rate=w), d / "signals.csv")
+            meas = _csv(_signals(yaw_rate=0.52)[["t", "yaw", "vx", "vy", "speed", "yaw_rate"]], d / "m.csv")
+            scores.append(
+                pipeline.score_experiment(sig, d / "scores.csv", exp, var, meas if exp == "fig15" else None)
+            )
+            info = {
+                "experiment": exp,
+                "variant": var,
+                "input_source": "recorded" if exp == "fig15" else "commanded",
+            }
+            info.update(
+                input_description="x", stop_time_s=2.0, wall_time_s=9.0, real_time_factor=4.5, overrides=[]
+            )
+            (d / "run.json").write_text(json.dumps(info))
+            runs.append((exp, var, sig))
+    summary = pipeline.summarise(
+        [tmp_path / v / e / "scores.csv" for v in ("as_published", "corrected") for e in ("fig15", "fig21")],
+        [tmp_path / v / e / "run.json" for v in ("as_published", "corrected") for e in ("fig15", "fig21")],
+        tmp_path / "m" / "scores.csv",
+        tmp_path / "m" / "summary.csv",
+        tmp_path / "m" / "runs.csv",
+        tmp_path / "m" / "summary.png",
+        measured={"fig15": True, "fig21": False},
+    )
+    assert len(summary) == 2 * (5 + 3)
+    assert set(summary["variant"]) == {"as_published", "corrected"}
+    f15 = summary[summary["figure"] == "fig15"]
+    assert (f15["status"] == "ok").all() and pd.to_numeric(f15["project_tic"]).between(0, 1).all()
+    assert (summary.loc[summary["figure"] == "fig21", "project_tic"] == "no measurement").all()
+    runs_t = pd.read_csv(tmp_path / "m" / "runs.csv")
+    assert list(runs_t["measurement"]) == ["yes", "no measurement", "yes", "no measurement"]
+    assert (tmp_path / "m" / "summary.png").read_bytes()[:4] == b"\x89PNG"
+    assert len(pd.read_csv(tmp_path / "m" / "scores.csv")) == 2 * (5 + 3)
+
+    comp = pipeline.compare_variants(runs, "as_published", tmp_path / "v.csv", tmp_path / "v.png")
+    assert set(comp["variant"]) == {"corrected"} and set(comp["reference"]) == {"as_published"}
+    c = comp.set_index(["experiment", "signal"])
+    assert c.loc[("fig15", "yaw_rate"), "tic"] == pytest.approx(0.05 / 1.05)
+    assert c.loc[("fig15", "speed"), "tic"] == pytest.approx(0.0)
+    assert c.loc[("fig21", "long_accel"), "status"] == "ok"  # long_accel = imu_ax
+    assert (tmp_path / "v.png").is_file()
+    single = pipeline.compare_variants(runs[:2], "as_published", tmp_path / "v1.csv", tmp_path / "v1.png")
+    assert single.empty and (tmp_path / "v1.png").is_file()
+
+
+# ---------------------------------------------------------------------------------------------- inputs
+
+
+def test_measured_spec_discovers_and_declares(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    d = tmp_path / "meas" / "fig15"
+    d.mkdir(parents=True)
+    for name in ("vicon.csv", "imu.csv", "imu.units.yaml", "preprocess.yaml", "README.md", ".hidden"):
+        (d / name).write_text("x")
+    (d / "bag").mkdir()
+    cfg = {"data": {"measured_dir": "meas"}, "measured": {}}
+    spec = pipeline.measured_spec(cfg, "fig15")
+    assert spec == {
+        "sources": [str(Path("meas/fig15") / n) for n in ("bag", "imu.csv", "vicon.csv")],
+        "options": str(Path("meas/fig15/preprocess.yaml")),
+    }
+    assert pipeline.measured_spec(cfg, "fig16") is None
+    cfg["measured"] = {"fig16": {"sources": ["x.bag"], "options": {"gear_ratio": 30.0}}}
+    assert pipeline.measured_spec(cfg, "fig16") == {"sources": ["x.bag"], "options": {"gear_ratio": 30.0}}
+
+
+def test_provide_published_unavailable_is_not_an_error(tmp_path):
+    info = pipeline.provide_published(tmp_path / "pub", source_dir=tmp_path / "empty", download=False)
+    assert info["source"] == "unavailable"
+    assert not any(f["available"] for f in info["files"].values())
+    assert any("commanded profiles" in n for n in info["notes"])
+    assert json.loads((tmp_path / "pub" / "inputs.json").read_text()) == info
+
+
+def test_provide_published_copies_and_verifies(tmp_path):
+    src = Path(
+        os.environ.get("BUNKER_DATA_DIR")
+        or Path(__file__).resolve().parents[1].parent / "shared/raw_data/published"
+    )
+    if not (src / "Fig_15_speeds.mat").is_file():
+        pytest.skip(f"published files not in {src}")
+    info = pipeline.provide_published(tmp_path / "pub", source_dir=src, download=False)
+    assert info["source"] == f"copied from {src}"
+    assert info["files"]["Fig_15_speeds.mat"] == {
+        "available": True,
+        "kind": "sprocket_speeds",
+        "experiment": "fig15",
+    }
+    assert (tmp_path / "pub" / "chassis.stl").is_file()
+
+
+def test_runtime_minutes():
+    assert pipeline.runtime_minutes("fig21", 6.0) == 8
+    assert pipeline.runtime_minutes("fig21", None) == 11  # 12 s
+    assert pipeline.runtime_minutes("fig21", 6.0, seconds_per_second=10) == 6
+
+
+def test_paper_signals():
+    assert pipeline.paper_signals("fig18") == ["yaw", "vx", "vy", "speed", "yaw_rate"]
+    assert pipeline.paper_signals("fig21") == ["pitch_rate", "pitch", "long_accel"]
+    assert pipeline.paper_signals("my_experiment") == list(pipeline.DEFAULT_SIGNALS)
+
+
+# -------------------------------------------------------------------------------------- visualisation
+
+
+def _fake_scene(n_t: int = 5) -> dict:
+    """Scene arrays shaped as bunker.sim.run returns them (80 elements, 8 rollers per side)."""
+    t = np.arange(n_t) * 0.02
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n_t, 1))
+    scene = {"t": t, "chassis_pos": np.column_stack([t, 0 * t, 0.4 + 0 * t]), "chassis_quat_xyzw": quat}
+    for key, n in (("elements", 80), ("rollers", 8)):
+        scene[f"{key}_pos"] = {
+            s: np.random.default_rng(1).normal(size=(n_t, n, 3)) for s in ("left", "right")
+        }
+        scene[f"{key}_quat_xyzw"] = {s: np.tile([0.0, 0.0, 0.0, 1.0], (n_t, n, 1)) for s in ("left", "right")}
+    return scene
+
+
+def test_scene_trajectory_from_arrays_and_npz(tmp_path):
+    from bunker.sim.output import write_result
+    from bunker.sim.run import Result
+    from bunker.viz.from_result import load_scene_npz, scene_trajectory
+
+    setup = load_setup("fig15")
+    scene = _fake_scene()
+    write_result(Result(_signals(0.08), {"experiment": "fig15"}, scene), tmp_path / "run")
+    back = load_scene_npz(tmp_path / "run" / "scene.npz")
+    np.testing.assert_array_equal(back["elements_pos"]["right"], scene["elements_pos"]["right"])
+    traj = scene_trajectory(back, setup.vehicle, setup.terrain)
+    assert traj.n_samples == 5 and traj.n_elements("left") == 80
+    np.testing.assert_allclose(traj.element_size, [setup.vehicle.track.element_length, 0.15, 0.012])
+    np.testing.assert_allclose(traj.roller_radii, [r.radius for r in setup.vehicle.rollers])
+    assert traj.chassis_mesh_path is None
+
+    scene["t"] = np.array([0.0, 0.02, 0.02, 0.06, 0.08])  # a repeated sample time is dropped
+    assert scene_trajectory(scene, setup.vehicle, setup.terrain).n_samples == 4
+    with pytest.raises(ValueError, match="missing key"):
+        scene_trajectory({"t": scene["t"]}, setup.vehicle, setup.terrain)
+    np.savez(tmp_path / "bad.npz", t=scene["t"])
+    with pytest.raises(ValueError, match="chassis_pos"):
+        load_scene_npz(tmp_path / "bad.npz")
+
+
+def test_terrain_surface_of_each_terrain():
+    from bunker.viz.from_result import terrain_surface
+
+    step = terrain_surface(load_setup("fig21").terrain)
+    assert step.heights.max() == pytest.approx(0.153) and step.heights.min() == pytest.approx(0.0)
+    j = np.searchsorted(step.xs, 0.3)
+    assert step.heights[1, j - 1] < 0.01 and step.heights[1, j + 1] > 0.14  # sharp edge at x = 0.3 m
+    assert step.soil_names == ("concrete", "rigid_default")
+    soil = terrain_surface(load_setup("fig18").terrain)
+    assert soil.face_soil.tolist() == [[1, 1, 1], [1, 0, 1], [1, 1, 1]]
+    flat = terrain_surface(load_setup("fig15").terrain, margin=0.0)
+    assert flat.face_soil is None and flat.soil_names == ("rigid_default",)
+    assert np.all(flat.heights == 0.0)
+
+
+def test_visualize_and_record(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from bunker.sim.output import write_result
+    from bunker.sim.run import Result
+
+    sig = _signals(0.08)
+    write_result(Result(sig, {"experiment": "fig18"}, _fake_scene()), tmp_path / "run")
+    meas = _csv(sig[["t", "yaw", "x", "y"]], tmp_path / "measured.csv")
+    scores = pipeline.score_experiment(
+        tmp_path / "run" / "signals.csv", tmp_path / "scores.csv", "fig18", measured_csv=meas
+    )
+    assert (scores["status"] == "ok").sum() == 1
+    out = pipeline.visualize_experiment(
+        tmp_path / "run" / "signals.csv",
+        "fig18",
+        tmp_path / "f.png",
+        meas,
+        tmp_path / "scores.csv",
+        tmp_path / "s.png",
+    )
+    assert [p.name for p in out] == ["f.png", "s.png"]
+    assert pipeline.visualize_experiment(
+        tmp_path / "run" / "signals.csv", "fig18", None, sinkage_png=tmp_path / "s2.png"
+    )
+    rrd = pipeline.record_experiment(
+        tmp_path / "run" / "signals.csv",
+        tmp_path / "run" / "scene.npz",
+        "fig18",
+        None,
+        tmp_path / "r.rrd",
+        meas,
+        chassis_mesh=tmp_path / "missing.stl",
+    )
+    summary = RrdReader(rrd).store().summary()
+    assert "/world/tracks/right/rollers" in summary and "/signals/yaw/measured" in summary
+    assert "/world/chassis/mesh" not in summary  # no mesh file: a box is drawn
+    (entry,) = RrdReader(rrd).recordings()
+    from bunker.viz.rerun_log import recording_id_for
+
+    assert entry.recording_id == recording_id_for("fig18_as_published")
