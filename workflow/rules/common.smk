@@ -42,6 +42,12 @@ def measured_sources(wildcards):
     return spec["sources"]
 
 
+def measured_options_file(wildcards):
+    """The preprocess YAML of an experiment's recordings (an input: editing it reruns), if it is a file."""
+    options = MEASURED[wildcards.experiment]["options"]
+    return [options] if isinstance(options, str) else []
+
+
 def run_targets(name):
     return expand(f"results/{{variant}}/{{experiment}}/{name}", variant=VARIANTS, experiment=EXPERIMENTS)
 

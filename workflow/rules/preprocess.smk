@@ -4,6 +4,7 @@
 rule preprocess:
     input:
         sources=measured_sources,
+        options=measured_options_file,
     output:
         measured="results/measured/{experiment}/measured.csv",
         summary="results/measured/{experiment}/preprocess.json",
