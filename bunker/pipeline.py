@@ -313,46 +313,80 @@ def provide_published(
 ) -> dict[str, Any]:
     """Make the authors' published files available in ``dest`` (verified) and write ``dest/inputs.json``.
 
-    Files are copied from ``source_dir`` (default :func:`bunker.published.default_data_dir`) when it
-    has them, else downloaded (if ``download``), each checked against the SHA-256 of
-    ``raw_data/manifest.yaml``. When neither works, nothing fails: ``inputs.json`` records which files
-    are missing and why, and the experiments then run on their commanded profiles.
+    Each file of ``raw_data/manifest.yaml`` is kept if ``dest`` already has it with the right SHA-256,
+    else copied from ``source_dir`` (default :func:`bunker.published.default_data_dir`) when that has a
+    valid copy, else downloaded (if ``download``) and verified. A file that none of these provides is
+    not an error: ``inputs.json`` records it as unavailable (and why), and the experiments then run on
+    their commanded profiles.
 
     Returns:
-        The content of ``inputs.json``: ``files`` (name -> ``{"available", "experiment", "kind"}``),
-        ``source`` (``copied from <dir>``, ``downloaded`` or ``unavailable``), ``notes``.
+        The content of ``inputs.json``: ``files`` (name -> ``{"available", "origin", "experiment",
+        "kind"}``), ``source`` (``copied from <dir>``, ``downloaded``, ``partial`` or ``unavailable``),
+        ``directory`` and ``notes``.
     """
-    from bunker.published import default_data_dir, fetch, published_entries
+    from bunker.published import default_data_dir, published_entries, verify_file
 
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     src = Path(source_dir) if source_dir else default_data_dir()
     notes: list[str] = []
-    source = "unavailable"
-    try:
-        fetch(dest, source_dir=src)
-        source = f"copied from {src}"
-    except (OSError, ValueError) as exc:
-        notes.append(f"copy from {src} failed: {exc}")
-        if download:
-            try:
-                fetch(dest, timeout=timeout)
-                source = "downloaded"
-            except (OSError, ValueError) as exc2:
-                notes.append(f"download failed: {exc2}")
-        else:
-            notes.append("download disabled (data.download: false)")
-    files = {}
+    files: dict[str, dict[str, Any]] = {}
     for e in published_entries():
         name = Path(e.file).name
-        files[name] = {"available": (dest / name).is_file(), "kind": e.kind, "experiment": e.experiment}
-    if source == "unavailable" and any(f["available"] for f in files.values()):
-        source = "partial"
-    if not all(f["available"] for f in files.values()):
-        notes.append("experiments whose recording is missing run on their commanded profiles")
+        origin, why = _provide_file(
+            dest / name, src / name, e.source, e.sha256, download, timeout, verify_file
+        )
+        if why:
+            notes.append(why)
+        files[name] = {
+            "available": origin is not None,
+            "origin": origin,
+            "kind": e.kind,
+            "experiment": e.experiment,
+        }
+    origins = {f["origin"] for f in files.values()}
+    if None in origins:
+        source = "partial" if len(origins) > 1 else "unavailable"
+        notes.append("experiments whose recording is unavailable run on their commanded profiles")
+    elif origins == {"downloaded"}:
+        source = "downloaded"
+    elif origins <= {"copied", "kept"}:
+        source = f"copied from {src}"
+    else:
+        source = f"copied from {src} and downloaded"
     info = {"source": source, "directory": str(dest), "files": files, "notes": notes}
     _atomic_text(dest / "inputs.json", json.dumps(info, indent=2) + "\n")
     return info
+
+
+def _provide_file(target, src, url, sha256, download, timeout, verify) -> tuple[str | None, str]:
+    """(origin, note) of one published file: "kept", "copied", "downloaded" or None (unavailable)."""
+    import urllib.request
+
+    if target.is_file():
+        try:
+            verify(target, sha256)
+            return "kept", ""
+        except ValueError:
+            target.unlink()
+    attempts = [("copied", lambda: src.read_bytes())] if src.is_file() else []
+    if download:
+        attempts.append(("downloaded", lambda: urllib.request.urlopen(url, timeout=timeout).read()))  # noqa: S310
+    notes = [] if src.is_file() else [f"{src} not found"]
+    for origin, read in attempts:
+        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        try:
+            tmp.write_bytes(read())
+            verify(tmp, sha256)
+            os.replace(tmp, target)
+            return origin, ""
+        except (OSError, ValueError) as exc:
+            notes.append(f"{'copy' if origin == 'copied' else 'download'} failed: {exc}")
+        finally:
+            tmp.unlink(missing_ok=True)
+    if not download:
+        notes.append("download disabled (data.download: false)")
+    return None, f"{target.name} unavailable: " + "; ".join(notes)
 
 
 # --------------------------------------------------------------------------------------------------

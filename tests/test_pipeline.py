@@ -297,13 +297,36 @@ def test_provide_published_copies_and_verifies(tmp_path):
     if not (src / "Fig_15_speeds.mat").is_file():
         pytest.skip(f"published files not in {src}")
     info = pipeline.provide_published(tmp_path / "pub", source_dir=src, download=False)
-    assert info["source"] == f"copied from {src}"
+    assert info["source"] == f"copied from {src}" and info["notes"] == []
     assert info["files"]["Fig_15_speeds.mat"] == {
         "available": True,
+        "origin": "copied",
         "kind": "sprocket_speeds",
         "experiment": "fig15",
     }
     assert (tmp_path / "pub" / "chassis.stl").is_file()
+    again = pipeline.provide_published(tmp_path / "pub", source_dir=tmp_path / "gone", download=False)
+    assert {f["origin"] for f in again["files"].values()} == {"kept"}
+
+    # a source with one file missing and one corrupt: the others are still copied
+    part = tmp_path / "part"
+    part.mkdir()
+    for f in src.iterdir():
+        if f.name != "Fig_16_speeds.mat":
+            (part / f.name).write_bytes(f.read_bytes())
+    (part / "Fig_18_speeds.mat").write_bytes(b"corrupt")
+    info = pipeline.provide_published(tmp_path / "pub2", source_dir=part, download=False)
+    assert info["source"] == "partial"
+    avail = {k: v["available"] for k, v in info["files"].items()}
+    assert avail == {
+        "Fig_15_speeds.mat": True,
+        "Fig_16_speeds.mat": False,
+        "Fig_18_speeds.mat": False,
+        "Fig_20_speeds.mat": True,
+        "chassis.stl": True,
+    }
+    assert any("Fig_18_speeds.mat unavailable: copy failed" in n and "SHA-256" in n for n in info["notes"])
+    assert not any(p.name.startswith(".") for p in (tmp_path / "pub2").iterdir())
 
 
 def test_runtime_minutes():
