@@ -601,14 +601,12 @@ def summarise(
 
 
 def _summary_display(summary: pd.DataFrame) -> pd.DataFrame:
-    """One row per published TIC (paper order), the paper's value and one column per variant."""
-    rows: dict[str, dict[str, Any]] = {}
+    """One row per published TIC in paper order (label: signal): figure, paper TIC, one column per variant."""
+    rows: dict[tuple[str, str], dict[str, Any]] = {}
     for r in summary.itertuples(index=False):
-        row = rows.setdefault(
-            f"{r.figure} {r.signal}", {"paper label": r.paper_label, "paper TIC": r.paper_tic}
-        )
+        row = rows.setdefault((r.figure, r.signal), {"figure": r.figure, "paper TIC": r.paper_tic})
         row[str(r.variant)] = _fmt_tic(r.project_tic)
-    return pd.DataFrame.from_dict(rows, orient="index")
+    return pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
 
 
 def _fmt_tic(v: Any) -> str:
@@ -665,10 +663,10 @@ def compare_variants(
         if out.empty:
             shown = pd.DataFrame({"status": [f"one variant only ({reference}): nothing to compare"]})
         else:
-            shown = out.pivot_table(
-                index=["experiment", "signal"], columns="variant", values="tic", aggfunc="first"
-            )
-            shown.columns.name = None
+            rows: dict[tuple[str, str], dict[str, Any]] = {}
+            for r in out.itertuples(index=False):
+                rows.setdefault((r.experiment, r.signal), {"experiment": r.experiment})[r.variant] = r.tic
+            shown = pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
         plot_metrics_table(shown, out_png, title=f"TIC between variants and {reference}")
     return out
 
