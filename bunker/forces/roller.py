@@ -66,7 +66,23 @@ def cardan_rate_matrix(a1, a2, out):
 
 
 @njit(cache=True)
-def roller_contact(d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_length, kappa, rc, fr, F, tau):
+def stribeck_iteration_slope(v, fr):
+    """Slope for Newton iteration matrices: max(mu'(v), mu(v)/v) [s/m].
+
+    The tangent of the saturating curve vanishes at large slip, where Newton steps overshoot; the
+    secant through the origin keeps the iteration bounded. It changes only the iteration matrix, not
+    the residual, so converged solutions are those of the law itself.
+    """
+    e = 1e-7
+    tang = (stribeck_mu(v + e, fr) - stribeck_mu(v - e, fr)) / (2 * e)
+    if abs(v) < 1e-9:
+        return tang
+    sec = stribeck_mu(v, fr) / v
+    return tang if tang > sec else sec
+
+
+@njit(cache=True)
+def roller_contact(d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_length, kappa, rc, fr, F, tau, lin):
     """Roller-track contact cut vector in N components (MODEL.md §7.2-7.3).
 
     Args:
@@ -79,6 +95,9 @@ def roller_contact(d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_lengt
         rc: contact-type parameters (RC_*); fr: friction coefficients (FR g1..g6).
         F: out (3,) cut force (F_t, F_n, F_l) [N]; the load on the roller is +F, on the element -F.
         tau: out (3,) alignment torque [N m] (N components).
+        lin: (3,) [flag, v0, slope]: with flag 1 the friction coefficient is linearised about the slip v0
+            with the given slope (used only to build iteration matrices, see stribeck_iteration_slope);
+            lin[1] receives the slip v_r when flag is 0.
 
     Returns:
         The window value s [-] (0 means the pair is inactive).
@@ -92,7 +111,11 @@ def roller_contact(d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_lengt
     if rc[RC_VISCOUS] > 0.5:
         Ft = -s * rc[RC_DT] * vr
     else:
-        Ft = -stribeck_mu(vr, fr) * Fn
+        if lin[0] < 0.5:
+            Ft = -stribeck_mu(vr, fr) * Fn
+            lin[1] = vr
+        else:
+            Ft = -(stribeck_mu(lin[1], fr) + lin[2] * (vr - lin[1])) * Fn
     Fl = -s * (rc[RC_KL] * d[2] + rc[RC_DL] * dd[2])
     F[0] = Ft
     F[1] = Fn

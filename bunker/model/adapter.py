@@ -113,8 +113,11 @@ def _add_load(G, r_node, r_pt, F, T, out, off):
 
 
 @njit(cache=True)
-def _pair(qe, qte, qr, qtr, geo, R, rc, fr, out):
-    """Generalized forces (14: element then roller) of one roller-element pair; returns the window s."""
+def _pair(qe, qte, qr, qtr, geo, R, rc, fr, out, lin, pw, pm):
+    """Generalized forces (14: element then roller) of one roller-element pair; returns the window s.
+
+    lin: friction linearisation control, see :func:`bunker.forces.roller.roller_contact`.
+    """
     Ae = np.empty((3, 3))
     Ne = np.empty((3, 3))
     Ge = np.empty((3, 4))
@@ -128,13 +131,11 @@ def _pair(qe, qte, qr, qtr, geo, R, rc, fr, out):
     rN = np.empty(3)
     for i in range(3):
         rN[i] = qe[i] + Ae[i, 0] * geo[G_NX] + Ae[i, 1] * geo[G_NY] + Ae[i, 2] * geo[G_NZ]
-    pw = np.empty(64)
-    pm = np.empty((2, 3, 3))
-    return _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm)
+    return _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm, lin)
 
 
 @njit(cache=True)
-def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm):
+def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm, lin):
     """Pair load from precomputed frames (element: N axes Ne, G, omega, N point; roller: axes Cr, G, omega).
 
     pw (64,) and pm (2, 3, 3) are scratch.
@@ -196,7 +197,7 @@ def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out
     bdot = E[1, 0] * wt[0] + E[1, 1] * wt[1] + E[1, 2] * wt[2]
     F = pw[27:30]
     tau = pw[30:33]
-    s = rl.roller_contact(d, dd, Omega, R, alpha, beta, adot, bdot, geo[G_HALF], kap, rc, fr, F, tau)
+    s = rl.roller_contact(d, dd, Omega, R, alpha, beta, adot, bdot, geo[G_HALF], kap, rc, fr, F, tau, lin)
     if s == 0.0:
         return 0.0
     # loads, N components -> world
@@ -376,6 +377,7 @@ def kernel_force(
     soilw = np.empty((4, 9))
     pw = np.empty(64)
     pm = np.empty((2, 3, 3))
+    lin0 = np.zeros(3)
     ntot = nsides * nn
     X = np.empty((ntot, NC))
     XT = np.empty((ntot, NC))
@@ -409,7 +411,7 @@ def kernel_force(
                 loc[:] = 0.0
                 sw = _pair_core(
                     X[ie], XT[ie], Aa[ie], GG[ie], W[ie], rN, X[ir], XT[ir], Aa[ir], GG[ir], W[ir], geo, R[r], rc[r],
-                    fr, loc, pw, pm,
+                    fr, loc, pw, pm, lin0,
                 )
                 pair_active[s, e, r] = sw != 0.0
                 if sw != 0.0:
@@ -436,7 +438,7 @@ def kernel_force(
 @njit(cache=True)
 def kernel_jacobian(
     t, q, qt, ref, fq, fqt, nsides, ne, nr, geo, R, rc, fr, gr, tcon, tf, soils, st_t, jx_c, jz_c, vx_c, vz_c,
-    hist_t, hist_dZ, hist_dl, hist_hc, pair_active, elem_active, eps_q, eps_v, rows, cols, vals,
+    hist_t, hist_dZ, hist_dl, hist_hc, pair_active, elem_active, eps_q, eps_v, eps_vt, rows, cols, vals,
 ):
     """Sparse LHS Jacobian fq*K + fqt*D (K = -df/dq, D = -df/dq_t) of the contact forces, as triplets.
 
@@ -457,6 +459,10 @@ def kernel_jacobian(
     f1 = np.empty(2 * NC)
     idx = np.empty(2 * NC, np.int64)
     s4 = np.empty((7, 4))  # scratch states
+    f1v = np.empty(2 * NC)
+    lin = np.zeros(3)
+    pw = np.empty(64)
+    pm = np.empty((2, 3, 3))
     for s in range(nsides):
         base = s * nn
         for e in range(ne):
@@ -473,18 +479,22 @@ def kernel_jacobian(
                     idx[c] = oe + c
                     idx[NC + c] = orr + c
                 f0[:] = 0.0
-                _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f0)
+                lin[0] = 0.0
+                _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f0, lin, pw, pm)
+                if rc[r, rl.RC_VISCOUS] < 0.5:  # friction: iteration slope max(tangent, secant)
+                    lin[2] = rl.stribeck_iteration_slope(lin[1], fr)
+                    lin[0] = 1.0
                 for j in range(2 * NC):
                     # position column
                     keep = x[j]
                     x[j] = keep + eps_q
                     f1[:] = 0.0
-                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1)
+                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1, lin, pw, pm)
                     x[j] = keep
                     keepv = xt[j]
                     xt[j] = keepv + eps_v
-                    f1v = np.zeros(2 * NC)
-                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1v)
+                    f1v[:] = 0.0
+                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1v, lin, pw, pm)
                     xt[j] = keepv
                     for i in range(2 * NC):
                         v = -(fq * (f1[i] - f0[i]) / eps_q + fqt * (f1v[i] - f0[i]) / eps_v)
@@ -514,15 +524,15 @@ def kernel_jacobian(
                 )
                 x[j] = keep
                 keepv = xt[j]
-                xt[j] = keepv + eps_v
-                f1v = np.zeros(NC)
+                xt[j] = keepv + eps_vt
+                f1v[:NC] = 0.0
                 _element_terrain(
                     x[:NC], xt[:NC], geo, gr[e], tcon, tf, soils, h, jx_c[k], jz_c[k], vx_c[k], vz_c[k],
                     dZd_all[k], dld_all[k], f1v, s4[0], s4[1], s4[2], s4[3], s4[4], s4[5], s4[6],
                 )
                 xt[j] = keepv
                 for i in range(NC):
-                    v = -(fq * (f1[i] - f0[i]) / eps_q + fqt * (f1v[i] - f0[i]) / eps_v)
+                    v = -(fq * (f1[i] - f0[i]) / eps_q + fqt * (f1v[i] - f0[i]) / eps_vt)
                     if v != 0.0:
                         rows[cnt] = oe + i
                         cols[cnt] = oe + j
@@ -590,6 +600,9 @@ class ContactKernel:
         self._vals = np.zeros(cap)
         self.eps_q = 1e-8
         self.eps_v = 1e-7
+        # chord (not tangent) in the velocity columns of the terrain block: the shear direction is
+        # regularised below 1 cm/s, and a chord keeps Newton from overshooting (iteration matrix only)
+        self.eps_vt = 5e-3
         self.n_force = 0
         self.n_jac = 0
 
@@ -612,7 +625,7 @@ class ContactKernel:
             t, np.asarray(q), np.asarray(q_t), self.ref, fODE2, fODE2_t, self.nsides, self.ne, self.nr, self.geo,
             self.R, self.rc, self.fr, self.gr, self.tcon, self.tf, self.soils, self.st_t, self.jx_c, self.jz_c,
             self.vx_c, self.vz_c, self.hist_t, self.hist_dZ, self.hist_dl, self.hist_hc, self.pair_active,
-            self.elem_active, self.eps_q, self.eps_v, self._rows, self._cols, self._vals,
+            self.elem_active, self.eps_q, self.eps_v, self.eps_vt, self._rows, self._cols, self._vals,
         )
         mc = exu.MatrixContainer()
         trip = np.empty((max(n, 1), 3))

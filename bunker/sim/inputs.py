@@ -87,7 +87,7 @@ def read_recorded_speeds(path: Path) -> SprocketInput:
             raise InputError(f"{path}: variable {var!r} has {a.size} samples, need at least 2")
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
-            raise InputError(f"{path}: variable {var!r} has non-finite value {a[bad[0]]!r} at index {bad[0]}")
+            raise InputError(f"{path}: variable {var!r} has non-finite value {float(a[bad[0]])!r} at index {bad[0]}")
         arrays[var] = a
     n = {k: v.size for k, v in arrays.items()}
     if len(set(n.values())) != 1:
