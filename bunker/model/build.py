@@ -164,7 +164,7 @@ def build_model(
     susp = vehicle.suspension
     tr = vehicle.track
     link_pos = vehicle.link_positions()
-    axis_rot = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # marker z -> body +y (lateral)
+    axis_rot = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])  # columns: marker x, y, z; z = body +y
 
     for side in sides:
         off = vehicle.side_offset(side)
