@@ -93,6 +93,7 @@ def _settings(setup: Setup, t_end: float):
     else:
         solver_type = exu.DynamicSolverType.TrapezoidalIndex2
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.linearSolver.reuseAnalyzedPattern = sol.reuse_pattern
     ss.solution.file.write = False
     ss.parallel.numberOfThreads = sol.threads
     return ss, solver_type

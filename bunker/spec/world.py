@@ -76,6 +76,7 @@ class SolverSpec:
         relative_tolerance, absolute_tolerance: Newton tolerances.
         modified_newton, contractivity, max_modified_iterations, max_iterations: Newton controls.
         threads: Exudyn threads; exudyn_fast: use the AVX2 module without range checks.
+        reuse_pattern: let the sparse LU reuse the analysed pattern of the previous factorisation.
     """
 
     source: str
@@ -92,6 +93,7 @@ class SolverSpec:
     max_iterations: int
     threads: int
     exudyn_fast: bool
+    reuse_pattern: bool
 
 
 @dataclass(frozen=True)
@@ -222,6 +224,7 @@ def build_solver(data: dict, source: str) -> SolverSpec:
         max_iterations=nw.int("max_iterations", min=1, max=1000),
         threads=s.int("threads", min=1, max=64),
         exudyn_fast=s.bool("exudyn_fast"),
+        reuse_pattern=s.bool("reuse_pattern"),
     )
     nw.done()
     s.done()

@@ -14,3 +14,4 @@ newton:
   max_iterations: 25
 threads: 1
 exudyn_fast: true
+reuse_pattern: true

@@ -13,3 +13,4 @@ newton:
   max_iterations: 40
 threads: 1
 exudyn_fast: true
+reuse_pattern: false
