@@ -113,22 +113,23 @@ def _add_load(G, r_node, r_pt, F, T, out, off):
 
 
 @njit(cache=True)
-def _pair(qe, qte, qr, qtr, geo, R, rc, fr, out, lin, pw, pm):
+def _pair(qe, qte, qr, qtr, geo, R, rc, fr, out, lin, pw, pm, fm, fv):
     """Generalized forces (14: element then roller) of one roller-element pair; returns the window s.
 
     lin: friction linearisation control, see :func:`bunker.forces.roller.roller_contact`.
+    pw, pm: pair scratch; fm (4, 3, 3), fv (4, 3) and the G blocks in fm-sized scratch: frame scratch.
     """
-    Ae = np.empty((3, 3))
-    Ne = np.empty((3, 3))
-    Ge = np.empty((3, 4))
-    we = np.empty(3)
-    Ar = np.empty((3, 3))
-    Cr = np.empty((3, 3))
-    Gr = np.empty((3, 4))
-    wr = np.empty(3)
+    Ae = fm[0]
+    Ne = fm[1]
+    Ar = fm[2]
+    Cr = fm[3]
+    Ge = fv[0:3, :]
+    Gr = fv[3:6, :]
+    we = fv[6, 0:3]
+    wr = fv[7, 0:3]
+    rN = fv[8, 0:3]
     _frame(qe, qte, Ae, Ne, Ge, we)
     _frame(qr, qtr, Ar, Cr, Gr, wr)
-    rN = np.empty(3)
     for i in range(3):
         rN[i] = qe[i] + Ae[i, 0] * geo[G_NX] + Ae[i, 1] * geo[G_NY] + Ae[i, 2] * geo[G_NZ]
     return _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm, lin)
@@ -463,6 +464,8 @@ def kernel_jacobian(
     lin = np.zeros(3)
     pw = np.empty(64)
     pm = np.empty((2, 3, 3))
+    fm = np.empty((4, 3, 3))
+    fv = np.empty((9, 4))
     for s in range(nsides):
         base = s * nn
         for e in range(ne):
@@ -480,7 +483,7 @@ def kernel_jacobian(
                     idx[NC + c] = orr + c
                 f0[:] = 0.0
                 lin[0] = 0.0
-                _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f0, lin, pw, pm)
+                _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f0, lin, pw, pm, fm, fv)
                 if rc[r, rl.RC_VISCOUS] < 0.5:  # friction: iteration slope max(tangent, secant)
                     lin[2] = rl.stribeck_iteration_slope(lin[1], fr)
                     lin[0] = 1.0
@@ -489,12 +492,12 @@ def kernel_jacobian(
                     keep = x[j]
                     x[j] = keep + eps_q
                     f1[:] = 0.0
-                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1, lin, pw, pm)
+                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1, lin, pw, pm, fm, fv)
                     x[j] = keep
                     keepv = xt[j]
                     xt[j] = keepv + eps_v
                     f1v[:] = 0.0
-                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1v, lin, pw, pm)
+                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1v, lin, pw, pm, fm, fv)
                     xt[j] = keepv
                     for i in range(2 * NC):
                         v = -(fq * (f1[i] - f0[i]) / eps_q + fqt * (f1v[i] - f0[i]) / eps_v)
