@@ -29,11 +29,13 @@ class Result:
         signals: DataFrame with the columns of :data:`bunker.columns.SIGNAL_COLUMNS` at the output interval.
         info: run metadata (the content of run.json).
         scene: raw arrays for the 3D scene (t, chassis pose, element and roller poses) or None.
+        extra: rows of the ``extra_sample`` callback of :func:`simulate` (with a ``t`` column) or None.
     """
 
     signals: pd.DataFrame
     info: dict
     scene: dict | None = None
+    extra: pd.DataFrame | None = None
 
 
 @dataclass
@@ -43,8 +45,18 @@ class _Recorder:
     scene: list = field(default_factory=list)
 
 
-def prepare(setup: Setup, data_dir: Path | None, input_source: str = "auto", stop_time: float | None = None):
-    """Inputs and the built (assembled) model of a setup. Returns (model, sprocket_input, drives, t_end)."""
+def prepare(
+    setup: Setup,
+    data_dir: Path | None,
+    input_source: str = "auto",
+    stop_time: float | None = None,
+    assemble: bool = True,
+):
+    """Inputs and the built model of a setup. Returns (model, sprocket_input, drives, t_end).
+
+    With ``assemble=False`` the caller may add items (e.g. a test-rig constraint) and must call
+    ``model.mbs.Assemble()`` before :func:`simulate`.
+    """
     from bunker.model.build import DriveFunctions, build_model
 
     exp = setup.experiment
@@ -62,7 +74,8 @@ def prepare(setup: Setup, data_dir: Path | None, input_source: str = "auto", sto
         speed={s: drives[s].speed_at for s in SIDES},
     )
     model = build_model(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns)
-    model.mbs.Assemble()
+    if assemble:
+        model.mbs.Assemble()
     return model, sin, drives, t_end
 
 
@@ -120,13 +133,35 @@ def run(
     Raises:
         SimulationError: the solver failed; the message gives the simulated time reached.
     """
-    import exudyn as exu
-
     wall0 = time.perf_counter()
     model, sin, drives, t_end = prepare(setup, data_dir, input_source, stop_time)
+    return simulate(model, setup, sin, t_end, record_scene=record_scene, progress=progress, wall0=wall0)
+
+
+def simulate(
+    model,
+    setup: Setup,
+    sin: SprocketInput,
+    t_end: float,
+    record_scene: bool = False,
+    progress: Callable[[float, float, float], None] | None = None,
+    extra_sample: Callable[[object, float], dict] | None = None,
+    wall0: float | None = None,
+) -> Result:
+    """Integrate an assembled model (from :func:`prepare`) to t_end and collect the signals.
+
+    Args:
+        extra_sample: called as extra_sample(mbs, t) at every output time; its dicts become
+            ``result.info["extra"]`` columns (returned as ``result.extra``, a DataFrame on the same grid).
+    """
+    import exudyn as exu
+
+    wall0 = time.perf_counter() if wall0 is None else wall0
     mbs = model.mbs
-    kernel = model.kernel
     exp = setup.experiment
+    extra_rows: list[dict] = []
+    extra_t: list[float] = []
+    kernel = model.kernel
     dt_out = exp.output_interval
     rp = setup.vehicle.chassis.reference_point
     rec = _Recorder()
@@ -149,6 +184,9 @@ def run(
         rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink]))
         if record_scene:
             rec.scene.append(_scene_sample(mbs, model))
+        if extra_sample is not None:
+            extra_t.append(t)
+            extra_rows.append(extra_sample(mbs, t))
 
     def post_step(mbs_, t):
         kernel.commit(t)
@@ -216,7 +254,11 @@ def run(
         "versions": _versions(),
     }
     scene = _scene_arrays(np.array(rec.t), rec.scene, model) if record_scene else None
-    return Result(signals=signals, info=info, scene=scene)
+    extra = None
+    if extra_sample is not None:
+        extra = pd.DataFrame(extra_rows)
+        extra.insert(0, "t", extra_t)
+    return Result(signals=signals, info=info, scene=scene, extra=extra)
 
 
 def _versions() -> dict:
