@@ -18,13 +18,31 @@ def _add_preprocess(sub: argparse._SubParsersAction) -> None:
 def _add_simulate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="run an experiment and write DIR/signals.csv and DIR/run.json")
     p.add_argument("experiment", help="experiment name (params/experiments/<name>.yaml)")
-    p.add_argument("--variant", default=None, help="vehicle variant (default: the experiment's, as_published)")
-    p.add_argument("--stop-time", type=float, default=None, help="simulated time [s] (default: the experiment's)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override a parameter, e.g. solver.step_size_s=5e-4 (repeatable)")
-    p.add_argument("--input", default="auto", choices=("auto", "recorded", "commanded"),
-                   help="sprocket input: recorded file when available (auto), or force one")
-    p.add_argument("--data-dir", default=None, help="directory of the published files (default $BUNKER_DATA_DIR or raw_data/published)")
+    p.add_argument(
+        "--variant", default=None, help="vehicle variant (default: the experiment's, as_published)"
+    )
+    p.add_argument(
+        "--stop-time", type=float, default=None, help="simulated time [s] (default: the experiment's)"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a parameter, e.g. solver.step_size_s=5e-4 (repeatable)",
+    )
+    p.add_argument(
+        "--input",
+        default="auto",
+        choices=("auto", "recorded", "commanded"),
+        help="sprocket input: recorded file when available (auto), or force one",
+    )
+    p.add_argument(
+        "--data-dir",
+        default=None,
+        help="directory of the published files (default $BUNKER_DATA_DIR or raw_data/published)",
+    )
     p.add_argument("--scene", action="store_true", help="also write DIR/scene.npz (element and roller poses)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -37,8 +55,12 @@ def _add_describe(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_fetch(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("fetch-data", help="download (or copy) the authors' published files and verify checksums")
-    p.add_argument("--dest", default=None, help="target directory (default $BUNKER_DATA_DIR or raw_data/published)")
+    p = sub.add_parser(
+        "fetch-data", help="download (or copy) the authors' published files and verify checksums"
+    )
+    p.add_argument(
+        "--dest", default=None, help="target directory (default $BUNKER_DATA_DIR or raw_data/published)"
+    )
     p.add_argument("--source-dir", default=None, help="copy from this local directory instead of downloading")
 
 
@@ -64,14 +86,27 @@ def _simulate(args) -> int:
     data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
 
     def progress(t, t_end, wall):
-        print(f"  t = {t:7.3f} / {t_end:g} s   wall {wall:7.1f} s   RTF {wall / max(t, 1e-9):6.2f}", file=sys.stderr, flush=True)
+        print(
+            f"  t = {t:7.3f} / {t_end:g} s   wall {wall:7.1f} s   RTF {wall / max(t, 1e-9):6.2f}",
+            file=sys.stderr,
+            flush=True,
+        )
 
-    res = run(setup, data_dir, args.input, args.stop_time, record_scene=args.scene,
-              progress=None if args.quiet else progress)
+    res = run(
+        setup,
+        data_dir,
+        args.input,
+        args.stop_time,
+        record_scene=args.scene,
+        progress=None if args.quiet else progress,
+    )
     write_result(res, Path(args.out))
     i = res.info
-    print(f"{args.experiment}: {i['stop_time_s']:g} s simulated in {i['wall_time_solve_s']:.1f} s "
-          f"(RTF {i['real_time_factor']:.2f}), input {i['input_source']} ({i['input_description']}) -> {args.out}")
+    print(
+        f"{args.experiment}: {i['stop_time_s']:g} s simulated in {i['wall_time_solve_s']:.1f} s "
+        f"(RTF {i['real_time_factor']:.2f}), input {i['input_source']} ({i['input_description']})"
+        f" -> {args.out}"
+    )
     return 0
 
 

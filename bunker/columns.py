@@ -44,12 +44,26 @@ _COLUMNS = [
     Column("imu_gx", "rad/s", "B", "IMU angular velocity about body x"),
     Column("imu_gy", "rad/s", "B", "IMU angular velocity about body y"),
     Column("imu_gz", "rad/s", "B", "IMU angular velocity about body z"),
-    Column("sprocket_ref_right", "rad/s", "-", "right sprocket speed reference (motor input), positive forward"),
-    Column("sprocket_ref_left", "rad/s", "-", "left sprocket speed reference (motor input), positive forward"),
+    Column(
+        "sprocket_ref_right", "rad/s", "-", "right sprocket speed reference (motor input), positive forward"
+    ),
+    Column(
+        "sprocket_ref_left", "rad/s", "-", "left sprocket speed reference (motor input), positive forward"
+    ),
     Column("sprocket_right", "rad/s", "-", "right sprocket speed relative to the chassis, positive forward"),
     Column("sprocket_left", "rad/s", "-", "left sprocket speed relative to the chassis, positive forward"),
-    Column("sinkage_grouser13_left", "m", "-", "soil sinkage at the grouser points of element 13, left track (mean of patches)"),
-    Column("sinkage_grouser13_right", "m", "-", "soil sinkage at the grouser points of element 13, right track (mean of patches)"),
+    Column(
+        "sinkage_grouser13_left",
+        "m",
+        "-",
+        "soil sinkage at the grouser points of element 13, left track (mean of patches)",
+    ),
+    Column(
+        "sinkage_grouser13_right",
+        "m",
+        "-",
+        "soil sinkage at the grouser points of element 13, right track (mean of patches)",
+    ),
     Column("long_accel", "m/s^2", "B", "longitudinal acceleration (measured: derived; simulated: imu_ax)"),
 ]
 

@@ -36,10 +36,14 @@ def verify_file(path: Path, sha256: str) -> None:
 
     got = sha256_of(path)
     if got != sha256:
-        raise ValueError(f"{path}: SHA-256 {got} does not match the recorded {sha256} (corrupt or wrong file)")
+        raise ValueError(
+            f"{path}: SHA-256 {got} does not match the recorded {sha256} (corrupt or wrong file)"
+        )
 
 
-def fetch(dest: Path, manifest: Path = MANIFEST, source_dir: Path | None = None, timeout: float = 60.0) -> list[Path]:
+def fetch(
+    dest: Path, manifest: Path = MANIFEST, source_dir: Path | None = None, timeout: float = 60.0
+) -> list[Path]:
     """Copy (from ``source_dir``) or download the published files into ``dest`` and verify them.
 
     Existing files with the right checksum are kept. Each file is written to a temporary name and
@@ -75,7 +79,9 @@ def fetch(dest: Path, manifest: Path = MANIFEST, source_dir: Path | None = None,
                     with urllib.request.urlopen(e.source, timeout=timeout) as r:  # noqa: S310 (https URL from the manifest)
                         tmp.write_bytes(r.read())
                 except OSError as exc:
-                    raise OSError(f"{e.source}: download failed ({exc}); set --source-dir to copy a local mirror") from None
+                    raise OSError(
+                        f"{e.source}: download failed ({exc}); set --source-dir to copy a local mirror"
+                    ) from None
             verify_file(tmp, e.sha256)
             os.replace(tmp, target)
         finally:

@@ -49,7 +49,7 @@ def window(dy, dx, R, half_length, kappa):
 
 @njit(cache=True)
 def cardan_rate_matrix(a1, a2, out):
-    """E(theta) of MODEL.md §6.3 (x-y-z Cardan angle rates from the relative angular velocity), into out (3x3)."""
+    """E(theta) of MODEL.md §6.3 (x-y-z Cardan rates from the relative angular velocity), into out (3x3)."""
     s1, c1 = math.sin(a1), math.cos(a1)
     s2, c2 = math.sin(a2), math.cos(a2)
     if abs(c2) < 1e-9:
@@ -82,7 +82,9 @@ def stribeck_iteration_slope(v, fr):
 
 
 @njit(cache=True)
-def roller_contact(d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_length, kappa, rc, fr, F, tau, lin):
+def roller_contact(
+    d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_length, kappa, rc, fr, F, tau, lin
+):
     """Roller-track contact cut vector in N components (MODEL.md §7.2-7.3).
 
     Args:

@@ -227,8 +227,28 @@ def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out
 
 @njit(cache=True)
 def _element_terrain(
-    qe, qte, geo, gr, tcon, tf, soils, h, jx_n, jz_n, vx_n, vz_n, dZd, dld, out, jx_o, jz_o, vx_o, vz_o,
-    dZ_o, dl_o, P_o,
+    qe,
+    qte,
+    geo,
+    gr,
+    tcon,
+    tf,
+    soils,
+    h,
+    jx_n,
+    jz_n,
+    vx_n,
+    vz_n,
+    dZd,
+    dld,
+    out,
+    jx_o,
+    jz_o,
+    vx_o,
+    vz_o,
+    dZ_o,
+    dl_o,
+    P_o,
 ):
     """Generalized forces (7) of the terrain load on one element; writes the trial states (4 points)."""
     Ae = np.empty((3, 3))
@@ -239,15 +259,67 @@ def _element_terrain(
     wk = np.empty(48)
     soil = np.empty((4, 9))
     return _element_terrain_core(
-        qe, qte, Ae, Sa, Ge, we, geo, gr, tcon, tf, soils, h, jx_n, jz_n, vx_n, vz_n, dZd, dld, out, jx_o, jz_o,
-        vx_o, vz_o, dZ_o, dl_o, P_o, wk, soil,
+        qe,
+        qte,
+        Ae,
+        Sa,
+        Ge,
+        we,
+        geo,
+        gr,
+        tcon,
+        tf,
+        soils,
+        h,
+        jx_n,
+        jz_n,
+        vx_n,
+        vz_n,
+        dZd,
+        dld,
+        out,
+        jx_o,
+        jz_o,
+        vx_o,
+        vz_o,
+        dZ_o,
+        dl_o,
+        P_o,
+        wk,
+        soil,
     )
 
 
 @njit(cache=True)
 def _element_terrain_core(
-    qe, qte, Ae, Sa, Ge, we, geo, gr, tcon, tf, soils, h, jx_n, jz_n, vx_n, vz_n, dZd, dld, out, jx_o, jz_o,
-    vx_o, vz_o, dZ_o, dl_o, P_o, wk, soil,
+    qe,
+    qte,
+    Ae,
+    Sa,
+    Ge,
+    we,
+    geo,
+    gr,
+    tcon,
+    tf,
+    soils,
+    h,
+    jx_n,
+    jz_n,
+    vx_n,
+    vz_n,
+    dZd,
+    dld,
+    out,
+    jx_o,
+    jz_o,
+    vx_o,
+    vz_o,
+    dZ_o,
+    dl_o,
+    P_o,
+    wk,
+    soil,
 ):
     """Terrain load from precomputed frames; wk (48,) and soil (4, 9) are scratch."""
     rS = wk[36:39]
@@ -312,8 +384,31 @@ def _element_terrain_core(
     QM = wk[24:30]
     QM[:] = 0.0
     tc.element_terrain_load(
-        sigma, cos_theta, vx, vz, soil, has, gr[1], gr[2], gr[3], gr[4] > 0.5, gr[5] > 0.5, tcon, h,
-        jx_n, jz_n, vx_n, vz_n, dZd, dld, QM, jx_o, jz_o, dZ_o, dl_o, P_o,
+        sigma,
+        cos_theta,
+        vx,
+        vz,
+        soil,
+        has,
+        gr[1],
+        gr[2],
+        gr[3],
+        gr[4] > 0.5,
+        gr[5] > 0.5,
+        tcon,
+        h,
+        jx_n,
+        jz_n,
+        vx_n,
+        vz_n,
+        dZd,
+        dld,
+        QM,
+        jx_o,
+        jz_o,
+        dZ_o,
+        dl_o,
+        P_o,
     )
     for k in range(4):
         vx_o[k] = vx[k]
@@ -360,8 +455,40 @@ def _delayed(tq, hist_t, hist_dZ, hist_dl, head, count, dZd, dld):
 
 @njit(cache=True)
 def kernel_force(
-    t, q, qt, ref, nsides, ne, nr, geo, R, rc, fr, gr, tcon, tf, soils, st_t, jx_c, jz_c, vx_c, vz_c, hist_t,
-    hist_dZ, hist_dl, hist_hc, jx_tr, jz_tr, vx_tr, vz_tr, dZ_tr, dl_tr, P_tr, pair_active, elem_active, out,
+    t,
+    q,
+    qt,
+    ref,
+    nsides,
+    ne,
+    nr,
+    geo,
+    R,
+    rc,
+    fr,
+    gr,
+    tcon,
+    tf,
+    soils,
+    st_t,
+    jx_c,
+    jz_c,
+    vx_c,
+    vz_c,
+    hist_t,
+    hist_dZ,
+    hist_dl,
+    hist_hc,
+    jx_tr,
+    jz_tr,
+    vx_tr,
+    vz_tr,
+    dZ_tr,
+    dl_tr,
+    P_tr,
+    pair_active,
+    elem_active,
+    out,
 ):
     """Residual generalized forces of all contacts; writes trial states and the active sets."""
     out[:] = 0.0
@@ -411,8 +538,25 @@ def kernel_force(
                 orr = ir * NC
                 loc[:] = 0.0
                 sw = _pair_core(
-                    X[ie], XT[ie], Aa[ie], GG[ie], W[ie], rN, X[ir], XT[ir], Aa[ir], GG[ir], W[ir], geo, R[r], rc[r],
-                    fr, loc, pw, pm, lin0,
+                    X[ie],
+                    XT[ie],
+                    Aa[ie],
+                    GG[ie],
+                    W[ie],
+                    rN,
+                    X[ir],
+                    XT[ir],
+                    Aa[ir],
+                    GG[ir],
+                    W[ir],
+                    geo,
+                    R[r],
+                    rc[r],
+                    fr,
+                    loc,
+                    pw,
+                    pm,
+                    lin0,
                 )
                 pair_active[s, e, r] = sw != 0.0
                 if sw != 0.0:
@@ -422,9 +566,34 @@ def kernel_force(
             loc7[:] = 0.0
             k = s * ne + e
             act = _element_terrain_core(
-                X[ie], XT[ie], A[ie], Aa[ie], GG[ie], W[ie], geo, gr[e], tcon, tf, soils, h, jx_c[k], jz_c[k],
-                vx_c[k], vz_c[k], dZd_all[k], dld_all[k], loc7, jx_tr[k], jz_tr[k], vx_tr[k], vz_tr[k], dZ_tr[k],
-                dl_tr[k], P_tr[k], wk, soilw,
+                X[ie],
+                XT[ie],
+                A[ie],
+                Aa[ie],
+                GG[ie],
+                W[ie],
+                geo,
+                gr[e],
+                tcon,
+                tf,
+                soils,
+                h,
+                jx_c[k],
+                jz_c[k],
+                vx_c[k],
+                vz_c[k],
+                dZd_all[k],
+                dld_all[k],
+                loc7,
+                jx_tr[k],
+                jz_tr[k],
+                vx_tr[k],
+                vz_tr[k],
+                dZ_tr[k],
+                dl_tr[k],
+                P_tr[k],
+                wk,
+                soilw,
             )
             elem_active[s, e] = act
             if act:
@@ -438,8 +607,40 @@ def kernel_force(
 
 @njit(cache=True)
 def kernel_jacobian(
-    t, q, qt, ref, fq, fqt, nsides, ne, nr, geo, R, rc, fr, gr, tcon, tf, soils, st_t, jx_c, jz_c, vx_c, vz_c,
-    hist_t, hist_dZ, hist_dl, hist_hc, pair_active, elem_active, eps_q, eps_v, eps_vt, rows, cols, vals,
+    t,
+    q,
+    qt,
+    ref,
+    fq,
+    fqt,
+    nsides,
+    ne,
+    nr,
+    geo,
+    R,
+    rc,
+    fr,
+    gr,
+    tcon,
+    tf,
+    soils,
+    st_t,
+    jx_c,
+    jz_c,
+    vx_c,
+    vz_c,
+    hist_t,
+    hist_dZ,
+    hist_dl,
+    hist_hc,
+    pair_active,
+    elem_active,
+    eps_q,
+    eps_v,
+    eps_vt,
+    rows,
+    cols,
+    vals,
 ):
     """Sparse LHS Jacobian fq*K + fqt*D (K = -df/dq, D = -df/dq_t) of the contact forces, as triplets.
 
@@ -514,24 +715,84 @@ def kernel_jacobian(
                 xt[c] = qt[oe + c]
             f0[:NC] = 0.0
             _element_terrain(
-                x[:NC], xt[:NC], geo, gr[e], tcon, tf, soils, h, jx_c[k], jz_c[k], vx_c[k], vz_c[k], dZd_all[k],
-                dld_all[k], f0[:NC], s4[0], s4[1], s4[2], s4[3], s4[4], s4[5], s4[6],
+                x[:NC],
+                xt[:NC],
+                geo,
+                gr[e],
+                tcon,
+                tf,
+                soils,
+                h,
+                jx_c[k],
+                jz_c[k],
+                vx_c[k],
+                vz_c[k],
+                dZd_all[k],
+                dld_all[k],
+                f0[:NC],
+                s4[0],
+                s4[1],
+                s4[2],
+                s4[3],
+                s4[4],
+                s4[5],
+                s4[6],
             )
             for j in range(NC):
                 keep = x[j]
                 x[j] = keep + eps_q
                 f1[:NC] = 0.0
                 _element_terrain(
-                    x[:NC], xt[:NC], geo, gr[e], tcon, tf, soils, h, jx_c[k], jz_c[k], vx_c[k], vz_c[k],
-                    dZd_all[k], dld_all[k], f1[:NC], s4[0], s4[1], s4[2], s4[3], s4[4], s4[5], s4[6],
+                    x[:NC],
+                    xt[:NC],
+                    geo,
+                    gr[e],
+                    tcon,
+                    tf,
+                    soils,
+                    h,
+                    jx_c[k],
+                    jz_c[k],
+                    vx_c[k],
+                    vz_c[k],
+                    dZd_all[k],
+                    dld_all[k],
+                    f1[:NC],
+                    s4[0],
+                    s4[1],
+                    s4[2],
+                    s4[3],
+                    s4[4],
+                    s4[5],
+                    s4[6],
                 )
                 x[j] = keep
                 keepv = xt[j]
                 xt[j] = keepv + eps_vt
                 f1v[:NC] = 0.0
                 _element_terrain(
-                    x[:NC], xt[:NC], geo, gr[e], tcon, tf, soils, h, jx_c[k], jz_c[k], vx_c[k], vz_c[k],
-                    dZd_all[k], dld_all[k], f1v, s4[0], s4[1], s4[2], s4[3], s4[4], s4[5], s4[6],
+                    x[:NC],
+                    xt[:NC],
+                    geo,
+                    gr[e],
+                    tcon,
+                    tf,
+                    soils,
+                    h,
+                    jx_c[k],
+                    jz_c[k],
+                    vx_c[k],
+                    vz_c[k],
+                    dZd_all[k],
+                    dld_all[k],
+                    f1v,
+                    s4[0],
+                    s4[1],
+                    s4[2],
+                    s4[3],
+                    s4[4],
+                    s4[5],
+                    s4[6],
                 )
                 xt[j] = keepv
                 for i in range(NC):
@@ -569,17 +830,30 @@ class ContactKernel:
         geo[G_HG] = tr.grouser_height
         self.geo = geo
         self.R = np.array([r.radius for r in vehicle.rollers])
-        self.rc = np.stack([rl.contact_params(vehicle.roller_contact_types[r.contact]) for r in vehicle.rollers])
+        self.rc = np.stack(
+            [rl.contact_params(vehicle.roller_contact_types[r.contact]) for r in vehicle.rollers]
+        )
         self.fr = rl.friction_params(vehicle.friction)
         self.gr = np.stack(
-            [tr.grouser_has, tr.grouser_cm1, tr.grouser_cm2, tr.grouser_lg, tr.grouser_fr, tr.grouser_fl], axis=1
+            [tr.grouser_has, tr.grouser_cm1, tr.grouser_cm2, tr.grouser_lg, tr.grouser_fr, tr.grouser_fl],
+            axis=1,
         ).astype(float)
         t = vehicle.terrain_contact
         self.tcon = tc.terrain_consts(
-            l_e=tr.element_length, w_e=tr.width, h_e=tr.thickness, h_g=tr.grouser_height, E_r=t.E_rubber,
-            k_vr=t.rubber_damping, n_z=t.n_lateral, delay=t.rate_delay, kappa_j=t.shear_reset_rate,
-            v_floor=t.direction_speed_floor, v_ramp=t.bulldozing_speed_ramp, w_step=t.step_sharpness,
-            rigid_threshold=t.rigid_threshold, shear_scheme=t.shear_scheme,
+            l_e=tr.element_length,
+            w_e=tr.width,
+            h_e=tr.thickness,
+            h_g=tr.grouser_height,
+            E_r=t.E_rubber,
+            k_vr=t.rubber_damping,
+            n_z=t.n_lateral,
+            delay=t.rate_delay,
+            kappa_j=t.shear_reset_rate,
+            v_floor=t.direction_speed_floor,
+            v_ramp=t.bulldozing_speed_ramp,
+            w_step=t.step_sharpness,
+            rigid_threshold=t.rigid_threshold,
+            shear_scheme=t.shear_scheme,
         )
         self.tf, self.soils = sf.terrain_arrays(terrain)
         npt = n_sides * self.ne
@@ -613,10 +887,40 @@ class ContactKernel:
     def force(self, mbs, t, itemNumber, q, q_t):  # noqa: N803 (Exudyn's argument names)
         self.n_force += 1
         kernel_force(
-            t, np.asarray(q), np.asarray(q_t), self.ref, self.nsides, self.ne, self.nr, self.geo, self.R, self.rc,
-            self.fr, self.gr, self.tcon, self.tf, self.soils, self.st_t, self.jx_c, self.jz_c, self.vx_c,
-            self.vz_c, self.hist_t, self.hist_dZ, self.hist_dl, self.hist_hc, self.jx_tr, self.jz_tr, self.vx_tr,
-            self.vz_tr, self.dZ_tr, self.dl_tr, self.P_tr, self.pair_active, self.elem_active, self._f,
+            t,
+            np.asarray(q),
+            np.asarray(q_t),
+            self.ref,
+            self.nsides,
+            self.ne,
+            self.nr,
+            self.geo,
+            self.R,
+            self.rc,
+            self.fr,
+            self.gr,
+            self.tcon,
+            self.tf,
+            self.soils,
+            self.st_t,
+            self.jx_c,
+            self.jz_c,
+            self.vx_c,
+            self.vz_c,
+            self.hist_t,
+            self.hist_dZ,
+            self.hist_dl,
+            self.hist_hc,
+            self.jx_tr,
+            self.jz_tr,
+            self.vx_tr,
+            self.vz_tr,
+            self.dZ_tr,
+            self.dl_tr,
+            self.P_tr,
+            self.pair_active,
+            self.elem_active,
+            self._f,
         )
         return self._f
 
@@ -625,10 +929,40 @@ class ContactKernel:
 
         self.n_jac += 1
         n = kernel_jacobian(
-            t, np.asarray(q), np.asarray(q_t), self.ref, fODE2, fODE2_t, self.nsides, self.ne, self.nr, self.geo,
-            self.R, self.rc, self.fr, self.gr, self.tcon, self.tf, self.soils, self.st_t, self.jx_c, self.jz_c,
-            self.vx_c, self.vz_c, self.hist_t, self.hist_dZ, self.hist_dl, self.hist_hc, self.pair_active,
-            self.elem_active, self.eps_q, self.eps_v, self.eps_vt, self._rows, self._cols, self._vals,
+            t,
+            np.asarray(q),
+            np.asarray(q_t),
+            self.ref,
+            fODE2,
+            fODE2_t,
+            self.nsides,
+            self.ne,
+            self.nr,
+            self.geo,
+            self.R,
+            self.rc,
+            self.fr,
+            self.gr,
+            self.tcon,
+            self.tf,
+            self.soils,
+            self.st_t,
+            self.jx_c,
+            self.jz_c,
+            self.vx_c,
+            self.vz_c,
+            self.hist_t,
+            self.hist_dZ,
+            self.hist_dl,
+            self.hist_hc,
+            self.pair_active,
+            self.elem_active,
+            self.eps_q,
+            self.eps_v,
+            self.eps_vt,
+            self._rows,
+            self._cols,
+            self._vals,
         )
         mc = exu.MatrixContainer()
         trip = np.empty((max(n, 1), 3))

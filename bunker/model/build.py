@@ -108,10 +108,36 @@ class BuiltModel:
 
 
 def _inertia(mass: float, inertia_com: np.ndarray, com: np.ndarray) -> RigidBodyInertia:
-    return RigidBodyInertia(mass=mass, inertiaTensor=np.asarray(inertia_com), com=np.asarray(com), inertiaTensorAtCOM=True)
+    return RigidBodyInertia(
+        mass=mass, inertiaTensor=np.asarray(inertia_com), com=np.asarray(com), inertiaTensorAtCOM=True
+    )
 
 
-def initial_chassis_pose(vehicle: VehicleSpec, start_rp: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+def _stop_torque(lim: float, k: float, d: float):
+    """Cart stop law (MODEL.md §4.5) as a TorsionalSpringDamper user function [N m]."""
+
+    def uf(mbs, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):  # noqa: N803
+        if rotation > lim:
+            return max(0.0, k * (rotation - lim) + d * angularVelocity)
+        if rotation < -lim:
+            return min(0.0, k * (rotation + lim) + d * angularVelocity)
+        return 0.0
+
+    return uf
+
+
+def _chain_torque(k: float, d: float, angle: Callable[[float], float], speed: Callable[[float], float]):
+    """Chain law k (phi - phi_d(t)) + d (w - w_d(t)) (MODEL.md §4.6) as a user function [N m]."""
+
+    def uf(mbs, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):  # noqa: N803
+        return k * (rotation - angle(t)) + d * (angularVelocity - speed(t))
+
+    return uf
+
+
+def initial_chassis_pose(
+    vehicle: VehicleSpec, start_rp: np.ndarray, yaw: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Initial chassis frame origin (world) [m] and rotation from the RP start position and yaw."""
     R0 = rot_z(yaw)
     origin = np.asarray(start_rp, float) - R0 @ vehicle.chassis.reference_point
@@ -164,7 +190,9 @@ def build_model(
     susp = vehicle.suspension
     tr = vehicle.track
     link_pos = vehicle.link_positions()
-    axis_rot = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])  # columns: marker x, y, z; z = body +y
+    axis_rot = np.array(
+        [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]
+    )  # columns: marker x, y, z; z = body +y
 
     for side in sides:
         off = vehicle.side_offset(side)
@@ -237,28 +265,27 @@ def build_model(
                 show=False,
             )
         # cart stops (MODEL.md §4.5): torque about the lateral axis between arm and cart
-        lim, ks, ds = susp.stop_limit, susp.stop_stiffness, susp.stop_damping
-
-        def stop_uf(mbs_, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):  # noqa: N803
-            if rotation > lim:
-                return max(0.0, ks * (rotation - lim) + ds * angularVelocity)
-            if rotation < -lim:
-                return min(0.0, ks * (rotation + lim) + ds * angularVelocity)
-            return 0.0
+        stop_uf = _stop_torque(susp.stop_limit, susp.stop_stiffness, susp.stop_damping)
 
         for arm, cart in (("front_arm", "front_cart"), ("rear_arm", "rear_cart")):
             pivot = world(pc(susp.points[LINK_PARENT[cart][1]]))
             m0 = mbs.AddMarker(
                 MarkerBodyRigid(
-                    bodyNumber=body_of[arm], localHT=exu.HT(axis_rot, R0.T @ (pivot - ref_of[arm])), visualization={"show": False}
+                    bodyNumber=body_of[arm],
+                    localHT=exu.HT(axis_rot, R0.T @ (pivot - ref_of[arm])),
+                    visualization={"show": False},
                 )
             )
             m1 = mbs.AddMarker(
                 MarkerBodyRigid(
-                    bodyNumber=body_of[cart], localHT=exu.HT(axis_rot, R0.T @ (pivot - ref_of[cart])), visualization={"show": False}
+                    bodyNumber=body_of[cart],
+                    localHT=exu.HT(axis_rot, R0.T @ (pivot - ref_of[cart])),
+                    visualization={"show": False},
                 )
             )
-            nd = mbs.AddNode(exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0]))
+            nd = mbs.AddNode(
+                exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0])
+            )
             h.stops.append(
                 mbs.AddObject(
                     exu.itemInterface.ObjectConnectorTorsionalSpringDamper(
@@ -272,17 +299,25 @@ def build_model(
         # chain (MODEL.md §4.6): torque k (phi - phi_d(t)) + d (w - w_d(t)) between chassis and sprocket
         sprocket = h.rollers[0]
         spos = world(pc(vehicle.rollers[0].center))
-        kch, dch = vehicle.drive.chain_stiffness, vehicle.drive.chain_damping
-        ang, spd = drive.angle[side], drive.speed[side]
-
-        def chain_uf(mbs_, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset, ang=ang, spd=spd):  # noqa: N803
-            return kch * (rotation - ang(t)) + dch * (angularVelocity - spd(t))
+        chain_uf = _chain_torque(
+            vehicle.drive.chain_stiffness, vehicle.drive.chain_damping, drive.angle[side], drive.speed[side]
+        )
 
         m0 = mbs.AddMarker(
-            MarkerBodyRigid(bodyNumber=chassis, localHT=exu.HT(axis_rot, R0.T @ (spos - origin)), visualization={"show": False})
+            MarkerBodyRigid(
+                bodyNumber=chassis,
+                localHT=exu.HT(axis_rot, R0.T @ (spos - origin)),
+                visualization={"show": False},
+            )
         )
-        m1 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=sprocket, localHT=exu.HT(axis_rot, np.zeros(3)), visualization={"show": False}))
-        nd = mbs.AddNode(exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0]))
+        m1 = mbs.AddMarker(
+            MarkerBodyRigid(
+                bodyNumber=sprocket, localHT=exu.HT(axis_rot, np.zeros(3)), visualization={"show": False}
+            )
+        )
+        nd = mbs.AddNode(
+            exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0])
+        )
         h.chain = mbs.AddObject(
             exu.itemInterface.ObjectConnectorTorsionalSpringDamper(
                 name=f"{side}_chain",
@@ -319,7 +354,11 @@ def build_model(
                 )
             )
             mb = mbs.AddMarker(
-                MarkerBodyRigid(bodyNumber=h.elements[j], localHT=exu.HT(M_AUTHORS, np.zeros(3)), visualization={"show": False})
+                MarkerBodyRigid(
+                    bodyNumber=h.elements[j],
+                    localHT=exu.HT(M_AUTHORS, np.zeros(3)),
+                    visualization={"show": False},
+                )
             )
             mbs.AddObject(
                 ObjectConnectorRigidBodySpringDamper(
@@ -376,7 +415,14 @@ def mass_properties(model: BuiltModel) -> tuple[float, np.ndarray]:
         obj = mbs.GetObject(b)
         m = float(obj["mass"])
         com_local = np.asarray(obj["centerOfMass"], float)
-        pos = np.asarray(mbs.GetObjectOutputBody(b, exu.OutputVariableType.Position, localPosition=list(com_local), configuration=exu.ConfigurationType.Reference))
+        pos = np.asarray(
+            mbs.GetObjectOutputBody(
+                b,
+                exu.OutputVariableType.Position,
+                localPosition=list(com_local),
+                configuration=exu.ConfigurationType.Reference,
+            )
+        )
         m_tot += m
         mc += m * pos
     return m_tot, mc / m_tot

@@ -8,13 +8,17 @@ from bunker.model.build import DriveFunctions, build_model, mass_properties
 from bunker.spec import SIDES, TerrainSpec, VehicleSpec
 
 
-def describe(vehicle: VehicleSpec, terrain: TerrainSpec, start_rp=(0.0, 0.0, 0.45838), yaw: float = 0.0) -> dict:
+def describe(
+    vehicle: VehicleSpec, terrain: TerrainSpec, start_rp=(0.0, 0.0, 0.45838), yaw: float = 0.0
+) -> dict:
     """Build the model at a pose and report what Exudyn holds (JSON-ready dict, SI units).
 
     The centre of mass is given in the chassis frame C (x forward, y left, z up, origin at the left
     track attachment point).
     """
-    zero = DriveFunctions(angle={s: (lambda t: 0.0) for s in SIDES}, speed={s: (lambda t: 0.0) for s in SIDES})
+    zero = DriveFunctions(
+        angle={s: (lambda t: 0.0) for s in SIDES}, speed={s: (lambda t: 0.0) for s in SIDES}
+    )
     model = build_model(vehicle, terrain, np.asarray(start_rp, float), yaw, zero)
     mbs = model.mbs
     mbs.Assemble()

@@ -87,7 +87,9 @@ def read_recorded_speeds(path: Path) -> SprocketInput:
             raise InputError(f"{path}: variable {var!r} has {a.size} samples, need at least 2")
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
-            raise InputError(f"{path}: variable {var!r} has non-finite value {float(a[bad[0]])!r} at index {bad[0]}")
+            raise InputError(
+                f"{path}: variable {var!r} has non-finite value {float(a[bad[0]])!r} at index {bad[0]}"
+            )
         arrays[var] = a
     n = {k: v.size for k, v in arrays.items()}
     if len(set(n.values())) != 1:
@@ -118,7 +120,11 @@ def commanded_speeds(exp: ExperimentSpec) -> SprocketInput:
     w = _eval_bp(t, cm.omega)
     r, B = cm.wheel_radius, cm.track_base
     return SprocketInput(
-        "commanded", f"(V, omega) profile, firmware r = {r} m, B = {B} m", t[:, 0], (V + w * B / 2) / r, (V - w * B / 2) / r
+        "commanded",
+        f"(V, omega) profile, firmware r = {r} m, B = {B} m",
+        t[:, 0],
+        (V + w * B / 2) / r,
+        (V - w * B / 2) / r,
     )
 
 
@@ -160,7 +166,9 @@ def select_input(exp: ExperimentSpec, data_dir: Path | None, source: str = "auto
     path = Path(data_dir) / exp.recorded_file if data_dir is not None else None
     if path is None or not path.is_file():
         if source == "recorded":
-            raise FileNotFoundError(f"{path}: recorded input of {exp.name!r} not found (data directory {data_dir})")
+            raise FileNotFoundError(
+                f"{path}: recorded input of {exp.name!r} not found (data directory {data_dir})"
+            )
         return commanded_speeds(exp)
     return read_recorded_speeds(path)
 
@@ -183,7 +191,9 @@ class FilteredDrive:
         return float(np.interp(t, self.t, self.angle))
 
 
-def filter_drive(t_bp: np.ndarray, w_bp: np.ndarray, omega_c: float, t_end: float, dt: float = 1e-4) -> FilteredDrive:
+def filter_drive(
+    t_bp: np.ndarray, w_bp: np.ndarray, omega_c: float, t_end: float, dt: float = 1e-4
+) -> FilteredDrive:
     """Exact first-order filter response to a piecewise-linear reference, sampled every dt [s]."""
     if not (omega_c > 0 and math.isfinite(omega_c)):
         raise InputError(f"filter cut-off must be positive, got {omega_c}")

@@ -26,8 +26,11 @@ def write_result(result: Result, out_dir: Path) -> Path:
         if result.scene is not None:
             import numpy as np
 
-            flat = {"t": result.scene["t"], "chassis_pos": result.scene["chassis_pos"],
-                    "chassis_quat_xyzw": result.scene["chassis_quat_xyzw"]}
+            flat = {
+                "t": result.scene["t"],
+                "chassis_pos": result.scene["chassis_pos"],
+                "chassis_quat_xyzw": result.scene["chassis_quat_xyzw"],
+            }
             for key in ("elements_pos", "elements_quat_xyzw", "rollers_pos", "rollers_quat_xyzw"):
                 for side, arr in result.scene[key].items():
                     flat[f"{key}__{side}"] = arr

@@ -170,14 +170,20 @@ def simulate(
     ovt = exu.OutputVariableType
 
     def sample(t: float) -> None:
-        R = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.RotationMatrix, localPosition=[0, 0, 0])).reshape(3, 3)
+        R = np.asarray(
+            mbs.GetObjectOutputBody(model.chassis, ovt.RotationMatrix, localPosition=[0, 0, 0])
+        ).reshape(3, 3)
         p = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Position, localPosition=list(rp)))
         v = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Velocity, localPosition=list(rp)))
         a = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Acceleration, localPosition=list(rp)))
         w = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.AngularVelocity, localPosition=[0, 0, 0]))
         spr = []
         for s in ("right", "left"):
-            ws = np.asarray(mbs.GetObjectOutputBody(model.sides[s].rollers[0], ovt.AngularVelocity, localPosition=[0, 0, 0]))
+            ws = np.asarray(
+                mbs.GetObjectOutputBody(
+                    model.sides[s].rollers[0], ovt.AngularVelocity, localPosition=[0, 0, 0]
+                )
+            )
             spr.append(float((ws - w) @ R[:, 1]))
         sink = [kernel.grouser_sinkage(side_idx[s], 12) for s in ("left", "right")]
         rec.t.append(t)
@@ -215,8 +221,9 @@ def simulate(
     try:
         ok = solver.SolveSystem(mbs, ss)
     except Exception as exc:  # Exudyn raises its own error family
+        t_fail = solver.it.currentTime
         raise SimulationError(
-            f"experiment {exp.name}: solver failed at t = {solver.it.currentTime:.4f} s ({type(exc).__name__}: {exc})"
+            f"experiment {exp.name}: solver failed at t = {t_fail:.4f} s ({type(exc).__name__}: {exc})"
         ) from None
     wall_solve = time.perf_counter() - t0
     t_reached = float(solver.it.currentTime)

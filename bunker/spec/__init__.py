@@ -64,7 +64,9 @@ def _split_overrides(overrides: list[str] | tuple[str, ...]) -> dict[str, list[t
         key, value = item.split("=", 1)
         section, _, rest = key.strip().partition(".")
         if section not in SECTIONS or not rest:
-            raise SpecError(f"override {item!r}: the key must start with one of {', '.join(SECTIONS)} and a dot")
+            raise SpecError(
+                f"override {item!r}: the key must start with one of {', '.join(SECTIONS)} and a dot"
+            )
         out[section].append((rest, parse_scalar(value.strip())))
     return out
 
@@ -83,7 +85,9 @@ def load_vehicle(variant: str = "as_published", params_dir: Path | None = None, 
     data: dict = {}
     for f in reversed(files):
         data = deep_merge(data, load_yaml(f))
-    items = _split_overrides(overrides)["vehicle"] if overrides and isinstance(overrides[0], str) else overrides
+    items = (
+        _split_overrides(overrides)["vehicle"] if overrides and isinstance(overrides[0], str) else overrides
+    )
     data = _apply(data, list(items), f"{files[0]} (override)")
     layout_name = data.get("track", {}).get("layout_file")
     if not isinstance(layout_name, str):
@@ -141,7 +145,10 @@ class Setup:
 
 
 def experiment_files(name: str, variant: str | None = None, params_dir: Path | None = None) -> list[Path]:
-    """Every parameter file an experiment reads (its own, vehicle chain + layout, terrain, soils, solver, firmware)."""
+    """Every parameter file an experiment reads.
+
+    Its own file, the vehicle chain and layout, terrain, soils, solver and firmware files.
+    """
     pdir = Path(params_dir or default_params_dir())
     epath = _named_file(pdir, "experiments", name)
     data = load_yaml(epath)
@@ -179,9 +186,7 @@ def load_setup(
     try:
         epath = _named_file(pdir, "experiments", name)
     except SpecError:
-        raise SpecError(
-            f"unknown experiment {name!r}; valid: {', '.join(list_experiments(pdir))}"
-        ) from None
+        raise SpecError(f"unknown experiment {name!r}; valid: {', '.join(list_experiments(pdir))}") from None
     ov = _split_overrides(list(overrides))
     edata = _apply(load_yaml(epath), ov["experiment"], f"{epath} (override)")
     fw_path = pdir / "firmware.yaml"

@@ -64,7 +64,9 @@ def apply_override(data: dict, dotted: str, value: Any, source: str) -> None:
         if not isinstance(node, dict) or p not in node:
             where = ".".join(parts[:i]) or "<top>"
             valid = ", ".join(sorted(node)) if isinstance(node, dict) else "(not a mapping)"
-            raise SpecError(f"{source}: unknown parameter {dotted!r} (no key {p!r} under {where}; valid: {valid})")
+            raise SpecError(
+                f"{source}: unknown parameter {dotted!r} (no key {p!r} under {where}; valid: {valid})"
+            )
         if i == len(parts) - 1:
             node[p] = value
         else:

@@ -178,7 +178,8 @@ class TrackSpec:
         element_com: CoM in E [m] (n, 3).
         element_inertia: inertia about the CoM, axes || E [kg m^2] (n, 3, 3).
         bushing_stiffness, bushing_damping: diagonal 6-vectors in the authors' element frame order
-            (axial, normal, lateral, torsion, about normal, in-plane bending) [N/m, N m/rad; N s/m, N m s/rad].
+            (axial, normal, lateral, torsion, about normal, in-plane bending)
+            [N/m, N m/rad; N s/m, N m s/rad].
         layout_xz: initial frame_a positions (x, z) relative to A [m] (n, 2).
         layout_pitch: initial element angle about +y_C [rad] (n,) (= -thZ of the authors).
         grouser_*: per element arrays (MODEL.md §6.5): has, cm1, cm2, lg [m], fr, fl.
@@ -355,7 +356,9 @@ def grouser_layout(n: int, total_length: float, count: int, pitch: float, length
             cm1[e] = (um**2 / 2 + (le - up) * (le + up) / 2) / (um + le - up)
         else:
             if ep != (em + 1) % n:
-                raise SpecError(f"grouser layout: grouser {k + 1} spans more than two elements (length {length} m)")
+                raise SpecError(
+                    f"grouser layout: grouser {k + 1} spans more than two elements (length {length} m)"
+                )
             for e in (em, ep):
                 if has[e]:
                     raise SpecError(f"grouser layout: element {e + 1} would carry two grouser pieces")
@@ -495,7 +498,9 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         ratio=dr.float("chain_ratio", positive=True),
     )
     if drive.ratio != 1.0:
-        raise SpecError(f"{source}: drive.chain_ratio = {drive.ratio} is not supported (only 1.0, as in MODEL.md §4.6)")
+        raise SpecError(
+            f"{source}: drive.chain_ratio = {drive.ratio} is not supported (only 1.0, as in MODEL.md §4.6)"
+        )
     dr.done()
 
     # track
@@ -525,9 +530,13 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     t.done()
     le = total_length / n
     if g_len >= le and g_count:
-        raise SpecError(f"{source}: track.grousers.length_m = {g_len} must be shorter than an element ({le:.6f} m)")
+        raise SpecError(
+            f"{source}: track.grousers.length_m = {g_len} must be shorter than an element ({le:.6f} m)"
+        )
     if g_count * g_pitch > total_length + 1e-9:
-        raise SpecError(f"{source}: {g_count} grousers at pitch {g_pitch} m do not fit on a {total_length} m track")
+        raise SpecError(
+            f"{source}: {g_count} grousers at pitch {g_pitch} m do not fit on a {total_length} m track"
+        )
     gl = grouser_layout(n, total_length, g_count, g_pitch, g_len)
 
     G = E / (2 * (1 + nu))
@@ -624,11 +633,21 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         Dn = Kn * zn
         arm2 = (lar / 2 - Lc / 4) ** 2
         types[name] = RollerContactType(
-            Kn=Kn, Dn=Dn, Kl=Kn, Dl=Dn, Krx=Kn * arm2, Drx=Dn * arm2, Kry=Kn * arm2,
-            Dry=Kn * arm2 * zn, viscous=(tang == "viscous"), Dt=Dt,
+            Kn=Kn,
+            Dn=Dn,
+            Kl=Kn,
+            Dl=Dn,
+            Krx=Kn * arm2,
+            Drx=Dn * arm2,
+            Kry=Kn * arm2,
+            Dry=Kn * arm2 * zn,
+            viscous=(tang == "viscous"),
+            Dt=Dt,
         )
         if tang == "viscous" and Dt <= 0:
-            raise SpecError(f"{source}: roller_contact.types.{name}.tangential_damping_Ns_m must be > 0 for viscous")
+            raise SpecError(
+                f"{source}: roller_contact.types.{name}.tangential_damping_Ns_m must be > 0 for viscous"
+            )
     ty.done()
     fq = rc.section("friction")
     fc = friction_curve(
@@ -657,7 +676,9 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         ],
     )
     if tcs.n_lateral != 2:
-        raise SpecError(f"{source}: terrain_contact.n_lateral = {tcs.n_lateral}: only 2 lateral patches are implemented")
+        raise SpecError(
+            f"{source}: terrain_contact.n_lateral = {tcs.n_lateral}: only 2 lateral patches are implemented"
+        )
     tc.done()
     top.done()
 
@@ -673,10 +694,18 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     # The massless links get small stand-in masses; they are taken from the chassis (mass and first
     # moment) so that the vehicle's total mass and centre of mass stay exactly those of the spec.
     proto = VehicleSpec(
-        variant=variant, description=description, source=source,
+        variant=variant,
+        description=description,
+        source=source,
         chassis=ChassisSpec(ch_mass, chassis_com, chassis_inertia, gauge, rp),
-        suspension=susp, rollers=tuple(rollers), roller_contact_types=types, roller_window_kappa=kappa,
-        friction=fc, drive=drive, track=track, terrain_contact=tcs,
+        suspension=susp,
+        rollers=tuple(rollers),
+        roller_contact_types=types,
+        roller_window_kappa=kappa,
+        friction=fc,
+        drive=drive,
+        track=track,
+        terrain_contact=tcs,
     )
     m_links = 0.0
     mom = np.zeros(3)
@@ -687,13 +716,23 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
             mom += link_mass * np.array([pos[0], off, pos[1]])
     m_ch = ch_mass - m_links
     if m_ch <= 0:
-        raise SpecError(f"{source}: suspension.massless_links.mass_kg = {link_mass} is too large for the chassis mass")
+        raise SpecError(
+            f"{source}: suspension.massless_links.mass_kg = {link_mass} is too large for the chassis mass"
+        )
     com_ch = (ch_mass * chassis_com - mom) / m_ch
     return VehicleSpec(
-        variant=variant, description=description, source=source,
+        variant=variant,
+        description=description,
+        source=source,
         chassis=ChassisSpec(m_ch, com_ch, chassis_inertia, gauge, rp),
-        suspension=susp, rollers=tuple(rollers), roller_contact_types=types, roller_window_kappa=kappa,
-        friction=fc, drive=drive, track=track, terrain_contact=tcs,
+        suspension=susp,
+        rollers=tuple(rollers),
+        roller_contact_types=types,
+        roller_window_kappa=kappa,
+        friction=fc,
+        drive=drive,
+        track=track,
+        terrain_contact=tcs,
     )
 
 

@@ -19,7 +19,9 @@ KAPPA = V.roller_window_kappa
 def law(d, dd=(0, 0, 0), Omega=0.0, R=0.0695, rc=IDLER, ab=(0, 0, 0, 0)):
     F = np.zeros(3)
     tau = np.zeros(3)
-    s = rl.roller_contact(np.array(d, float), np.array(dd, float), Omega, R, *ab, HALF, KAPPA, rc, FR, F, tau, np.zeros(3))
+    s = rl.roller_contact(
+        np.array(d, float), np.array(dd, float), Omega, R, *ab, HALF, KAPPA, rc, FR, F, tau, np.zeros(3)
+    )
     return s, F, tau
 
 

@@ -33,7 +33,10 @@ def test_massless_link_stand_in_mass_is_negligible():
     """Stand-in masses of 10 g vs 2 g for the massless links: the settled chassis state is the same."""
     res = {}
     for m in (0.01, 0.002):
-        over = [f"vehicle.suspension.massless_links.mass_kg={m}", "vehicle.suspension.massless_links.inertia_kgm2=1e-6"]
+        over = [
+            f"vehicle.suspension.massless_links.mass_kg={m}",
+            "vehicle.suspension.massless_links.inertia_kgm2=1e-6",
+        ]
         res[m] = run(load_setup("fig15", overrides=over), None, "commanded", stop_time=0.6).signals
     a, b = res[0.01].iloc[-1], res[0.002].iloc[-1]
     assert abs(a.z - b.z) < 2e-5  # m

@@ -1,4 +1,4 @@
-"""Whole-vehicle runs: settling without drift, straight driving, every experiment, bad inputs, reproducibility."""
+"""Whole-vehicle runs: settling, straight driving, every experiment, bad inputs, reproducibility."""
 
 from __future__ import annotations
 
@@ -71,8 +71,18 @@ def test_cli_writes_outputs_and_is_reproducible(tmp_path, data_dir):
     assert main([*args, "--out", str(out2)]) == 0
     assert (out1 / "signals.csv").read_text() == (out2 / "signals.csv").read_text()
     info = json.loads((out1 / "run.json").read_text())
-    for key in ("experiment", "variant", "input_source", "wall_time_s", "real_time_factor", "steps",
-                "newton_iterations", "jacobians", "versions", "total_mass_kg"):
+    for key in (
+        "experiment",
+        "variant",
+        "input_source",
+        "wall_time_s",
+        "real_time_factor",
+        "steps",
+        "newton_iterations",
+        "jacobians",
+        "versions",
+        "total_mass_kg",
+    ):
         assert key in info
     assert info["input_source"] == "recorded" and info["versions"]["exudyn"].startswith("1.13")
 
@@ -81,14 +91,19 @@ def test_bad_inputs_leave_no_output(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["simulate", "fig99", "--out", str(out)]) == 2
     assert "unknown experiment 'fig99'" in capsys.readouterr().err
-    assert main(["simulate", "fig15", "--set", "vehicle.track.bushing.stifening_factor=3", "--out", str(out)]) == 2
+    assert (
+        main(["simulate", "fig15", "--set", "vehicle.track.bushing.stifening_factor=3", "--out", str(out)])
+        == 2
+    )
     assert "stifening_factor" in capsys.readouterr().err
     assert main(["simulate", "fig15", "--set", "solver.step_size_s=-1", "--out", str(out)]) == 2
     assert "step_size_s must be > 0" in capsys.readouterr().err
     corrupt = tmp_path / "data"
     corrupt.mkdir()
     (corrupt / "Fig_15_speeds.mat").write_bytes(b"\x00garbage")
-    assert main(["simulate", "fig15", "--data-dir", str(corrupt), "--stop-time", "0.05", "--out", str(out)]) == 2
+    assert (
+        main(["simulate", "fig15", "--data-dir", str(corrupt), "--stop-time", "0.05", "--out", str(out)]) == 2
+    )
     assert "Fig_15_speeds.mat: not a readable MATLAB file" in capsys.readouterr().err
     assert not out.exists()
 
@@ -98,8 +113,19 @@ def test_failed_run_keeps_previous_outputs(tmp_path, capsys):
     out.mkdir()
     (out / "signals.csv").write_text("previous\n")
     # a step size this large with no step reduction allowed makes Newton fail
-    bad = ["--set", "solver.step_size_s=0.01", "--set", "solver.adaptive_step=false", "--set",
-           "solver.newton.max_iterations=2", "--set", "solver.newton.max_modified_iterations=2"]
-    assert main(["simulate", "fig15", "--input", "commanded", "--stop-time", "0.05", *bad, "--out", str(out)]) == 2
+    bad = [
+        "--set",
+        "solver.step_size_s=0.01",
+        "--set",
+        "solver.adaptive_step=false",
+        "--set",
+        "solver.newton.max_iterations=2",
+        "--set",
+        "solver.newton.max_modified_iterations=2",
+    ]
+    assert (
+        main(["simulate", "fig15", "--input", "commanded", "--stop-time", "0.05", *bad, "--out", str(out)])
+        == 2
+    )
     assert "solver" in capsys.readouterr().err
     assert (out / "signals.csv").read_text() == "previous\n"

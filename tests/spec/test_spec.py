@@ -58,8 +58,12 @@ def test_grouser_layout_reproduces_published_arrays():
     assert full == [7, 9, 11, 13, 15, 26, 28, 30, 32, 34, 47, 49, 51, 53, 55, 66, 68, 70, 72, 74]
     assert t.grouser_lg.sum() == pytest.approx(38 * 0.0146, abs=1e-12)
     # Appendix A rows 1, 13, 17, 80
-    np.testing.assert_allclose(t.grouser_cm1[[0, 12, 16, 79]], [0.0175675, 0.009877265, 0.00807, 0.0102675], atol=1e-9)
-    np.testing.assert_allclose(t.grouser_cm2[[0, 12, 16, 79]], [0.00365, 0.01758, 0.0219875, 0.024185], atol=1e-9)
+    np.testing.assert_allclose(
+        t.grouser_cm1[[0, 12, 16, 79]], [0.0175675, 0.009877265, 0.00807, 0.0102675], atol=1e-9
+    )
+    np.testing.assert_allclose(
+        t.grouser_cm2[[0, 12, 16, 79]], [0.00365, 0.01758, 0.0219875, 0.024185], atol=1e-9
+    )
     assert list(t.grouser_fr[[0, 1, 12, 16]]) == [True, False, True, False]
     assert list(t.grouser_fl[[0, 1, 12, 16]]) == [False, True, True, True]
     assert not t.grouser_has[5] and t.grouser_cm1[5] == pytest.approx(t.element_length / 2)
@@ -75,13 +79,22 @@ def test_experiment_start_converted_once():
 
 def test_experiment_files_lists_every_file():
     names = {p.name for p in experiment_files("fig18")}
-    assert {"fig18.yaml", "as_published.yaml", "track_layout_80.yaml", "sandy_loam.yaml", "soils.yaml",
-            "default.yaml", "firmware.yaml"} <= names
+    assert {
+        "fig18.yaml",
+        "as_published.yaml",
+        "track_layout_80.yaml",
+        "sandy_loam.yaml",
+        "soils.yaml",
+        "default.yaml",
+        "firmware.yaml",
+    } <= names
     assert "corrected.yaml" in {p.name for p in experiment_files("fig18", "corrected")}
 
 
 def test_overrides_apply_and_unknown_keys_are_named():
-    s = load_setup("fig15", overrides=["vehicle.track.bushing.stiffening_factor=50", "solver.step_size_s=5e-4"])
+    s = load_setup(
+        "fig15", overrides=["vehicle.track.bushing.stiffening_factor=50", "solver.step_size_s=5e-4"]
+    )
     assert s.vehicle.track.bushing_stiffness[0] == pytest.approx(6.4666786e7 / 2, rel=1e-7)
     assert s.solver.step_size == 5e-4
     with pytest.raises(SpecError, match="stiffening_factr"):
@@ -119,5 +132,7 @@ def test_bad_files_name_file_and_key(tmp_path):
     p3 = _copy_params(tmp_path / "c")
     lay = p3 / "vehicle" / "track_layout_80.yaml"
     lay.write_text(lay.read_text().replace("thZ_rad: [-0.0003167978, ", "thZ_rad: ["))
-    with pytest.raises(SpecError, match=r"track_layout_80\.yaml: thZ_rad must be a list of 80 numbers, got 79"):
+    with pytest.raises(
+        SpecError, match=r"track_layout_80\.yaml: thZ_rad must be a list of 80 numbers, got 79"
+    ):
         load_setup("fig15", params_dir=p3)
