@@ -368,6 +368,25 @@ def grouser_layout(n: int, total_length: float, count: int, pitch: float, length
     return {"has": has, "cm1": cm1, "cm2": cm2, "lg": lg, "fr": fr, "fl": fl}
 
 
+def resample_layout(xz: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Initial layout of n elements resampled from a published closed layout (frame_a points).
+
+    The closed polyline through the given frame_a points (x, z) is divided into n equal arcs, so the
+    loop and its pre-stretch ratio are kept; each element points at the next frame_a point.
+
+    Returns:
+        (n, 2) frame_a positions and (n,) angles about +y_C [rad] (x_E = (cos, -sin) in (x, z)).
+    """
+    pts = np.vstack([xz, xz[:1]])
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    targets = np.arange(n + 1) * s[-1] / n
+    out = np.stack([np.interp(targets, s, pts[:, 0]), np.interp(targets, s, pts[:, 1])], axis=1)
+    d = np.diff(out, axis=0)
+    pitch = np.arctan2(-d[:, 1], d[:, 0])  # rotation about +y: x_E = (cos p, -sin p) in (x, z)
+    return out[:-1], pitch
+
+
 def friction_curve(mu_s: float, mu_k: float, v_e1: float, v_e2: float, k_v: float) -> FrictionCurve:
     """Coefficients of the authors' Stribeck curve from (mu_s, mu_k, v_e1, v_e2, k_v) (MODEL.md §7.2)."""
     g4 = mu_k - k_v * v_e2
@@ -579,12 +598,15 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
 
     lay = Section(layout, layout_source)
     lay.str("frame", choices=("authors_y_up",))
-    sx = np.array(lay.array("startX_P0_m", n))
-    sy = np.array(lay.array("startY_P0_m", n))
-    thz = np.array(lay.array("thZ_rad", n))
+    sx = np.array(lay.array("startX_P0_m"))
+    sy = np.array(lay.array("startY_P0_m", len(sx)))
+    thz = np.array(lay.array("thZ_rad", len(sx)))
     lay.done()
     p0 = pts["sprocket_arm_pivot"]
     layout_xz = np.stack([p0[0] + sx, p0[1] + sy], axis=1)
+    layout_pitch = -thz
+    if n != len(sx):
+        layout_xz, layout_pitch = resample_layout(layout_xz, n)
 
     track = TrackSpec(
         n=n,
@@ -598,7 +620,7 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         bushing_stiffness=K,
         bushing_damping=D,
         layout_xz=layout_xz,
-        layout_pitch=-thz,
+        layout_pitch=layout_pitch,
         grouser_has=gl["has"],
         grouser_cm1=gl["cm1"],
         grouser_cm2=gl["cm2"],

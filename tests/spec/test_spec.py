@@ -136,3 +136,20 @@ def test_bad_files_name_file_and_key(tmp_path):
         SpecError, match=r"track_layout_80\.yaml: thZ_rad must be a list of 80 numbers, got 79"
     ):
         load_setup("fig15", params_dir=p3)
+
+
+def test_element_count_resamples_the_published_layout():
+    from bunker.spec.vehicle import resample_layout
+
+    t = load_vehicle().track
+    xz, pitch = resample_layout(t.layout_xz, 80)
+    assert np.abs(xz - t.layout_xz).max() < 5e-5  # m: the published loop itself
+    assert np.abs(np.angle(np.exp(1j * (pitch - t.layout_pitch)))).max() < 5e-3  # rad
+    t76 = load_vehicle(overrides=[("track.n_elements", 76)]).track
+    assert t76.n == 76 and t76.layout_xz.shape == (76, 2)
+    assert t76.element_length == pytest.approx(2.2268 / 76)
+    gaps = np.linalg.norm(np.diff(np.vstack([t76.layout_xz, t76.layout_xz[:1]]), axis=0), axis=1)
+    assert np.ptp(gaps) < 1e-3  # equal arcs along the loop (chords shorter at the wraps)
+    assert np.all(gaps > t76.element_length)  # pre-stretched like the published layout
+    with pytest.raises(SpecError, match="two grouser pieces"):
+        load_vehicle(overrides=[("track.n_elements", 40)])
