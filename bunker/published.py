@@ -82,7 +82,11 @@ def fetch(
                     raise OSError(
                         f"{e.source}: download failed ({exc}); set --source-dir to copy a local mirror"
                     ) from None
-            verify_file(tmp, e.sha256)
+            origin = Path(source_dir) / name if source_dir is not None else e.source
+            try:
+                verify_file(tmp, e.sha256)
+            except ValueError as exc:
+                raise ValueError(f"{origin}: {str(exc).split(': ', 1)[1]}") from None
             os.replace(tmp, target)
         finally:
             if tmp.exists():
