@@ -42,15 +42,30 @@ class SoilSpec:
 
 @dataclass(frozen=True)
 class TerrainSpec:
-    """A terrain: elevation z = f(x, y) and soil per point (project world frame, z up).
+    """A terrain: elevation z = f(x, y) and soil per point (project world frame W, z up; SI units).
+
+    The rectangular area is meshed into (nu - 1) x (nv - 1) faces (MODEL.md §9.1); vertex (i, j) is at
+    x_i = x_min + i (x_max - x_min)/(nu - 1), y_j = y_min + j (y_max - y_min)/(nv - 1). Face (i, j) is
+    x_i < x <= x_{i+1}, y_j <= y < y_{j+1} (the authors' half-open (Offset, Offset + Length] in x and z
+    seen through y = -z); see :mod:`bunker.forces.surface` for the evaluation.
 
     Attributes:
-        name: terrain name; source: file.
-        kind: "flat" or "step".
-        area: (x_min, x_max, y_min, y_max) [m] of the soil area.
-        soil_inside, soil_outside: soils in and outside the area.
-        step_height, step_x, step_sharpness: step surface (kind "step"): z = h (tanh(s (x - x0)) + 1)/2
-            inside the area [m, m, 1/m].
+        name: terrain name; source: file; description: free text.
+        kind: "flat" (z = 0), "step" (Fig 21), "plane", "sinusoid" (analytic, see
+            :data:`bunker.forces.surface.FUNCTION_PARAMS`) or "grid" (bicubic Hermite patches, zero twist).
+        area: (x_min, x_max, y_min, y_max) [m].
+        nu, nv: vertices along x and y (>= 2).
+        soils: the distinct soils of the faces (first appearance, faces row-major), then the soil outside
+            the area as the last entry (always its own entry).
+        face_soil: (nv - 1, nu - 1) int array, index into ``soils`` of face (i, j) at ``[j, i]``.
+        params: analytic function parameters in FUNCTION_PARAMS[kind] order [m, 1/m, rad, -]; () otherwise.
+        extent: "area" (the function inside the area, z = 0 outside) or "global" (everywhere; soils still
+            per face and outside); always "area" for flat and grid.
+        heights, slopes_x, slopes_y: grid kind: (nv, nu) vertex heights z [m] and slopes dz/dx, dz/dy [-]
+            (``[j, i]`` at (x_i, y_j)); None otherwise.
+        grid_source: how the grid was given ("inline", "file <name>", "function <kind>") and, for each
+            slope, "given", "central differences" or "exact"; "" for analytic kinds.
+        files: data files read besides the YAML (grid arrays).
     """
 
     name: str
@@ -58,11 +73,60 @@ class TerrainSpec:
     description: str
     kind: str
     area: tuple[float, float, float, float]
-    soil_inside: SoilSpec
-    soil_outside: SoilSpec
-    step_height: float = 0.0
-    step_x: float = 0.0
-    step_sharpness: float = 1.0
+    nu: int
+    nv: int
+    soils: tuple[SoilSpec, ...]
+    face_soil: np.ndarray
+    params: tuple[float, ...] = ()
+    extent: str = "area"
+    heights: np.ndarray | None = None
+    slopes_x: np.ndarray | None = None
+    slopes_y: np.ndarray | None = None
+    grid_source: str = ""
+    files: tuple[str, ...] = ()
+
+    @property
+    def soil_outside(self) -> SoilSpec:
+        """The soil outside the area."""
+        return self.soils[-1]
+
+    @property
+    def soil_inside(self) -> SoilSpec:
+        """The area's soil (of its first face (0, 0) when the faces differ; see ``face_soil``)."""
+        return self.soils[int(self.face_soil[0, 0])]
+
+    @property
+    def soil_names(self) -> tuple[str, ...]:
+        """Names of ``soils`` (row order of the kernel's soil table)."""
+        return tuple(s.name for s in self.soils)
+
+    @property
+    def xs(self) -> np.ndarray:
+        """Vertex x coordinates x_i [m], shape (nu,)."""
+        return np.linspace(self.area[0], self.area[1], self.nu)
+
+    @property
+    def ys(self) -> np.ndarray:
+        """Vertex y coordinates y_j [m], shape (nv,)."""
+        return np.linspace(self.area[2], self.area[3], self.nv)
+
+    def _step(self, k: int) -> float | None:
+        return self.params[k] if self.kind == "step" else None
+
+    @property
+    def step_height(self) -> float | None:
+        """Step height h [m] (kind "step"; None otherwise)."""
+        return self._step(0)
+
+    @property
+    def step_x(self) -> float | None:
+        """Step edge position x0 [m] (kind "step"; None otherwise)."""
+        return self._step(1)
+
+    @property
+    def step_sharpness(self) -> float | None:
+        """Step sharpness s [1/m] (kind "step"; None otherwise)."""
+        return self._step(2)
 
 
 @dataclass(frozen=True)
@@ -165,45 +229,245 @@ def build_soil(name: str, data: dict, source: str) -> SoilSpec:
     return soil
 
 
+SURFACE_KINDS = ("flat", "step", "plane", "sinusoid", "grid")
+"""Valid ``surface.kind`` values of a terrain file."""
+
+_GRID_ARRAYS = ("heights_m", "slopes_x", "slopes_y")
+_MAX_VERTICES = 1_000_000
+
+
+def _function_params(sec: Section, kind: str) -> tuple[float, ...]:
+    """Parameters of an analytic surface in FUNCTION_PARAMS[kind] order."""
+    if kind == "step":
+        return (
+            sec.float("height_m", min=-2.0, max=2.0),
+            sec.float("x_m"),
+            sec.float("sharpness_1_m", positive=True),
+        )
+    if kind == "plane":
+        return (
+            sec.float("height_m", 0.0, min=-100.0, max=100.0),
+            sec.float("x_m", 0.0),
+            sec.float("y_m", 0.0),
+            sec.float("slope_x", 0.0, min=-2.0, max=2.0),
+            sec.float("slope_y", 0.0, min=-2.0, max=2.0),
+        )
+    out = [sec.float("offset_m", 0.0, min=-100.0, max=100.0)]
+    for ax in ("x", "y"):
+        amp = sec.float(f"amplitude_{ax}_m", 0.0, min=-2.0, max=2.0)
+        wl = sec.float(f"wavelength_{ax}_m", ... if amp != 0.0 else 1.0, positive=True)
+        out += [amp, wl, sec.float(f"phase_{ax}_rad", 0.0)]
+    return tuple(out)
+
+
+def _grid_array(value, where: str, shape: tuple[int, int]) -> np.ndarray:
+    """A (nv, nu) array of finite numbers from a nested YAML list or a loaded array."""
+    nv, nu = shape
+    if isinstance(value, np.ndarray):
+        a = value
+        if a.dtype.kind not in "fiu":
+            raise SpecError(f"{where} must hold numbers, got dtype {a.dtype}")
+    else:
+        if not isinstance(value, list) or not all(isinstance(r, list) for r in value):
+            raise SpecError(
+                f"{where} must be a list of {nv} rows (along y) of {nu} numbers (along x), got {value!r}"
+            )
+        if len(value) != nv:
+            raise SpecError(f"{where} must have nv = {nv} rows (along y), got {len(value)}")
+        for j, r in enumerate(value):
+            if len(r) != nu:
+                raise SpecError(f"{where}: row {j} has {len(r)} entries, expected nu = {nu} (along x)")
+            for i, v in enumerate(r):
+                if isinstance(v, bool) or not isinstance(v, int | float):
+                    raise SpecError(f"{where}[{j}][{i}] must be a number, got {v!r}")
+        a = np.array(value, dtype=float)
+    if a.ndim != 2 or a.shape != (nv, nu):
+        raise SpecError(f"{where} must have shape (nv, nu) = ({nv}, {nu}) (rows along y), got {a.shape}")
+    a = a.astype(float)
+    bad = np.argwhere(~np.isfinite(a))
+    if bad.size:
+        j, i = bad[0]
+        raise SpecError(f"{where}[{j}][{i}] must be finite, got {a[j, i]!r}")
+    return a
+
+
+def _grid_file(surf: Section, shape: tuple[int, int]) -> tuple[dict[str, np.ndarray], Path]:
+    """Arrays of a grid file next to the terrain YAML.
+
+    ``.npz``: heights_m and optionally slopes_x, slopes_y; ``.csv``: heights only (nv rows of nu values).
+    """
+    fname = surf.str("file")
+    where = f"{surf.source}: {surf._name('file')}"
+    rel = Path(fname)
+    if rel.is_absolute() or ".." in rel.parts or rel.suffix not in (".npz", ".csv"):
+        raise SpecError(f"{where} = {fname!r} must be a .npz or .csv file name relative to the terrain file")
+    path = Path(surf.source).parent / rel
+    if not path.is_file():
+        raise SpecError(f"{where} = {fname!r}: file {path} not found")
+    try:
+        if rel.suffix == ".npz":
+            with np.load(path, allow_pickle=False) as npz:
+                arrays = {k: np.asarray(npz[k]) for k in npz.files}
+        else:
+            arrays = {"heights_m": np.loadtxt(path, delimiter=",", comments="#", ndmin=2)}
+    except (ValueError, OSError) as exc:
+        raise SpecError(f"{where}: cannot read {path} ({exc})") from None
+    unknown = sorted(set(arrays) - set(_GRID_ARRAYS))
+    if unknown or "heights_m" not in arrays:
+        raise SpecError(
+            f"{where}: {path} must hold the array heights_m and optionally slopes_x, slopes_y; "
+            f"got {sorted(arrays)}"
+        )
+    return {k: _grid_array(v, f"{path}: {k}", shape) for k, v in arrays.items()}, path
+
+
+def _central_slopes(h: np.ndarray, dx: float, dy: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex slopes dz/dx, dz/dy [-] by central differences (one-sided first order at the area's edges)."""
+    return np.gradient(h, dx, axis=1), np.gradient(h, dy, axis=0)
+
+
+def _grid(surf: Section, area: tuple[float, ...], nu: int, nv: int) -> dict:
+    """Heights and slopes of a grid surface from exactly one of heights_m, file, function."""
+    given = [k for k in ("heights_m", "file", "function") if surf.has(k)]
+    if len(given) != 1:
+        raise SpecError(
+            f"{surf.source}: {surf._name('')} (kind grid) needs exactly one of heights_m, file, function; "
+            f"got {given or 'none'}"
+        )
+    xs = np.linspace(area[0], area[1], nu)
+    ys = np.linspace(area[2], area[3], nv)
+    files: tuple[str, ...] = ()
+    if given[0] == "function":
+        fs = surf.section("function")
+        fkind = fs.str("kind", choices=("step", "plane", "sinusoid"))
+        params = _function_params(fs, fkind)
+        fs.done()
+        from bunker.forces.surface import sample_function
+
+        gx, gy = np.meshgrid(xs, ys)
+        h, sx, sy = sample_function(fkind, params, gx, gy)
+        return dict(
+            heights=h, slopes_x=sx, slopes_y=sy, grid_source=f"function {fkind}; slopes exact", files=()
+        )
+    if given[0] == "file":
+        arrays, path = _grid_file(surf, (nv, nu))
+        files = (str(path),)
+        origin = f"file {path.name}"
+    else:
+        arrays = {
+            "heights_m": _grid_array(
+                surf.raw("heights_m"), f"{surf.source}: {surf._name('heights_m')}", (nv, nu)
+            )
+        }
+        for k in ("slopes_x", "slopes_y"):
+            if surf.has(k):
+                arrays[k] = _grid_array(surf.raw(k), f"{surf.source}: {surf._name(k)}", (nv, nu))
+        origin = "inline"
+    h = arrays["heights_m"]
+    cx, cy = _central_slopes(h, (area[1] - area[0]) / (nu - 1), (area[3] - area[2]) / (nv - 1))
+    sx = arrays.get("slopes_x", cx)
+    sy = arrays.get("slopes_y", cy)
+    how = [f"{k} {'given' if k in arrays else 'central differences'}" for k in ("slopes_x", "slopes_y")]
+    return dict(heights=h, slopes_x=sx, slopes_y=sy, grid_source=f"{origin}; {', '.join(how)}", files=files)
+
+
+def _face_soils(t: Section, nu: int, nv: int, soils: dict, soils_source: str):
+    """(soils tuple, face_soil rows) from soil_inside or soil_faces, and soil_outside (last row)."""
+    cache: dict[str, SoilSpec] = {}
+
+    def soil(sname, where: str) -> SoilSpec:
+        if not isinstance(sname, str) or sname not in soils:
+            raise SpecError(
+                f"{t.source}: {where} = {sname!r} is not a soil of {soils_source}; valid: {', '.join(soils)}"
+            )
+        if sname not in cache:
+            cache[sname] = build_soil(sname, soils[sname], soils_source)
+        return cache[sname]
+
+    if t.has("soil_inside") == t.has("soil_faces"):
+        raise SpecError(f"{t.source}: give exactly one of soil_inside (every face) or soil_faces (per face)")
+    nfy, nfx = nv - 1, nu - 1
+    if t.has("soil_inside"):
+        names = [[t.str("soil_inside")] * nfx for _ in range(nfy)]
+        wheres = [["soil_inside"] * nfx for _ in range(nfy)]
+    else:
+        names = t.raw("soil_faces")
+        shape_ok = (
+            isinstance(names, list)
+            and len(names) == nfy
+            and all(isinstance(r, list) and len(r) == nfx for r in names)
+        )
+        if not shape_ok:
+            got = [len(r) if isinstance(r, list) else r for r in names] if isinstance(names, list) else names
+            raise SpecError(
+                f"{t.source}: soil_faces must be (nv - 1) = {nfy} rows (along y) of (nu - 1) = {nfx} "
+                f"soil names (along x); got {got!r} (row lengths)"
+            )
+        wheres = [[f"soil_faces[{j}][{i}]" for i in range(nfx)] for j in range(nfy)]
+    order: list[SoilSpec] = []
+    rows = np.zeros((nfy, nfx), dtype=np.int64)
+    for j in range(nfy):
+        for i in range(nfx):
+            s = soil(names[j][i], wheres[j][i])
+            if s not in order:
+                order.append(s)
+            rows[j, i] = order.index(s)
+    order.append(soil(t.str("soil_outside"), "soil_outside"))
+    return tuple(order), rows
+
+
 def build_terrain(name: str, data: dict, source: str, soils: dict, soils_source: str) -> TerrainSpec:
+    """Validate a terrain file (format in ``params/terrain/README.md``) into a :class:`TerrainSpec`.
+
+    Raises:
+        SpecError: naming the file, key and value (unknown keys, bad shapes, non-finite heights,
+            unknown soils, soils missing keys in soils.yaml, nu/nv < 2, non-positive lengths).
+    """
     t = Section(data, source)
     t.str("frame", choices=("project_z_up",))
     desc = t.str("description", "")
+    area_s = t.section("area")
+    xr = area_s.vector("x_m", 2)
+    yr = area_s.vector("y_m", 2)
+    nu = area_s.int("nu", 2, min=2, max=_MAX_VERTICES)
+    nv = area_s.int("nv", 2, min=2, max=_MAX_VERTICES)
+    area_s.done()
+    for key, r in (("x_m", xr), ("y_m", yr)):
+        if not r[1] > r[0]:
+            raise SpecError(
+                f"{source}: area.{key} = {list(r)}: the length {r[1] - r[0]!r} m must be > 0 "
+                "(give [min, max])"
+            )
+    if nu * nv > _MAX_VERTICES:
+        raise SpecError(f"{source}: area.nu * area.nv = {nu * nv} vertices, at most {_MAX_VERTICES}")
+    area = (xr[0], xr[1], yr[0], yr[1])
     surf = t.section("surface")
-    kind = surf.str("kind", choices=("flat", "step"))
-    step = {}
-    if kind == "step":
-        step = dict(
-            step_height=surf.float("height_m", min=-2.0, max=2.0),
-            step_x=surf.float("x_m"),
-            step_sharpness=surf.float("sharpness_1_m", positive=True),
-        )
+    kind = surf.str("kind", choices=SURFACE_KINDS)
+    extra: dict = {}
+    if kind in ("step", "plane", "sinusoid"):
+        extra["params"] = _function_params(surf, kind)
+        extra["extent"] = surf.str("extent", "area", choices=("area", "global"))
+    elif kind == "grid":
+        extra = _grid(surf, area, nu, nv)
+        for k in ("heights", "slopes_x", "slopes_y"):
+            extra[k] = np.ascontiguousarray(extra[k], dtype=float)
+            extra[k].setflags(write=False)
     surf.done()
-    area = t.section("area")
-    xr = area.vector("x_m", 2)
-    yr = area.vector("y_m", 2)
-    area.done()
-    if not (xr[0] < xr[1] and yr[0] < yr[1]):
-        raise SpecError(f"{source}: area ranges must be increasing, got x_m = {list(xr)}, y_m = {list(yr)}")
-
-    def soil(key: str) -> SoilSpec:
-        sname = t.str(key)
-        if sname not in soils:
-            raise SpecError(f"{source}: {key} = {sname!r} is not a soil of {soils_source}; valid: {', '.join(soils)}")
-        return build_soil(sname, soils[sname], soils_source)
-
-    spec = TerrainSpec(
+    soil_set, rows = _face_soils(t, nu, nv, soils, soils_source)
+    rows.setflags(write=False)
+    t.done()
+    return TerrainSpec(
         name=name,
         source=source,
         description=desc,
         kind=kind,
-        area=(xr[0], xr[1], yr[0], yr[1]),
-        soil_inside=soil("soil_inside"),
-        soil_outside=soil("soil_outside"),
-        **step,
+        area=area,
+        nu=nu,
+        nv=nv,
+        soils=soil_set,
+        face_soil=rows,
+        **extra,
     )
-    t.done()
-    return spec
 
 
 def build_solver(data: dict, source: str) -> SolverSpec:
@@ -229,7 +493,9 @@ def build_solver(data: dict, source: str) -> SolverSpec:
     nw.done()
     s.done()
     if spec.minimum_step_size > spec.step_size:
-        raise SpecError(f"{source}: minimum_step_size_s {spec.minimum_step_size} > step_size_s {spec.step_size}")
+        raise SpecError(
+            f"{source}: minimum_step_size_s {spec.minimum_step_size} > step_size_s {spec.step_size}"
+        )
     return spec
 
 
@@ -245,13 +511,19 @@ def _breakpoints(sec: Section, key: str) -> np.ndarray | None:
         if (
             not isinstance(pair, list)
             or len(pair) != 2
-            or any(isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) for v in pair)
+            or any(
+                isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) for v in pair
+            )
         ):
-            raise SpecError(f"{sec.source}: {sec._name(key)}[{i}] must be a [t, value] pair of numbers, got {pair!r}")
+            raise SpecError(
+                f"{sec.source}: {sec._name(key)}[{i}] must be a [t, value] pair of numbers, got {pair!r}"
+            )
         arr.append((float(pair[0]), float(pair[1])))
     a = np.array(arr)
     if np.any(np.diff(a[:, 0]) < 0):
-        raise SpecError(f"{sec.source}: {sec._name(key)}: times must be non-decreasing, got {a[:, 0].tolist()}")
+        raise SpecError(
+            f"{sec.source}: {sec._name(key)}: times must be non-decreasing, got {a[:, 0].tolist()}"
+        )
     return a
 
 

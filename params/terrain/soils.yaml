@@ -32,3 +32,16 @@ concrete:                 # Fig 21: the defaults except mu
   phi_deg: 44.5
   K: 0.0002
   gamma_s: 14126.4
+lete_sand:                # a firmer soil for the multi-soil example terrains (bumpy_field); not used by the paper.
+  # n, kc, kphi, c, phi, K: LETE sand of Wong, "Theory of Ground Vehicles" (2008), Table 2.3, as commonly
+  # transcribed (n 0.79, kc 102 kN/m^(n+1), kphi 5301 kN/m^(n+2), c 1.3 kPa, phi 31.1 deg, K 1.2 cm); not
+  # re-checked against the book. mu, kv: sandy loam's (assumed); gamma_s: 1.6 t/m^3 dry sand (assumed).
+  mu: 0.9
+  kc: 102000.0
+  kphi: 5301000.0
+  kv: 530100.0
+  n: 0.79
+  c: 1300.0
+  phi_deg: 31.1
+  K: 0.012
+  gamma_s: 15700.0
