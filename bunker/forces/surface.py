@@ -168,27 +168,27 @@ def in_area(x, y, tf):
 
 
 @njit(cache=True)
-def _analytic(kind, p, x, y, grad):
-    """Analytic elevation [m] and slopes dz/dx, dz/dy [-] (slopes only if grad)."""
+def _analytic(kind, p, o, x, y, grad):
+    """Analytic elevation [m] and slopes dz/dx, dz/dy [-] (slopes only if grad); parameters p[o:]."""
     z = 0.0
     zx = 0.0
     zy = 0.0
     if kind == KIND_STEP:
-        th = math.tanh(p[2] * (x - p[1]))
-        z = p[0] * 0.5 * (th + 1.0)
+        th = math.tanh(p[o + 2] * (x - p[o + 1]))
+        z = p[o] * 0.5 * (th + 1.0)
         if grad:
-            zx = p[0] * 0.5 * p[2] * (1.0 - th * th)
+            zx = p[o] * 0.5 * p[o + 2] * (1.0 - th * th)
     elif kind == KIND_PLANE:
-        z = p[0] + p[3] * (x - p[1]) + p[4] * (y - p[2])
-        zx = p[3]
-        zy = p[4]
+        z = p[o] + p[o + 3] * (x - p[o + 1]) + p[o + 4] * (y - p[o + 2])
+        zx = p[o + 3]
+        zy = p[o + 4]
     elif kind == KIND_SINUSOID:
-        kx = 2.0 * math.pi / p[2]
-        ky = 2.0 * math.pi / p[5]
-        z = p[0] + p[1] * math.sin(kx * x + p[3]) + p[4] * math.sin(ky * y + p[6])
+        kx = 2.0 * math.pi / p[o + 2]
+        ky = 2.0 * math.pi / p[o + 5]
+        z = p[o] + p[o + 1] * math.sin(kx * x + p[o + 3]) + p[o + 4] * math.sin(ky * y + p[o + 6])
         if grad:
-            zx = p[1] * kx * math.cos(kx * x + p[3])
-            zy = p[4] * ky * math.cos(ky * y + p[6])
+            zx = p[o + 1] * kx * math.cos(kx * x + p[o + 3])
+            zy = p[o + 4] * ky * math.cos(ky * y + p[o + 6])
     return z, zx, zy
 
 
@@ -257,19 +257,22 @@ def _eval(x, y, tf, n_rows, grad):
     if in_area(x, y, tf):
         nfx = int(tf[H_NU]) - 1
         nfy = int(tf[H_NV]) - 1
-        s = (x - tf[H_XMIN]) / tf[H_DX]
-        i = min(max(int(math.ceil(s)) - 1, 0), nfx - 1)
-        u = min(max(s - i, 0.0), 1.0)
-        t = (y - tf[H_YMIN]) / tf[H_DY]
-        j = min(max(int(math.floor(t)), 0), nfy - 1)
-        v = min(max(t - j, 0.0), 1.0)
-        row = int(tf[int(tf[H_OFF_FACE]) + j * nfx + i])
-        if kind == KIND_GRID:
-            z, zx, zy = _patch(tf, i, j, u, v, grad)
-        elif kind != KIND_FLAT:
-            z, zx, zy = _analytic(kind, tf[H_P0 : H_P0 + N_PARAMS], x, y, grad)
+        if nfx == 1 and nfy == 1 and kind != KIND_GRID:  # one face, analytic: only its soil row
+            row = int(tf[int(tf[H_OFF_FACE])])
+        else:
+            s = (x - tf[H_XMIN]) / tf[H_DX]
+            i = min(max(int(math.ceil(s)) - 1, 0), nfx - 1)
+            t = (y - tf[H_YMIN]) / tf[H_DY]
+            j = min(max(int(math.floor(t)), 0), nfy - 1)
+            row = int(tf[int(tf[H_OFF_FACE]) + j * nfx + i])
+            if kind == KIND_GRID:
+                u = min(max(s - i, 0.0), 1.0)
+                v = min(max(t - j, 0.0), 1.0)
+                z, zx, zy = _patch(tf, i, j, u, v, grad)
+        if kind != KIND_GRID and kind != KIND_FLAT:
+            z, zx, zy = _analytic(kind, tf, H_P0, x, y, grad)
     elif tf[H_GLOBAL] > 0.5 and kind != KIND_GRID and kind != KIND_FLAT:
-        z, zx, zy = _analytic(kind, tf[H_P0 : H_P0 + N_PARAMS], x, y, grad)
+        z, zx, zy = _analytic(kind, tf, H_P0, x, y, grad)
     return z, zx, zy, row
 
 
@@ -349,6 +352,7 @@ def sample_function(kind: str, params: tuple[float, ...], x, y) -> tuple[np.ndar
     p = np.zeros(N_PARAMS)
     p[: len(params)] = params
     xs, ys, shape = _points(x, y)
-    out = np.array([_analytic(KIND_CODES[kind], p, a, b, True) for a, b in zip(xs, ys, strict=True)])
+    code = KIND_CODES[kind]
+    out = np.array([_analytic(code, p, 0, a, b, True) for a, b in zip(xs, ys, strict=True)])
     out = out.reshape((*shape, 3)) if out.size else np.zeros((*shape, 3))
     return out[..., 0], out[..., 1], out[..., 2]

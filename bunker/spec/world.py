@@ -287,7 +287,7 @@ def _grid_array(value, where: str, shape: tuple[int, int]) -> np.ndarray:
     bad = np.argwhere(~np.isfinite(a))
     if bad.size:
         j, i = bad[0]
-        raise SpecError(f"{where}[{j}][{i}] must be finite, got {a[j, i]!r}")
+        raise SpecError(f"{where}[{j}][{i}] must be finite, got {float(a[j, i])!r}")
     return a
 
 
