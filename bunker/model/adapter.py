@@ -361,7 +361,7 @@ def _element_terrain_core(
         vz[k] = vP[0] * Sa[0, 2] + vP[1] * Sa[1, 2] + vP[2] * Sa[2, 2]
         if far:
             sigma[k] = -1.0
-            soil[k, :] = soils[1, :]
+            soil[k, :] = soils[soils.shape[0] - 1, :]
             continue
         z, isoil = sf.query(P[0], P[1], tf, soils)
         sigma[k] = z - P[2]

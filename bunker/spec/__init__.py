@@ -167,6 +167,8 @@ def experiment_files(name: str, variant: str | None = None, params_dir: Path | N
         _named_file(pdir, "solver", str(data.get("solver"))),
         pdir / "firmware.yaml",
     }
+    terrain_name = str(data.get("terrain"))
+    files |= {Path(f) for f in load_terrain(terrain_name, pdir).files}  # grid array files
     return sorted(files)
 
 
