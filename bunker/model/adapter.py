@@ -688,20 +688,20 @@ def kernel_jacobian(
                 if rc[r, rl.RC_VISCOUS] < 0.5:  # friction: iteration slope max(tangent, secant)
                     lin[2] = rl.stribeck_iteration_slope(lin[1], fr)
                     lin[0] = 1.0
+                # one evaluation per column: perturb q by fq*eps and q_t by fqt*eps together, so that
+                # (f1 - f0)/eps = fq df/dq + fqt df/dq_t (the combination Exudyn asks for)
+                eps = eps_v / fqt if fqt > 0.0 else eps_q / fq
                 for j in range(2 * NC):
-                    # position column
                     keep = x[j]
-                    x[j] = keep + eps_q
+                    keepv = xt[j]
+                    x[j] = keep + fq * eps
+                    xt[j] = keepv + fqt * eps
                     f1[:] = 0.0
                     _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1, lin, pw, pm, fm, fv)
                     x[j] = keep
-                    keepv = xt[j]
-                    xt[j] = keepv + eps_v
-                    f1v[:] = 0.0
-                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1v, lin, pw, pm, fm, fv)
                     xt[j] = keepv
                     for i in range(2 * NC):
-                        v = -(fq * (f1[i] - f0[i]) / eps_q + fqt * (f1v[i] - f0[i]) / eps_v)
+                        v = -(f1[i] - f0[i]) / eps
                         if v != 0.0:
                             rows[cnt] = idx[i]
                             cols[cnt] = idx[j]
@@ -738,9 +738,12 @@ def kernel_jacobian(
                 s4[5],
                 s4[6],
             )
+            eps = eps_vt / fqt if fqt > 0.0 else eps_q / fq
             for j in range(NC):
                 keep = x[j]
-                x[j] = keep + eps_q
+                keepv = xt[j]
+                x[j] = keep + fq * eps
+                xt[j] = keepv + fqt * eps
                 f1[:NC] = 0.0
                 _element_terrain(
                     x[:NC],
@@ -767,36 +770,9 @@ def kernel_jacobian(
                     s4[6],
                 )
                 x[j] = keep
-                keepv = xt[j]
-                xt[j] = keepv + eps_vt
-                f1v[:NC] = 0.0
-                _element_terrain(
-                    x[:NC],
-                    xt[:NC],
-                    geo,
-                    gr[e],
-                    tcon,
-                    tf,
-                    soils,
-                    h,
-                    jx_c[k],
-                    jz_c[k],
-                    vx_c[k],
-                    vz_c[k],
-                    dZd_all[k],
-                    dld_all[k],
-                    f1v,
-                    s4[0],
-                    s4[1],
-                    s4[2],
-                    s4[3],
-                    s4[4],
-                    s4[5],
-                    s4[6],
-                )
                 xt[j] = keepv
                 for i in range(NC):
-                    v = -(fq * (f1[i] - f0[i]) / eps_q + fqt * (f1v[i] - f0[i]) / eps_vt)
+                    v = -(f1[i] - f0[i]) / eps
                     if v != 0.0:
                         rows[cnt] = oe + i
                         cols[cnt] = oe + j
