@@ -13,7 +13,7 @@ from bunker.data.preprocess import options_from_dict
 
 REPO = Path(__file__).resolve().parents[2]
 MANIFEST = REPO / "raw_data" / "manifest.yaml"
-PUBLISHED_SUMS = Path("/work/shared/raw_data/published/SHA256SUMS")
+PUBLISHED_SUMS = REPO.parent / "shared" / "raw_data" / "published" / "SHA256SUMS"
 
 
 def test_repo_manifest_lists_the_published_files():
