@@ -1,4 +1,4 @@
-"""Command line interface: ``bunker simulate | describe | fetch-data | preprocess``."""
+"""Command line interface: ``bunker simulate | describe | fetch-data | preprocess | rig``."""
 
 from __future__ import annotations
 
@@ -138,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     _add_describe(sub)
     _add_fetch(sub)
     _add_preprocess(sub)
+    from bunker.rigs_cli import add_rig_parser
+
+    add_rig_parser(sub)
     args = parser.parse_args(argv)
     from bunker.sim.inputs import InputError
     from bunker.sim.run import SimulationError
@@ -150,6 +153,10 @@ def main(argv: list[str] | None = None) -> int:
             return _describe(args)
         if args.command == "fetch-data":
             return _fetch(args)
+        if args.command == "rig":
+            from bunker.rigs_cli import rig_cli
+
+            return rig_cli(args)
         if args.command == "preprocess":
             from bunker.data.preprocess import preprocess_cli
 
