@@ -387,6 +387,10 @@ def format_summary(result) -> str:
             f"  bearing area {sm['bearing_area_m2']:.4f} m^2: Bekker z0 "
             f"{mm['bekker_sinkage_bearing_area_m']:.3f} mm",
         ]
+        parts = [(k, sm.get(f"mean_{k.replace(' ', '_')}_sinkage_m")) for k in ("base", "grouser tip")]
+        lines.append(
+            "  loaded points: " + ", ".join(f"{k} {1e3 * v:.3f} mm" for k, v in parts if v is not None)
+        )
     else:
 
         def f(x, fmt):

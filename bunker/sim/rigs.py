@@ -674,6 +674,15 @@ def run_drawbar(
         "window_s": [w0, t_end],
         "hitch": "ObjectJointGeneric: hitch x prescribed (x = integral of v), lateral and yaw held; heave, "
         f"pitch, roll free; hitch at the vehicle CoM (x, y), {rig.hitch_height:g} m above the ground",
+        "definitions": {
+            "slip": "commanded slip i = 1 - v / (omega r); v the prescribed hitch speed, r the pitch radius",
+            "slip_measured": "1 - v / (omega_measured r), omega_measured the window mean of both sprockets",
+            "dp_over_w": "window mean of the hitch reaction along the initial chassis x over W = m g_n",
+            "wong_over_w": "(A c + W tan phi)(1 - K/(i L)(1 - exp(-i L/K))) / W, A = 2 b L, the limit capped "
+            "at mu W as the model's shear law min(mu P, c + P tan phi); L the window-mean contact length",
+            "contact_length_m": "per track the chassis-x extent of the elements with P > 0 plus one element "
+            "length; mean of both tracks",
+        },
         "rig_parameters": rig.as_dict(),
         "wall_time_s": time.perf_counter() - wall0,
     }
@@ -757,6 +766,13 @@ def run_sinkage(
     )
     n_contact = float(w.n_contact.mean())
     area = n_contact * tr.element_length * tr.width
+    Ps = np.array(acc["P"])
+    dZs = np.array(acc["dZ"])
+
+    def loaded_mean(cols):
+        on = Ps[:, :, cols] > 0
+        return float(dZs[:, :, cols][on].mean()) if on.any() else None
+
     p_mean = weight / area
     soil = sinfo["soil"]
     z_b = bekker_sinkage(p_mean, soil.kc, soil.kphi, soil.n, tr.width)
@@ -771,6 +787,8 @@ def run_sinkage(
         "bekker_sinkage_m": z_b,
         "mean_pressure_pa": p_mean,
         "max_sinkage_m": float(w.max_sinkage_m.mean()),
+        "mean_base_sinkage_m": loaded_mean([0, 1]),
+        "mean_grouser_tip_sinkage_m": loaded_mean([2, 3]),
         "n_elements_in_contact": n_contact,
         "contact_area_m2": area,
         "contact_length_m": float(w.contact_length_m.mean()),
@@ -787,6 +805,8 @@ def run_sinkage(
             "mean_pressure_pa": "weight / (elements in contact x element length x track width)",
             "bekker_sinkage_m": "(p / (kc/b + kphi))^(1/n) with p = mean_pressure_pa, b = track width",
             "bekker_sinkage_bearing_area_m": "the same for p = weight / bearing area (loaded points' areas)",
+            "mean_base_sinkage_m / mean_grouser_tip_sinkage_m": "mean soil sinkage of the loaded base "
+            "(rubber) points / grouser-tip points over the window (None: no such point loaded)",
         },
         "window_s": [w0, t_end],
         "rig_parameters": rig.as_dict(),
