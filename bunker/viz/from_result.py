@@ -87,6 +87,12 @@ def terrain_surface(terrain: TerrainSpec, margin: float = 1.0) -> TerrainSurface
     ys = [y0 - margin, y0, y1, y1 + margin]
     if terrain.kind == "step" and x0 < terrain.step_x < x1:
         xs += list(terrain.step_x + np.linspace(-_STEP_HALF_WIDTH, _STEP_HALF_WIDTH, 9))
+    per_face = getattr(terrain, "face_soil", None)
+    if terrain.kind not in ("flat", "step") or (per_face is not None and np.unique(per_face).size > 1):
+        # grids, analytic surfaces and per-face soils: sample every ~5 cm (at most 160 per axis)
+        xs += list(np.linspace(x0, x1, int(min(160, max(2, (x1 - x0) / 0.05)))))
+        ys += list(np.linspace(y0, y1, int(min(160, max(2, (y1 - y0) / 0.05)))))
+        return _sampled_surface(terrain, np.unique(np.asarray(xs, float)), np.unique(np.asarray(ys, float)))
     xs_a = np.unique(np.asarray(xs, dtype=float))
     ys_a = np.unique(np.asarray(ys, dtype=float))
     gx, gy = np.meshgrid(xs_a, ys_a)
@@ -101,6 +107,22 @@ def terrain_surface(terrain: TerrainSpec, margin: float = 1.0) -> TerrainSurface
         face_soil=_soil_grid(xs_a, ys_a, terrain.area),
         soil_names=(inside, outside),
     )
+
+
+def _sampled_surface(terrain: TerrainSpec, xs: np.ndarray, ys: np.ndarray) -> TerrainSurface:
+    """Height field and per-cell soil of any terrain sampled on the grid (xs, ys) [m]."""
+    from bunker.forces.surface import elevation, soil_at
+
+    gx, gy = np.meshgrid(xs, ys)
+    heights = elevation(terrain, gx, gy)
+    cx, cy = np.meshgrid(0.5 * (xs[1:] + xs[:-1]), 0.5 * (ys[1:] + ys[:-1]))
+    names = np.asarray(soil_at(terrain, cx, cy))
+    uniq = tuple(dict.fromkeys(names.ravel().tolist()))
+    if len(uniq) == 1:
+        return TerrainSurface(xs=xs, ys=ys, heights=heights, soil_names=uniq)
+    index = {n: i for i, n in enumerate(uniq)}
+    face = np.vectorize(index.__getitem__)(names).astype(int)
+    return TerrainSurface(xs=xs, ys=ys, heights=heights, face_soil=face, soil_names=uniq)
 
 
 def scene_trajectory(
