@@ -211,10 +211,11 @@ def test_turning_yaw_rate_below_no_slip(tmp_path):
 
 
 @pytest.mark.slow
-def test_drawbar_full_grousers_add_traction(tmp_path):
-    """Default windows: with grousers the pull at 20 % slip exceeds the bare track's."""
-    rig = rigs.load_rig("drawbar")
-    on = rigs.run_drawbar(rig, "sandy_loam", True, [0.2])
-    off = rigs.run_drawbar(rig, "sandy_loam", False, [0.2])
-    assert on.summary["dp_over_w"][0] > off.summary["dp_over_w"][0] > 0.1
-    assert off.summary["dp_over_w"][0] <= off.summary["soil_limit_over_w"][0]
+def test_drawbar_full_length_follows_wong_without_grousers():
+    """Default windows, bare track: the pull rises with slip, stays below the soil limit and sits below
+    Wong's thrust by a small, nearly constant motion resistance (< 8 % of W)."""
+    res = rigs.run_drawbar(rigs.load_rig("drawbar"), "sandy_loam", False, [0.02, 0.2, 0.5])
+    sm = res.summary
+    dp, wong = np.array(sm["dp_over_w"]), np.array(sm["wong_over_w"])
+    assert np.all(np.diff(dp) > 0) and np.all(dp <= np.array(sm["soil_limit_over_w"]))
+    assert np.all((wong - dp > 0) & (wong - dp < 0.08))
