@@ -96,6 +96,7 @@ def _settings(setup: Setup, t_end: float):
     ti.newton.modifiedNewtonContractivity = sol.contractivity
     ti.newton.maxModifiedNewtonIterations = sol.max_modified_iterations
     ti.newton.maxIterations = sol.max_iterations
+    ti.newton.modifiedNewtonJacUpdatePerStep = sol.jacobian_update_per_step
     # The initial state is far from equilibrium (pre-stretched track, MODEL.md §6.4): consistent initial
     # accelerations of ~1e5 m/s^2 make the first predictor useless, so the integrator starts from zero
     # algorithmic accelerations (positions and velocities are the specified ones).

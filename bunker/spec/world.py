@@ -141,6 +141,7 @@ class SolverSpec:
         modified_newton, contractivity, max_modified_iterations, max_iterations: Newton controls.
         threads: Exudyn threads; exudyn_fast: use the AVX2 module without range checks.
         reuse_pattern: let the sparse LU reuse the analysed pattern of the previous factorisation.
+        jacobian_update_per_step: modified Newton starts every step with a fresh Jacobian.
     """
 
     source: str
@@ -158,6 +159,7 @@ class SolverSpec:
     threads: int
     exudyn_fast: bool
     reuse_pattern: bool
+    jacobian_update_per_step: bool
 
 
 @dataclass(frozen=True)
@@ -489,6 +491,7 @@ def build_solver(data: dict, source: str) -> SolverSpec:
         threads=s.int("threads", min=1, max=64),
         exudyn_fast=s.bool("exudyn_fast"),
         reuse_pattern=s.bool("reuse_pattern"),
+        jacobian_update_per_step=nw.bool("jacobian_update_per_step"),
     )
     nw.done()
     s.done()

@@ -1,10 +1,13 @@
-# Production solver settings (EXUDYN_NOTES.md §0, §5.2): generalized-alpha, rho_inf = 0.6, h = 1 ms,
-# sparse LU, modified Newton with contractivity 0.9. Newton tolerance 1e-3 relative as the authors'
-# CVODE run (MODEL.md §11); against h = 0.5 ms with 1e-4 the turning run differs by TIC < 1e-3
-# (benchmarks/accuracy.py checks this against params/solver/reference.yaml).
+# Production solver settings. Generalized-alpha (rho_inf = 0.6) with a sparse LU and modified Newton
+# (EXUDYN_NOTES.md §0, §5.2). Measured on this model (project notes / benchmarks/):
+# * a fresh Jacobian at the start of every step (the sprocket windows and the Stribeck/Janosi laws
+#   change the contact Jacobian within one step): steady turning RTF 16.5 -> 10 at h = 1 ms;
+# * then h = 2 ms: RTF 10 -> 6;
+# * Newton tolerance 1e-3 relative, as the authors' CVODE run (MODEL.md §11).
+# benchmarks/accuracy.py compares these settings with params/solver/reference.yaml (TIC < 0.01).
 integrator: generalized_alpha
 spectral_radius: 0.6
-step_size_s: 1.0e-3
+step_size_s: 2.0e-3
 minimum_step_size_s: 1.0e-7
 adaptive_step: true
 newton:
@@ -14,6 +17,7 @@ newton:
   contractivity: 0.9
   max_modified_iterations: 12
   max_iterations: 25
+  jacobian_update_per_step: true
 threads: 1
 exudyn_fast: true
 reuse_pattern: true
