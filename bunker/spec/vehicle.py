@@ -9,7 +9,7 @@ left track plane is at ``y = 0``, the right one at ``y = -track_gauge``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -281,11 +281,10 @@ class VehicleSpec:
                 p = np.array([r.center[0], off, r.center[1]])
                 m += r.mass
                 mc = mc + r.mass * p
-            for lk, pos in self.link_positions().items():
+            for pos in self.link_positions().values():
                 p = np.array([pos[0], off, pos[1]])
                 m += self.suspension.link_mass
                 mc = mc + self.suspension.link_mass * p
-                del lk
             for i in range(tr.n):
                 c, s = math.cos(tr.layout_pitch[i]), math.sin(tr.layout_pitch[i])
                 R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
@@ -742,20 +741,7 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
             f"{source}: suspension.massless_links.mass_kg = {link_mass} is too large for the chassis mass"
         )
     com_ch = (ch_mass * chassis_com - mom) / m_ch
-    return VehicleSpec(
-        variant=variant,
-        description=description,
-        source=source,
-        chassis=ChassisSpec(m_ch, com_ch, chassis_inertia, gauge, rp),
-        suspension=susp,
-        rollers=tuple(rollers),
-        roller_contact_types=types,
-        roller_window_kappa=kappa,
-        friction=fc,
-        drive=drive,
-        track=track,
-        terrain_contact=tcs,
-    )
+    return replace(proto, chassis=ChassisSpec(m_ch, com_ch, chassis_inertia, gauge, rp))
 
 
 def vehicle_files(params_dir: Path, variant: str) -> list[Path]:
