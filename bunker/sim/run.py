@@ -238,6 +238,7 @@ def simulate(
         raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
     signals = _signals(np.array(rec.t), data, sin, dt_out, t_end)
     mass = _total_mass(model)
+    extent = terrain_extent_check(signals, setup.terrain.area)
     info = {
         "experiment": exp.name,
         "variant": setup.vehicle.variant,
@@ -257,6 +258,7 @@ def simulate(
         "contact_force_calls": kernel.n_force,
         "contact_jacobian_calls": kernel.n_jac,
         "total_mass_kg": mass,
+        "terrain_area_margin_m": extent,
         "overrides": list(setup.overrides),
         "parameter_files": [str(p) for p in setup.files],
         "versions": _versions(),
@@ -267,6 +269,20 @@ def simulate(
         extra = pd.DataFrame(extra_rows)
         extra.insert(0, "t", extra_t)
     return Result(signals=signals, info=info, scene=scene, extra=extra)
+
+
+VEHICLE_HALF_LENGTH_M = 0.56
+"""Half of the Bunker Pro's length (1.064 m, paper Table A.2) plus the track ends [m]."""
+
+
+def terrain_extent_check(signals: pd.DataFrame, area: tuple[float, float, float, float]) -> float:
+    """Smallest distance from the vehicle footprint (RP path +- half length) to the terrain area's edge [m].
+
+    Negative when the vehicle left the soil area (MODEL.md §11: the Fig 21 area ends at x = 4 m).
+    """
+    x0, x1, y0, y1 = area
+    d = np.minimum.reduce([signals.x - x0, x1 - signals.x, signals.y - y0, y1 - signals.y])
+    return float(np.min(d) - VEHICLE_HALF_LENGTH_M)
 
 
 def _versions() -> dict:

@@ -78,3 +78,15 @@ def test_bad_recorded_files(tmp_path):
     scipy.io.savemat(p, {"t": t, "speed0": np.full(11, 500.0), "speed1": np.zeros(11)})
     with pytest.raises(InputError, match="wrong unit"):
         read_recorded_speeds(p)
+
+
+def test_terrain_extent_check():
+    import pandas as pd
+
+    from bunker.sim.run import VEHICLE_HALF_LENGTH_M, terrain_extent_check
+
+    df = pd.DataFrame({"x": [-1.06, 0.0, 3.0], "y": [0.0, 0.1, -0.2]})
+    area = (-4.0, 4.0, -4.0, 4.0)
+    assert terrain_extent_check(df, area) == pytest.approx(1.0 - VEHICLE_HALF_LENGTH_M)
+    df.loc[2, "x"] = 3.9
+    assert terrain_extent_check(df, area) < 0  # the front of the track is beyond x = 4 m
