@@ -454,6 +454,24 @@ def _delayed(tq, hist_t, hist_dZ, hist_dl, head, count, dZd, dld):
 
 
 @njit(cache=True)
+def _effective_consts(tcon, h):
+    """Terrain constants for a step of length h [s].
+
+    The authors' rates are backward differences over a fixed delay d = 1 ms (MODEL.md §8.2). For
+    h <= d the delayed value is interpolated in the committed history. For h > d the instant t - d lies
+    inside the current step, where the state is the implicit unknown; interpolating there linearly
+    between the committed state (t - h) and the current iterate (t) makes the difference
+    (x(t) - x(t - d)) / d equal to (x(t) - x(t - h)) / h, so the law is evaluated with the committed
+    value and the delay h.
+    """
+    if h <= tcon[tc.C_DELAY]:
+        return tcon
+    out = tcon.copy()
+    out[tc.C_DELAY] = h
+    return out
+
+
+@njit(cache=True)
 def kernel_force(
     t,
     q,
@@ -498,6 +516,7 @@ def kernel_force(
         h = 0.0
     dZd_all = np.empty((nsides * ne, 4))
     dld_all = np.empty((nsides * ne, 4))
+    tcon = _effective_consts(tcon, h)
     _delayed(t - tcon[tc.C_DELAY], hist_t, hist_dZ, hist_dl, hist_hc[0], hist_hc[1], dZd_all, dld_all)
     loc = np.empty(2 * NC)
     loc7 = np.empty(NC)
@@ -653,6 +672,7 @@ def kernel_jacobian(
         h = 0.0
     dZd_all = np.empty((nsides * ne, 4))
     dld_all = np.empty((nsides * ne, 4))
+    tcon = _effective_consts(tcon, h)
     _delayed(t - tcon[tc.C_DELAY], hist_t, hist_dZ, hist_dl, hist_hc[0], hist_hc[1], dZd_all, dld_all)
     cnt = 0
     x = np.empty(2 * NC)
