@@ -1,7 +1,7 @@
 # Reproduction of the paper's validation experiments. Every key is described, with its default, in
 # workflow/schemas/config.schema.yaml. Relative paths are relative to the working directory (the repo).
 experiments: [fig15, fig16, fig18, fig20, fig21]
-variants: [as_published, corrected]
+variants: [as_published]          # add corrected to compare the physical variant (3-5x slower: geometric element inertias)
 reference_variant: as_published   # the variant the others are compared with (TIC between variants)
 stop_time: null                   # [s]; null = each experiment's full duration
 input: auto                       # recorded sprocket speeds when published, else the commanded profile

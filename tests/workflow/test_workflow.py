@@ -139,7 +139,7 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
     n_sweep_runs = sum(
         len(s.get("rows") or pd.read_csv(tmp_path / s["table"], sep="\t")) for s in cfg["sweeps"]
     )
-    assert counts == {
+    expected = {
         "published_inputs": 1,
         "simulate": n_runs,
         "score": n_runs,
@@ -147,13 +147,15 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
         "sinkage": len(sinkage) * len(cfg["variants"]),
         "rerun_recording": n_runs,
         "summary": 1,
-        "variant_tic": 1,
         "sweep_run": n_sweep_runs,
         "sweep_summary": len(cfg["sweeps"]),
         "all": 1,
         "total": sum(counts.values()) - counts["total"],
     }
-    assert counts["simulate"] == 10 and counts["sweep_run"] == 6
+    if len(cfg["variants"]) > 1:
+        expected["variant_tic"] = 1
+    assert counts == expected
+    assert counts["simulate"] == 5 * len(cfg["variants"]) and counts["sweep_run"] == 6
     assert not (tmp_path / "results").exists()
 
 
@@ -176,11 +178,11 @@ def test_slurm_profile_keys_are_snakemake_options(tmp_path):
     reason="snakemake-executor-plugin-slurm not installed",
 )
 def test_slurm_profile_dry_run(tmp_path):
-    copy_repo_config(tmp_path)
+    cfg = yaml.safe_load(copy_repo_config(tmp_path).read_text())
     res = snakemake(tmp_path, "--profile", str(REPO / "profiles" / "slurm"), "-n")
     assert res.returncode == 0, res.stdout + res.stderr
     out = res.stdout + res.stderr
-    assert job_counts(out)["simulate"] == 10
+    assert job_counts(out)["simulate"] == len(cfg["experiments"]) * len(cfg["variants"])
     assert re.search(r"slurm_partition=main.*runtime=\d+", out)
 
 
