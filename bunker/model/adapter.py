@@ -21,6 +21,7 @@ Jacobian; never one Python callback per contact point.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from numba import njit
@@ -809,6 +810,12 @@ class ContactKernel:
         terrain: the :class:`bunker.spec.TerrainSpec`.
         ref: reference ODE2 coordinates of the GenericODE2's nodes (local order) [m, -].
         n_sides: number of tracks (2; 1 for a single-track rig).
+
+    Attributes:
+        n_force, n_jac: calls of :meth:`force` and :meth:`jacobian`.
+        t_force, t_jac: wall time in the numba kernels :func:`kernel_force`, :func:`kernel_jacobian` [s].
+        t_force_call, t_jac_call: wall time of the whole callbacks (Python side, kernel included) [s].
+        t_matrix: wall time building the Jacobian's MatrixContainer (part of t_jac_call) [s].
     """
 
     def __init__(self, vehicle, terrain, ref: np.ndarray, n_sides: int = 2):
@@ -878,14 +885,26 @@ class ContactKernel:
         self.eps_vt = 5e-3
         self.n_force = 0
         self.n_jac = 0
+        # wall-clock accumulators [s] (time.perf_counter; about 0.1 us per reading, cheap next to the
+        # kernel's 0.1-1 ms): the numba kernels alone, the whole callbacks (argument conversion,
+        # kernel, result), and the MatrixContainer built from the Jacobian triplets
+        self.t_force = 0.0
+        self.t_force_call = 0.0
+        self.t_jac = 0.0
+        self.t_jac_call = 0.0
+        self.t_matrix = 0.0
 
     # Exudyn user functions -------------------------------------------------------------------
     def force(self, mbs, t, itemNumber, q, q_t):  # noqa: N803 (Exudyn's argument names)
+        t_in = time.perf_counter()
         self.n_force += 1
+        q = np.asarray(q)
+        q_t = np.asarray(q_t)
+        t_k = time.perf_counter()
         kernel_force(
             t,
-            np.asarray(q),
-            np.asarray(q_t),
+            q,
+            q_t,
             self.ref,
             self.nsides,
             self.ne,
@@ -918,16 +937,23 @@ class ContactKernel:
             self.elem_active,
             self._f,
         )
+        t_out = time.perf_counter()
+        self.t_force += t_out - t_k
+        self.t_force_call += t_out - t_in
         return self._f
 
     def jacobian(self, mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):  # noqa: N803
+        t_in = time.perf_counter()
         import exudyn as exu
 
         self.n_jac += 1
+        q = np.asarray(q)
+        q_t = np.asarray(q_t)
+        t_k = time.perf_counter()
         n = kernel_jacobian(
             t,
-            np.asarray(q),
-            np.asarray(q_t),
+            q,
+            q_t,
             self.ref,
             fODE2,
             fODE2_t,
@@ -960,6 +986,7 @@ class ContactKernel:
             self._cols,
             self._vals,
         )
+        t_m = time.perf_counter()
         mc = exu.MatrixContainer()
         trip = np.empty((max(n, 1), 3))
         if n:
@@ -969,6 +996,10 @@ class ContactKernel:
         else:
             trip[0] = (0.0, 0.0, 0.0)
         mc.SetWithSparseMatrix(trip, self.ncoord, self.ncoord, False)
+        t_out = time.perf_counter()
+        self.t_jac += t_m - t_k
+        self.t_matrix += t_out - t_m
+        self.t_jac_call += t_out - t_in
         return mc
 
     def commit(self, t: float) -> None:

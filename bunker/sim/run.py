@@ -166,7 +166,7 @@ def simulate(
     dt_out = exp.output_interval
     rp = setup.vehicle.chassis.reference_point
     rec = _Recorder()
-    state = {"next": 0.0, "last_print": time.perf_counter()}
+    state = {"next": 0.0, "last_print": time.perf_counter(), "t_post": 0.0}
     side_idx = {s: i for i, s in enumerate(SIDES)}
     ovt = exu.OutputVariableType
 
@@ -196,20 +196,23 @@ def simulate(
             extra_rows.append(extra_sample(mbs, t))
 
     def post_step(mbs_, t):
+        t_in = time.perf_counter()
         kernel.commit(t)
         if t >= state["next"] - 1e-9:
             sample(t)
             while state["next"] <= t + 1e-9:
                 state["next"] += dt_out
-        if progress is not None:
-            now = time.perf_counter()
-            if now - state["last_print"] > 2.0:
-                state["last_print"] = now
-                progress(t, t_end, now - wall0)
+        now = time.perf_counter()
+        if progress is not None and now - state["last_print"] > 2.0:
+            state["last_print"] = now
+            progress(t, t_end, now - wall0)
+        state["t_post"] += time.perf_counter() - t_in
         return True
 
     mbs.SetPostStepUserFunction(post_step)
     ss, solver_type = _settings(setup, t_end)
+    # Exudyn's solver timers (solver.timer): compiled out of the fast module, where this costs nothing
+    ss.show.computationTime = True
     sample(0.0)
     state["next"] = dt_out
     t_build = time.perf_counter() - wall0
@@ -218,6 +221,7 @@ def simulate(
         ss.timeIntegration.generalizedAlpha.useNewmark = True
         ss.timeIntegration.generalizedAlpha.useIndex2Constraints = True
         ss.timeIntegration.generalizedAlpha.spectralRadius = 1.0
+    k0 = kernel_clock(kernel)
     t0 = time.perf_counter()
     try:
         ok = solver.SolveSystem(mbs, ss)
@@ -227,6 +231,7 @@ def simulate(
             f"experiment {exp.name}: solver failed at t = {t_fail:.4f} s ({type(exc).__name__}: {exc})"
         ) from None
     wall_solve = time.perf_counter() - t0
+    k_solve = {key: v - k0[key] for key, v in kernel_clock(kernel).items()}
     t_reached = float(solver.it.currentTime)
     if not ok or t_reached < t_end - 1e-6:
         raise SimulationError(
@@ -257,6 +262,7 @@ def simulate(
         "jacobians": int(solver.it.newtonJacobiCount),
         "contact_force_calls": kernel.n_force,
         "contact_jacobian_calls": kernel.n_jac,
+        "time_split_s": time_split(solver.timer, k_solve, state["t_post"], wall_solve),
         "total_mass_kg": mass,
         "terrain_area_margin_m": extent,
         "overrides": list(setup.overrides),
@@ -269,6 +275,63 @@ def simulate(
         extra = pd.DataFrame(extra_rows)
         extra.insert(0, "t", extra_t)
     return Result(signals=signals, info=info, scene=scene, extra=extra)
+
+
+TIME_SPLIT_KEYS = (
+    "force_laws",
+    "exudyn_residual",
+    "jacobian",
+    "factorisation",
+    "python_overhead",
+    "other",
+)
+"""Categories of ``info["time_split_s"]`` (see :func:`time_split`); they add up to the solve wall time."""
+
+
+def kernel_clock(kernel) -> dict:
+    """The contact kernel's call-time accumulators (:class:`bunker.model.adapter.ContactKernel`) [s]."""
+    return {k: getattr(kernel, k) for k in ("t_force", "t_force_call", "t_jac", "t_jac_call", "t_matrix")}
+
+
+def time_split(timer, kernel: dict, t_post: float, wall_solve: float) -> dict:
+    """Where the solver's wall time went [s] (the issue 5 categories).
+
+    * ``force_laws``: the numba contact kernels (residual and Jacobian; numba's dispatch included);
+    * ``exudyn_residual``: Exudyn's residual (ODE2/ODE1 right-hand sides, constraints, reaction forces;
+      the pybind11 conversion of the contact callback's arguments included) without the contact callback;
+    * ``jacobian``: Exudyn's system Jacobian (``totalJacobian``: bodies, joints, connectors, mass matrix,
+      and assembling the contact block) without the contact Jacobian callback;
+    * ``factorisation``: sparse LU factorisation and the Newton increment's back-substitution;
+    * ``python_overhead``: the callbacks' Python side outside the kernels (array views, the
+      MatrixContainer) and the post-step function (state commit, sampling, progress);
+    * ``other``: the rest of the solve wall time (integration formulas, Newton and step control, the
+      mass matrix in the residual, ...).
+
+    Args:
+        timer: ``solver.timer`` of the finished Exudyn solver.
+        kernel: the contact kernel's accumulators over the solve (:func:`kernel_clock` differences) [s].
+        t_post: wall time in the post-step function [s].
+        wall_solve: wall time of ``SolveSystem`` [s].
+
+    Exudyn's timers exist in its standard module only (the fast module, ``solver.exudyn_fast``, compiles
+    them out): there ``exudyn_residual``, ``jacobian`` and ``factorisation`` are None and everything
+    inside Exudyn is in ``other``.
+    """
+    k = kernel
+    kernel_s = k["t_force"] + k["t_jac"]
+    py_s = (k["t_force_call"] - k["t_force"]) + (k["t_jac_call"] - k["t_jac"]) + t_post
+    have = timer.ODE2RHS > 0.0
+    if have:
+        res = timer.ODE2RHS + timer.ODE1RHS + timer.AERHS + timer.reactionForces - k["t_force_call"]
+        jac = timer.totalJacobian - k["t_jac_call"]
+        fac = timer.factorization + timer.newtonIncrement
+        parts = {"exudyn_residual": max(res, 0.0), "jacobian": max(jac, 0.0), "factorisation": fac}
+    else:
+        parts = {"exudyn_residual": None, "jacobian": None, "factorisation": None}
+    out = {"force_laws": kernel_s, **parts, "python_overhead": py_s}
+    known = sum(v for v in out.values() if v is not None)
+    out["other"] = max(wall_solve - known, 0.0)
+    return out
 
 
 VEHICLE_HALF_LENGTH_M = 0.56
