@@ -1,0 +1,722 @@
+"""Rigid-track body model: the reduced mode for control design (issue 5, point 4).
+
+The vehicle is ONE rigid body (chassis, suspension links, rollers and both track loops lumped with
+their composite mass and inertia in the initial configuration). Each track is a belt that moves along
+its closed path at the sprocket's surface speed; the path is the initial element layout of the full
+model (``params/vehicle/track_layout_80.yaml``, fixed relative to the chassis: no suspension travel,
+no track sag). The belt is still made of the N material elements of the full model, each carrying its
+own grouser piece and its own shear-displacement and sinkage states, and each element's contact with the
+soil is evaluated by the SAME law as in the full model (:func:`bunker.model.adapter._element_terrain_core`
+calling :func:`bunker.forces.terrain_contact.element_terrain_load`: Bekker sinkage with rubber in
+series, Janosi-Hanamoto shear, the friction cap, bulldozing and grouser traction, nz = 2 lateral patches,
+per-face soils and the terrain surface of :mod:`bunker.forces.surface`).
+
+What the reduction drops: roller-track contacts and bushings (the belt is inextensible and follows the
+sprocket without slip), suspension springs and stops, the chain compliance and every inertia effect of
+the moving belt (the lumped inertia is that of the initial configuration).
+
+Time integration: implicit Euler on the six body velocities (world linear velocity of the centre of
+mass, body-frame angular velocity) with a modified Newton iteration whose 6 x 6 iteration matrix is
+refreshed by forward differences only when the iteration slows down. Each Newton residual integrates the
+contact states from the committed ones over the step (as the full model does inside its residuals);
+the states of the converged iterate are committed. Everything runs in one numba function: no Python per
+step, no allocation per step.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from bunker.conventions import GRAVITY_W
+from bunker.forces import surface as sf
+from bunker.forces import terrain_contact as tc
+from bunker.model import adapter as ad
+from bunker.spec import SIDES
+
+# integer option indices
+O_MAX_IT, O_JAC_IT = 0, 1
+# float option indices
+F_TOL_V, F_TOL_W, F_EPS_V, F_EPS_W = 0, 1, 2, 3
+
+def _inline_clone(dispatcher, **globals_update):
+    """An ``inline='always'`` numba function with the SAME Python source as ``dispatcher`` (globals
+    optionally redirected, e.g. to inlined callees)."""
+    py = dispatcher.py_func
+    g = dict(py.__globals__)
+    g.update(globals_update)
+    fn = types.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    return njit(inline="always")(fn)
+
+
+# The full model's per-element terrain law, same source, inlined into the element loop below: a
+# non-inlined call with its ~30 array arguments costs more than the law's arithmetic.
+_tc_inline = types.ModuleType("bunker.forces.terrain_contact_inline")
+_tc_inline.__dict__.update({k: v for k, v in vars(tc).items() if not k.startswith("__")})
+_tc_inline.element_terrain_load = _inline_clone(tc.element_terrain_load)
+_element_terrain = _inline_clone(ad._element_terrain_core, tc=_tc_inline)
+
+FAR_M = 0.25
+"""Quick rejection height of an element's S origin above the ground [m] (the full model's own test)."""
+
+N_OUT = 26
+"""Columns of one recorded sample (layout of bunker.sim.run._signals' input)."""
+
+
+@dataclass(frozen=True)
+class ReducedVehicle:
+    """Constants of the rigid-track body model (chassis frame C, project axes).
+
+    Attributes:
+        mass: total mass [kg] (the full model's bodies, stand-in link masses included).
+        com: centre of mass in C [m] (3,).
+        inertia: inertia about the centre of mass in C axes [kg m^2] (3, 3).
+        slot_p: belt path: frame_a position of slot k in C [m] (2, n, 3), sides in :data:`SIDES` order.
+        slot_d: slot_p[k + 1] - slot_p[k] (cyclic) [m] (2, n, 3).
+        slot_th: element angle about +y_C of slot k [rad] (2, n).
+        slot_dth: slot_th[k + 1] - slot_th[k] wrapped to (-pi, pi] [rad] (2, n).
+        belt_sign: d(belt coordinate)/dt per unit sprocket surface speed [-] (+-1: forward drive moves
+            the lower run backwards).
+        sprocket_radius: effective pitch radius of the element chain on the sprocket [m]; the belt speed
+            is the sprocket's angular speed times this radius (0.0866 m for the Bunker Pro, the
+            firmware's r_k).
+        drive_ratio: sprocket speed per motor speed [-].
+    """
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    slot_p: np.ndarray
+    slot_d: np.ndarray
+    slot_th: np.ndarray
+    slot_dth: np.ndarray
+    belt_sign: float
+    sprocket_radius: float
+    drive_ratio: float
+
+
+def _rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def lumped_vehicle(vehicle) -> ReducedVehicle:
+    """Composite rigid body and belt paths of a :class:`bunker.spec.VehicleSpec` (initial configuration)."""
+    tr = vehicle.track
+    ch = vehicle.chassis
+    bodies: list[tuple[float, np.ndarray, np.ndarray]] = [(ch.mass, np.asarray(ch.com, float), ch.inertia)]
+    link_inertia = np.eye(3) * vehicle.suspension.link_inertia
+    for side in SIDES:
+        off = vehicle.side_offset(side)
+        for r in vehicle.rollers:
+            bodies.append((r.mass, np.array([r.center[0], off, r.center[1]]), np.diag(r.inertia)))
+        for pos in vehicle.link_positions().values():
+            bodies.append((vehicle.suspension.link_mass, np.array([pos[0], off, pos[1]]), link_inertia))
+        for i in range(tr.n):
+            R = _rot_y(tr.layout_pitch[i])
+            p0 = np.array([tr.layout_xz[i, 0], off, tr.layout_xz[i, 1]])
+            bodies.append(
+                (float(tr.element_mass[i]), p0 + R @ tr.element_com[i], R @ tr.element_inertia[i] @ R.T)
+            )
+    m = sum(b[0] for b in bodies)
+    com = sum(b[0] * b[1] for b in bodies) / m
+    inertia = np.zeros((3, 3))
+    for mi, ci, Ii in bodies:
+        d = ci - com
+        inertia += Ii + mi * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    n = tr.n
+    slot_p = np.zeros((2, n, 3))
+    slot_th = np.zeros((2, n))
+    for s, side in enumerate(SIDES):
+        slot_p[s, :, 0] = tr.layout_xz[:, 0]
+        slot_p[s, :, 1] = vehicle.side_offset(side)
+        slot_p[s, :, 2] = tr.layout_xz[:, 1]
+        slot_th[s] = tr.layout_pitch
+    slot_d = np.roll(slot_p, -1, axis=1) - slot_p
+    slot_dth = (np.roll(slot_th, -1, axis=1) - slot_th + math.pi) % (2 * math.pi) - math.pi
+    # lower run: the slots nearest the ground; their path direction fixes the belt sign
+    low = np.argsort(slot_p[0, :, 2])[: max(3, n // 10)]
+    along = float(np.mean(slot_d[0, low, 0]))
+    if abs(along) < 0.5 * tr.element_length:
+        raise ValueError("track layout: the lower run is not along the chassis x axis; cannot set belt direction")
+    sprocket = next(r for r in vehicle.rollers if r.name == "sprocket")
+    # pitch radius of the element chain on the sprocket: the inner surface touches the sprocket at the
+    # element's middle, the joints (frame_a, mid-thickness) lie on r_j; one element advances l_e per
+    # angle 2 asin(l_e / (2 r_j)) (chordal action averaged), so the belt speed is omega * r_eff
+    le = tr.element_length
+    r_j = math.hypot(sprocket.radius + 0.5 * tr.thickness, 0.5 * le)
+    r_eff = le / (2.0 * math.asin(le / (2.0 * r_j)))
+    return ReducedVehicle(
+        mass=float(m),
+        com=com,
+        inertia=inertia,
+        slot_p=slot_p,
+        slot_d=slot_d,
+        slot_th=slot_th,
+        slot_dth=slot_dth,
+        belt_sign=-1.0 if along > 0 else 1.0,
+        sprocket_radius=float(r_eff),
+        drive_ratio=float(vehicle.drive.ratio),
+    )
+
+
+# ---------------------------------------------------------------------------------------------------------
+# compiled core
+# ---------------------------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _expm_so3(w, h, out):
+    """Rotation matrix exp(h [w]x) (Rodrigues) into out (3x3)."""
+    a0, a1, a2 = w[0] * h, w[1] * h, w[2] * h
+    th2 = a0 * a0 + a1 * a1 + a2 * a2
+    if th2 < 1e-16:
+        s = 1.0 - th2 / 6.0
+        c = 0.5 - th2 / 24.0
+    else:
+        th = math.sqrt(th2)
+        s = math.sin(th) / th
+        c = (1.0 - math.cos(th)) / th2
+    out[0, 0] = 1.0 - c * (a1 * a1 + a2 * a2)
+    out[1, 1] = 1.0 - c * (a0 * a0 + a2 * a2)
+    out[2, 2] = 1.0 - c * (a0 * a0 + a1 * a1)
+    out[0, 1] = -s * a2 + c * a0 * a1
+    out[1, 0] = s * a2 + c * a0 * a1
+    out[0, 2] = s * a1 + c * a0 * a2
+    out[2, 0] = -s * a1 + c * a0 * a2
+    out[1, 2] = -s * a0 + c * a1 * a2
+    out[2, 1] = s * a0 + c * a1 * a2
+
+
+@njit(cache=True)
+def _matmul3(A, B, out):
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@njit(cache=True)
+def _config(r_n, R_n, nu, h, r, R, dR):
+    """Configuration at the end of the step for the end velocities nu = (v_world, w_body)."""
+    for i in range(3):
+        r[i] = r_n[i] + h * nu[i]
+    _expm_so3(nu[3:6], h, dR)
+    _matmul3(R_n, dR, R)
+
+
+@njit(cache=True)
+def _loads(
+    r,
+    R,
+    nu,
+    s_belt,
+    u_belt,
+    com,
+    slot_p,
+    slot_d,
+    slot_th,
+    slot_dth,
+    le,
+    geo,
+    gr,
+    tcon,
+    tf,
+    soils,
+    h,
+    jx_c,
+    jz_c,
+    vx_c,
+    vz_c,
+    dZ_c,
+    dl_c,
+    jx_t,
+    jz_t,
+    vx_t,
+    vz_t,
+    dZ_t,
+    dl_t,
+    P_t,
+    F,
+    Tb,
+    sc,
+):
+    """Terrain force (world) and torque about the CoM (body frame) of all track elements at (r, R, nu).
+
+    Writes the trial contact states (*_t) of every element. ``sc`` is scratch (see :func:`_scratch`).
+    """
+    nsides = slot_p.shape[0]
+    ne = slot_p.shape[1]
+    qe = sc.qe
+    qte = sc.qte
+    Ae = sc.Ae
+    Sa = sc.Sa
+    Ge = sc.Ge
+    we = sc.we
+    Ry = sc.Ry
+    wk = sc.wk
+    soilw = sc.soilw
+    loc7 = sc.loc7
+    pc = sc.pc
+    dp = sc.dp
+    wloc = sc.wloc
+    tmp = sc.tmp
+    Tw = sc.Tw
+    rs = sc.rs
+    flat = tf[sf.H_KIND] == sf.KIND_FLAT
+    decay = math.exp(-tcon[tc.C_KAPPA_J] * h)
+    for i in range(3):
+        F[i] = 0.0
+        Tw[i] = 0.0
+    org = sc.org  # chassis frame origin (world)
+    for i in range(3):
+        org[i] = r[i] - (R[i, 0] * com[0] + R[i, 1] * com[1] + R[i, 2] * com[2])
+    wb = nu[3:6]
+    for s in range(nsides):
+        shift = s_belt[s] / le
+        sdot = u_belt[s]
+        for e in range(ne):
+            sig = e + shift
+            fl = math.floor(sig)
+            f = sig - fl
+            k = int(fl) % ne
+            if k < 0:
+                k += ne
+            for i in range(3):
+                pc[i] = slot_p[s, k, i] + f * slot_d[s, k, i]
+            th = slot_th[s, k] + f * slot_dth[s, k]
+            c, sn = math.cos(th), math.sin(th)
+            kk = s * ne + e
+            # quick rejection as in the full model (S origin far above the ground): exact shear decay.
+            # S origin in C: pc + Ry(th) S_E
+            sx = pc[0] + c * geo[ad.G_SX] + sn * geo[ad.G_SZ]
+            sy = pc[1] + geo[ad.G_SY]
+            sz = pc[2] - sn * geo[ad.G_SX] + c * geo[ad.G_SZ]
+            for i in range(3):
+                rs[i] = org[i] + R[i, 0] * sx + R[i, 1] * sy + R[i, 2] * sz
+            zg, _row = sf.query(rs[0], rs[1], tf, soils)
+            if rs[2] - zg > FAR_M:
+                for p in range(4):
+                    jx_t[kk, p] = jx_c[kk, p] * decay
+                    jz_t[kk, p] = jz_c[kk, p] * decay
+                    dZ_t[kk, p] = 0.0
+                    dl_t[kk, p] = 0.0
+                    P_t[kk, p] = 0.0
+                    vx_t[kk, p] = 0.0
+                    vz_t[kk, p] = 0.0
+                continue
+            for i in range(3):
+                dp[i] = slot_d[s, k, i] / le * sdot  # belt velocity in C
+            thd = slot_dth[s, k] / le * sdot
+            Ry[0, 0] = c
+            Ry[0, 1] = 0.0
+            Ry[0, 2] = sn
+            Ry[1, 0] = 0.0
+            Ry[1, 1] = 1.0
+            Ry[1, 2] = 0.0
+            Ry[2, 0] = -sn
+            Ry[2, 1] = 0.0
+            Ry[2, 2] = c
+            _matmul3(R, Ry, Ae)
+            _matmul3(Ae, ad.M_AUTH_NB, Sa)
+            # lever from the CoM in C, and the element's velocity / angular velocity (C then world)
+            for i in range(3):
+                tmp[i] = pc[i] - com[i]
+            wloc[0] = wb[0]
+            wloc[1] = wb[1] + thd
+            wloc[2] = wb[2]
+            # v_C = w_b x lever + belt velocity
+            vc0 = wb[1] * tmp[2] - wb[2] * tmp[1] + dp[0]
+            vc1 = wb[2] * tmp[0] - wb[0] * tmp[2] + dp[1]
+            vc2 = wb[0] * tmp[1] - wb[1] * tmp[0] + dp[2]
+            for i in range(3):
+                qe[i] = org[i] + R[i, 0] * pc[0] + R[i, 1] * pc[1] + R[i, 2] * pc[2]
+                qte[i] = nu[i] + R[i, 0] * vc0 + R[i, 1] * vc1 + R[i, 2] * vc2
+                we[i] = R[i, 0] * wloc[0] + R[i, 1] * wloc[1] + R[i, 2] * wloc[2]
+            if flat:
+                # flat ground z = 0 (surface kind "flat"): no active point below it means no contact;
+                # the same branch as the law's (exact shear decay, point velocities kept)
+                below = False
+                has = gr[e, 0] > 0.5
+                for p in range(4):
+                    if p >= 2 and not has:
+                        continue
+                    o0 = gr[e, 1] if p < 2 else gr[e, 2]
+                    o1 = 0.0 if p < 2 else -geo[ad.G_HG]
+                    o2 = 0.0375 if p % 2 == 0 else 0.1125
+                    if rs[2] + Sa[2, 0] * o0 + Sa[2, 1] * o1 + Sa[2, 2] * o2 < 0.0:
+                        below = True
+                        break
+                if not below:
+                    for p in range(4):
+                        o0 = gr[e, 1] if p < 2 else gr[e, 2]
+                        o1 = 0.0 if p < 2 else -geo[ad.G_HG]
+                        o2 = 0.0375 if p % 2 == 0 else 0.1125
+                        l0 = rs[0] + Sa[0, 0] * o0 + Sa[0, 1] * o1 + Sa[0, 2] * o2 - qe[0]
+                        l1 = rs[1] + Sa[1, 0] * o0 + Sa[1, 1] * o1 + Sa[1, 2] * o2 - qe[1]
+                        l2 = rs[2] + Sa[2, 0] * o0 + Sa[2, 1] * o1 + Sa[2, 2] * o2 - qe[2]
+                        v0 = qte[0] + we[1] * l2 - we[2] * l1
+                        v1 = qte[1] + we[2] * l0 - we[0] * l2
+                        v2 = qte[2] + we[0] * l1 - we[1] * l0
+                        jx_t[kk, p] = jx_c[kk, p] * decay
+                        jz_t[kk, p] = jz_c[kk, p] * decay
+                        dZ_t[kk, p] = 0.0
+                        dl_t[kk, p] = 0.0
+                        P_t[kk, p] = 0.0
+                        vx_t[kk, p] = v0 * Sa[0, 0] + v1 * Sa[1, 0] + v2 * Sa[2, 0]
+                        vz_t[kk, p] = v0 * Sa[0, 2] + v1 * Sa[1, 2] + v2 * Sa[2, 2]
+                    continue
+            act = _element_terrain(
+                qe,
+                qte,
+                Ae,
+                Sa,
+                Ge,
+                we,
+                geo,
+                gr[e],
+                tcon,
+                tf,
+                soils,
+                h,
+                jx_c[kk],
+                jz_c[kk],
+                vx_c[kk],
+                vz_c[kk],
+                dZ_c[kk],
+                dl_c[kk],
+                loc7,
+                jx_t[kk],
+                jz_t[kk],
+                vx_t[kk],
+                vz_t[kk],
+                dZ_t[kk],
+                dl_t[kk],
+                P_t[kk],
+                wk,
+                soilw,
+            )
+            if act:
+                # force wk[30:33] at the S origin wk[36:39], torque wk[33:36] (world)
+                l0 = wk[36] - r[0]
+                l1 = wk[37] - r[1]
+                l2 = wk[38] - r[2]
+                F[0] += wk[30]
+                F[1] += wk[31]
+                F[2] += wk[32]
+                Tw[0] += l1 * wk[32] - l2 * wk[31] + wk[33]
+                Tw[1] += l2 * wk[30] - l0 * wk[32] + wk[34]
+                Tw[2] += l0 * wk[31] - l1 * wk[30] + wk[35]
+    for i in range(3):
+        Tb[i] = R[0, i] * Tw[0] + R[1, i] * Tw[1] + R[2, i] * Tw[2]
+
+
+Scratch = namedtuple(
+    "Scratch",
+    "qe qte Ae Sa Ge we Ry wk soilw loc7 pc dp wloc tmp Tw org rs r R dR F Tb",
+)
+"""Work arrays of :func:`_loads` / :func:`_residual` (allocated once per run by :func:`scratch`)."""
+
+
+def scratch() -> Scratch:
+    """Fresh work arrays for the compiled core."""
+    z = np.zeros
+    return Scratch(
+        qe=z(7),
+        qte=z(7),
+        Ae=z((3, 3)),
+        Sa=z((3, 3)),
+        Ge=z((3, 4)),
+        we=z(3),
+        Ry=z((3, 3)),
+        wk=z(48),
+        soilw=z((4, 9)),
+        loc7=z(7),
+        pc=z(3),
+        dp=z(3),
+        wloc=z(3),
+        tmp=z(3),
+        Tw=z(3),
+        org=z(3),
+        rs=z(3),
+        r=z(3),
+        R=np.eye(3),
+        dR=np.eye(3),
+        F=z(3),
+        Tb=z(3),
+    )
+
+
+@njit(cache=True)
+def _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, res):
+    """Implicit-Euler residual G(nu) = M (nu - nu_n)/h + gyroscopic - loads - gravity (6,).
+
+    ``P`` is the tuple of constant arrays (com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf,
+    soils, le) built by :func:`_consts`.
+    """
+    com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf, soils, le = P
+    r = sc.r
+    R = sc.R
+    _config(r_n, R_n, nu, h, r, R, sc.dR)
+    F = sc.F
+    Tb = sc.Tb
+    _loads(
+        r,
+        R,
+        nu,
+        s_belt,
+        u_belt,
+        com,
+        slot_p,
+        slot_d,
+        slot_th,
+        slot_dth,
+        le[0],
+        geo,
+        gr,
+        tcon,
+        tf,
+        soils,
+        h,
+        st_c[0],
+        st_c[1],
+        st_c[2],
+        st_c[3],
+        st_c[4],
+        st_c[5],
+        st_t[0],
+        st_t[1],
+        st_t[2],
+        st_t[3],
+        st_t[4],
+        st_t[5],
+        st_t[6],
+        F,
+        Tb,
+        sc,
+    )
+    w0, w1, w2 = nu[3], nu[4], nu[5]
+    for i in range(3):
+        res[i] = mass * (nu[i] - nu_n[i]) / h - F[i] - mass * grav[i]
+    Iw0 = Ib[0, 0] * w0 + Ib[0, 1] * w1 + Ib[0, 2] * w2
+    Iw1 = Ib[1, 0] * w0 + Ib[1, 1] * w1 + Ib[1, 2] * w2
+    Iw2 = Ib[2, 0] * w0 + Ib[2, 1] * w1 + Ib[2, 2] * w2
+    gy0 = w1 * Iw2 - w2 * Iw1
+    gy1 = w2 * Iw0 - w0 * Iw2
+    gy2 = w0 * Iw1 - w1 * Iw0
+    d0, d1, d2 = w0 - nu_n[3], w1 - nu_n[4], w2 - nu_n[5]
+    res[3] = (Ib[0, 0] * d0 + Ib[0, 1] * d1 + Ib[0, 2] * d2) / h + gy0 - Tb[0]
+    res[4] = (Ib[1, 0] * d0 + Ib[1, 1] * d1 + Ib[1, 2] * d2) / h + gy1 - Tb[1]
+    res[5] = (Ib[2, 0] * d0 + Ib[2, 1] * d1 + Ib[2, 2] * d2) / h + gy2 - Tb[2]
+
+
+@njit(cache=True)
+def _iteration_matrix(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, res0, W, eps):
+    """Forward-difference dG/dnu (6 x 6) at nu; res0 is G(nu). The trial states are overwritten."""
+    nup = nu.copy()
+    rp = np.empty(6)
+    for j in range(6):
+        nup[:] = nu
+        nup[j] += eps[j]
+        _residual(nup, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, rp)
+        for i in range(6):
+            W[i, j] = (rp[i] - res0[i]) / eps[j]
+
+
+@njit(cache=True)
+def _solve6(W, b, x):
+    """x = W^-1 b by Gaussian elimination with partial pivoting (W, b are copied)."""
+    A = W.copy()
+    y = b.copy()
+    n = 6
+    for c in range(n):
+        p = c
+        for i in range(c + 1, n):
+            if abs(A[i, c]) > abs(A[p, c]):
+                p = i
+        if A[p, c] == 0.0:
+            return False
+        if p != c:
+            for j in range(n):
+                A[c, j], A[p, j] = A[p, j], A[c, j]
+            y[c], y[p] = y[p], y[c]
+        for i in range(c + 1, n):
+            m = A[i, c] / A[c, c]
+            for j in range(c, n):
+                A[i, j] -= m * A[c, j]
+            y[i] -= m * y[c]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * x[j]
+        x[i] = s / A[i, i]
+    return True
+
+
+@njit(cache=True)
+def integrate(
+    h,
+    nsteps,
+    stride,
+    r0,
+    R0,
+    nu0,
+    mass,
+    Ib,
+    grav,
+    s_belt,
+    u_belt,
+    spr_out,
+    P,
+    st_c,
+    st_t,
+    sc,
+    rp_c,
+    sink_elem,
+    opt_i,
+    opt_f,
+    out,
+    stats,
+):
+    """Integrate nsteps steps of length h; record every stride-th step into out (rows of N_OUT).
+
+    Args:
+        s_belt, u_belt: belt coordinate [m] and speed [m/s] per side at the step times (2, nsteps + 1).
+        spr_out: sprocket speeds (right, left) at the step times for the outputs [rad/s] (2, nsteps + 1).
+        rp_c: the reference point RP in C [m]; sink_elem: element whose grouser sinkage is recorded.
+        opt_i: (max Newton iterations, iterations before the iteration matrix is refreshed).
+        opt_f: (velocity tolerance [m/s], angular tolerance [rad/s], FD steps [m/s], [rad/s]).
+        out: (nsteps // stride + 1, N_OUT) samples: t, RP position, velocity, acceleration (world),
+            angular velocity (world), R (row-major), sprocket right/left, sinkage left/right.
+        stats: (4,) int64 output: residual evaluations, iteration-matrix refreshes, Newton iterations,
+            index of the failed step (-1 = none).
+
+    Returns:
+        number of samples written.
+    """
+    com = P[0]
+    ne = P[1].shape[1]
+    r_n = r0.copy()
+    R_n = R0.copy()
+    nu_n = nu0.copy()
+    nu = nu0.copy()
+    nu_prev = nu0.copy()
+    res = np.empty(6)
+    dnu = np.empty(6)
+    W = np.zeros((6, 6))
+    eps = np.empty(6)
+    eps[0:3] = opt_f[F_EPS_V]
+    eps[3:6] = opt_f[F_EPS_W]
+    have_W = False
+    tol_v = opt_f[F_TOL_V]
+    tol_w = opt_f[F_TOL_W]
+    max_it = opt_i[O_MAX_IT]
+    jac_it = opt_i[O_JAC_IT]
+    tcon = P[7]
+    tcon_h = ad._effective_consts(tcon, h)
+    Ph = (P[0], P[1], P[2], P[3], P[4], P[5], P[6], tcon_h, P[8], P[9], P[10])
+    sb = np.empty(2)
+    ub = np.empty(2)
+    lever = np.empty(3)
+    ww = np.empty(3)
+    wl = np.empty(3)
+    alpha = np.zeros(3)
+    nsamp = 0
+    acc = np.zeros(3)
+    stats[:] = 0
+    stats[3] = -1
+    for step in range(nsteps + 1):
+        if step > 0:
+            for s in range(2):
+                sb[s] = s_belt[s, step]
+                ub[s] = u_belt[s, step]
+            # Newton on the end velocities; predictor: linear extrapolation of the last two steps
+            for i in range(6):
+                nu[i] = 2.0 * nu_n[i] - nu_prev[i] if step > 1 else nu_n[i]
+            converged = False
+            its_since_W = 0
+            for it in range(max_it):
+                _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
+                stats[0] += 1
+                if not have_W or its_since_W >= jac_it:
+                    # iteration matrix at this iterate (its trial states are recomputed below)
+                    _iteration_matrix(nu, nu_n, r_n, R_n, h, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res, W, eps)
+                    stats[0] += 6
+                    stats[1] += 1
+                    have_W = True
+                    its_since_W = 0
+                    _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
+                    stats[0] += 1
+                ok = _solve6(W, res, dnu)
+                if not ok:
+                    break
+                dv = math.sqrt(dnu[0] ** 2 + dnu[1] ** 2 + dnu[2] ** 2)
+                dw = math.sqrt(dnu[3] ** 2 + dnu[4] ** 2 + dnu[5] ** 2)
+                if dv <= tol_v and dw <= tol_w:
+                    # the states of this iterate are the committed ones; the tiny correction is applied
+                    for i in range(6):
+                        nu[i] -= dnu[i]
+                    converged = True
+                    stats[2] += it + 1
+                    break
+                for i in range(6):
+                    nu[i] -= dnu[i]
+                its_since_W += 1
+            if not converged:
+                stats[3] = step
+                return nsamp
+            # accept: configuration, states
+            _config(r_n, R_n, nu, h, sc.r, sc.R, sc.dR)
+            for i in range(3):
+                acc[i] = (nu[i] - nu_n[i]) / h
+            for i in range(3):  # world angular acceleration
+                alpha[i] = (
+                    sc.R[i, 0] * (nu[3] - nu_n[3]) + sc.R[i, 1] * (nu[4] - nu_n[4]) + sc.R[i, 2] * (nu[5] - nu_n[5])
+                ) / h
+            r_n[:] = sc.r
+            R_n[:, :] = sc.R
+            nu_prev[:] = nu_n
+            nu_n[:] = nu
+            for a in range(6):
+                st_c[a][:, :] = st_t[a]
+            if not math.isfinite(r_n[0] + r_n[1] + r_n[2] + nu_n[0] + nu_n[3]):
+                stats[3] = step
+                return nsamp
+        if step % stride == 0:
+            row = out[nsamp]
+            row[0] = step * h
+            # RP: r + R (rp - com); velocity v + w x lever; acceleration a + dw/dt x lever + w x (w x lever)
+            for i in range(3):
+                lever[i] = (
+                    R_n[i, 0] * (rp_c[0] - com[0]) + R_n[i, 1] * (rp_c[1] - com[1]) + R_n[i, 2] * (rp_c[2] - com[2])
+                )
+            for i in range(3):
+                ww[i] = R_n[i, 0] * nu_n[3] + R_n[i, 1] * nu_n[4] + R_n[i, 2] * nu_n[5]
+            wl[0] = ww[1] * lever[2] - ww[2] * lever[1]
+            wl[1] = ww[2] * lever[0] - ww[0] * lever[2]
+            wl[2] = ww[0] * lever[1] - ww[1] * lever[0]
+            wwl0 = ww[1] * wl[2] - ww[2] * wl[1]
+            wwl1 = ww[2] * wl[0] - ww[0] * wl[2]
+            wwl2 = ww[0] * wl[1] - ww[1] * wl[0]
+            for i in range(3):
+                row[1 + i] = r_n[i] + lever[i]
+                row[4 + i] = nu_n[i] + wl[i]
+                row[10 + i] = ww[i]
+            row[7] = acc[0] + alpha[1] * lever[2] - alpha[2] * lever[1] + wwl0
+            row[8] = acc[1] + alpha[2] * lever[0] - alpha[0] * lever[2] + wwl1
+            row[9] = acc[2] + alpha[0] * lever[1] - alpha[1] * lever[0] + wwl2
+            for i in range(3):
+                for j in range(3):
+                    row[13 + 3 * i + j] = R_n[i, j]
+            row[22] = spr_out[0, step]
+            row[23] = spr_out[1, step]
+            # grouser-tip sinkage (points 2, 3) of the recorded element, committed; sides left, right
+            dZ = st_c[4]
+            row[24] = 0.5 * (dZ[sink_elem, 2] + dZ[sink_elem, 3])
+            row[25] = 0.5 * (dZ[ne + sink_elem, 2] + dZ[ne + sink_elem, 3])
+            nsamp += 1
+    return nsamp

@@ -1,0 +1,166 @@
+"""Run an experiment with the rigid-track body model (:mod:`bunker.reduced.model`) -> :class:`Result`.
+
+Same inputs (recorded or commanded sprocket speeds through the same 50 Hz filter), same initial pose,
+same terrain and soil parameters and the same ``signals.csv`` columns as the full model
+(:func:`bunker.sim.run.run`), so every downstream tool (metrics, figures, Rerun) takes either.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bunker.reduced import model as rm
+from bunker.sim.inputs import filter_drive, select_input
+from bunker.sim.run import Result, SimulationError, _signals, _versions, terrain_extent_check
+from bunker.spec import Setup
+
+SINKAGE_ELEMENT = 12
+"""Element whose grouser sinkage is reported (the full model's grouser 13, signals.csv)."""
+
+
+def _consts(setup: Setup, rv: rm.ReducedVehicle) -> tuple:
+    """Constant arrays of the compiled core (the full model's contact kernel supplies the law constants)."""
+    from bunker.model.adapter import ContactKernel
+
+    # the full model's kernel object holds exactly the law constants the full model uses
+    k = ContactKernel.__new__(ContactKernel)
+    ContactKernel.__init__(k, setup.vehicle, setup.terrain, np.zeros(2 * (setup.vehicle.track.n + 8) * 7))
+    return (
+        np.ascontiguousarray(rv.com),
+        np.ascontiguousarray(rv.slot_p),
+        np.ascontiguousarray(rv.slot_d),
+        np.ascontiguousarray(rv.slot_th),
+        np.ascontiguousarray(rv.slot_dth),
+        k.geo,
+        np.ascontiguousarray(k.gr),
+        k.tcon,
+        k.tf,
+        k.soils,
+        np.array([setup.vehicle.track.element_length]),
+    )
+
+
+def run(
+    setup: Setup,
+    data_dir: Path | None = None,
+    input_source: str = "auto",
+    stop_time: float | None = None,
+) -> Result:
+    """Simulate an experiment with the reduced model (settings: ``setup.reduced``).
+
+    Raises:
+        SimulationError: Newton did not converge or the state became non-finite; the message gives the
+            simulated time reached.
+    """
+    from bunker.model.build import initial_chassis_pose
+
+    wall0 = time.perf_counter()
+    exp = setup.experiment
+    cfg = setup.reduced
+    t_end = float(stop_time if stop_time is not None else exp.stop_time)
+    if not (t_end > 0 and math.isfinite(t_end)):
+        raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
+    h = cfg.step_size
+    delay = setup.vehicle.terrain_contact.rate_delay
+    if h < delay:
+        raise ValueError(
+            f"{cfg.source}: step_size_s = {h} is below the rate delay {delay} s of the terrain law "
+            "(the reduced model takes the delayed values from the previous step)"
+        )
+    dt_out = exp.output_interval
+    stride = max(1, int(round(dt_out / h)))
+    if abs(stride * h - dt_out) > 1e-9 * dt_out:
+        raise ValueError(
+            f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
+        )
+    nsteps = int(math.ceil(t_end / h - 1e-9))
+    rv = rm.lumped_vehicle(setup.vehicle)
+    P = _consts(setup, rv)
+    sin = select_input(exp, data_dir, input_source)
+    wc = setup.vehicle.drive.filter_omega
+    tk = np.arange(nsteps + 1) * h
+    belt = rv.belt_sign * rv.sprocket_radius * rv.drive_ratio
+    s_belt = np.zeros((2, nsteps + 1))
+    u_belt = np.zeros((2, nsteps + 1))
+    spr = np.zeros((2, nsteps + 1))
+    for i, side in enumerate(("left", "right")):  # bunker.spec.SIDES order
+        d = filter_drive(sin.t, getattr(sin, side), wc, t_end + 0.1)
+        s_belt[i] = belt * np.interp(tk, d.t, d.angle)
+        u_belt[i] = belt * np.interp(tk, d.t, d.speed)
+        spr[1 - i] = rv.drive_ratio * np.interp(tk, d.t, d.speed)  # outputs: right, left
+    origin, R0 = initial_chassis_pose(setup.vehicle, exp.start_rp, exp.yaw)
+    r0 = origin + R0 @ rv.com
+    ne = setup.vehicle.track.n
+    st_c = tuple(np.zeros((2 * ne, 4)) for _ in range(6))
+    st_t = tuple(np.zeros((2 * ne, 4)) for _ in range(7))
+    out = np.zeros((nsteps // stride + 2, rm.N_OUT))
+    stats = np.zeros(4, np.int64)
+    opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh], np.int64)
+    opt_f = np.array([cfg.tolerance_velocity, cfg.tolerance_angular, cfg.fd_velocity, cfg.fd_angular])
+    t_build = time.perf_counter() - wall0
+    t0 = time.perf_counter()
+    nsamp = rm.integrate(
+        h,
+        nsteps,
+        stride,
+        r0,
+        np.ascontiguousarray(R0),
+        np.zeros(6),
+        rv.mass,
+        np.ascontiguousarray(rv.inertia),
+        np.asarray(rm.GRAVITY_W, float),
+        s_belt,
+        u_belt,
+        spr,
+        P,
+        st_c,
+        st_t,
+        rm.scratch(),
+        np.asarray(setup.vehicle.chassis.reference_point, float),
+        SINKAGE_ELEMENT,
+        opt_i,
+        opt_f,
+        out,
+        stats,
+    )
+    wall_solve = time.perf_counter() - t0
+    if stats[3] >= 0:
+        raise SimulationError(
+            f"experiment {exp.name} (reduced model): Newton did not converge at t = {stats[3] * h:.4f} s "
+            f"(step {stats[3]}, h = {h} s, {cfg.max_iterations} iterations; {cfg.source})"
+        )
+    data = out[:nsamp]
+    if not np.all(np.isfinite(data)):
+        raise SimulationError(f"experiment {exp.name} (reduced model): non-finite state in the outputs")
+    signals = _signals(data[:, 0], data[:, 1:], sin, dt_out, t_end)
+    extent = terrain_extent_check(signals, setup.terrain.area)
+    info = {
+        "experiment": exp.name,
+        "model": "reduced",
+        "variant": setup.vehicle.variant,
+        "terrain": setup.terrain.name,
+        "solver": Path(cfg.source).stem,
+        "input_source": sin.source,
+        "input_description": sin.description,
+        "stop_time_s": t_end,
+        "output_interval_s": dt_out,
+        "step_size_s": h,
+        "wall_time_s": time.perf_counter() - wall0,
+        "wall_time_solve_s": wall_solve,
+        "wall_time_build_s": t_build,
+        "real_time_factor": wall_solve / t_end,
+        "steps": nsteps,
+        "newton_iterations": int(stats[2]),
+        "residual_evaluations": int(stats[0]),
+        "jacobians": int(stats[1]),
+        "total_mass_kg": rv.mass,
+        "terrain_area_margin_m": extent,
+        "overrides": list(setup.overrides),
+        "parameter_files": [str(p) for p in setup.files],
+        "versions": _versions(),
+    }
+    return Result(signals=signals, info=info)
