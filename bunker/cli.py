@@ -44,6 +44,13 @@ def _add_simulate(sub: argparse._SubParsersAction) -> None:
         help="directory of the published files (default $BUNKER_DATA_DIR or raw_data/published)",
     )
     p.add_argument("--scene", action="store_true", help="also write DIR/scene.npz (element and roller poses)")
+    p.add_argument(
+        "--model",
+        default="full",
+        choices=("full", "reduced"),
+        help="full: the Exudyn model (80 elements per track); reduced: the rigid-track body model for "
+        "control design (bunker.reduced, settings in params/reduced/default.yaml, same soil law)",
+    )
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress output")
 
@@ -79,11 +86,12 @@ def _simulate(args) -> int:
     from bunker.spec import load_setup
 
     setup = load_setup(args.experiment, args.variant, args.overrides)
+    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
+    if args.model == "reduced":
+        return _simulate_reduced(args, setup, data_dir)
     _use_fast_exudyn(setup.solver.exudyn_fast)
     from bunker.sim.output import write_result
     from bunker.sim.run import run
-
-    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
 
     def progress(t, t_end, wall):
         print(
@@ -106,6 +114,25 @@ def _simulate(args) -> int:
         f"{args.experiment}: {i['stop_time_s']:g} s simulated in {i['wall_time_solve_s']:.1f} s "
         f"(RTF {i['real_time_factor']:.2f}), input {i['input_source']} ({i['input_description']})"
         f" -> {args.out}"
+    )
+    return 0
+
+
+def _simulate_reduced(args, setup, data_dir: Path) -> int:
+    from bunker.reduced import run_reduced
+    from bunker.sim.output import write_result
+
+    if args.scene:
+        raise SystemExit(
+            "bunker simulate: --scene needs the full model (the reduced model has no elements to show)"
+        )
+    res = run_reduced(setup, data_dir, args.input, args.stop_time)
+    write_result(res, Path(args.out))
+    i = res.info
+    print(
+        f"{args.experiment} (reduced): {i['stop_time_s']:g} s simulated in {i['wall_time_solve_s']:.2f} s "
+        f"(RTF {i['real_time_factor']:.4f}, {1 / i['real_time_factor']:.0f}x real time), "
+        f"input {i['input_source']} ({i['input_description']}) -> {args.out}"
     )
     return 0
 

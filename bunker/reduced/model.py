@@ -33,16 +33,16 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from bunker.conventions import GRAVITY_W
 from bunker.forces import surface as sf
 from bunker.forces import terrain_contact as tc
 from bunker.model import adapter as ad
 from bunker.spec import SIDES
 
 # integer option indices
-O_MAX_IT, O_JAC_IT = 0, 1
+O_MAX_IT, O_JAC_IT, O_SPLIT = 0, 1, 2
 # float option indices
 F_TOL_V, F_TOL_W, F_EPS_V, F_EPS_W = 0, 1, 2, 3
+
 
 def _inline_clone(dispatcher, **globals_update):
     """An ``inline='always'`` numba function with the SAME Python source as ``dispatcher`` (globals
@@ -143,7 +143,9 @@ def lumped_vehicle(vehicle) -> ReducedVehicle:
     low = np.argsort(slot_p[0, :, 2])[: max(3, n // 10)]
     along = float(np.mean(slot_d[0, low, 0]))
     if abs(along) < 0.5 * tr.element_length:
-        raise ValueError("track layout: the lower run is not along the chassis x axis; cannot set belt direction")
+        raise ValueError(
+            "track layout: the lower run is not along the chassis x axis; cannot set belt direction"
+        )
     sprocket = next(r for r in vehicle.rollers if r.name == "sprocket")
     # pitch radius of the element chain on the sprocket: the inner surface touches the sprocket at the
     # element's middle, the joints (frame_a, mid-thickness) lie on r_j; one element advances l_e per
@@ -417,7 +419,7 @@ def _loads(
 
 Scratch = namedtuple(
     "Scratch",
-    "qe qte Ae Sa Ge we Ry wk soilw loc7 pc dp wloc tmp Tw org rs r R dR F Tb",
+    "qe qte Ae Sa Ge we Ry wk soilw loc7 pc dp wloc tmp Tw org rs r R dR F Tb res dnu",
 )
 """Work arrays of :func:`_loads` / :func:`_residual` (allocated once per run by :func:`scratch`)."""
 
@@ -448,6 +450,8 @@ def scratch() -> Scratch:
         dR=np.eye(3),
         F=z(3),
         Tb=z(3),
+        res=z(6),
+        dnu=z(6),
     )
 
 
@@ -558,6 +562,59 @@ def _solve6(W, b, x):
 
 
 @njit(cache=True)
+def _newton(
+    nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, W, wstate, eps, opt_i, opt_f, stats
+):
+    """Modified Newton for one implicit-Euler step of length hs from nu (the predictor, overwritten).
+
+    ``wstate`` = (step length the iteration matrix W belongs to, 1 if W must be refreshed first).
+    Returns True when converged; the trial states st_t then belong to the accepted velocities.
+    """
+    res = sc.res
+    dnu = sc.dnu
+    tol_v = opt_f[F_TOL_V]
+    tol_w = opt_f[F_TOL_W]
+    its_since_W = 0
+    last = math.inf
+    for it in range(opt_i[O_MAX_IT]):
+        _residual(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
+        stats[0] += 1
+        if wstate[1] > 0.5 or wstate[0] != hs or its_since_W >= opt_i[O_JAC_IT]:
+            # iteration matrix at this iterate (its trial states are recomputed below)
+            _iteration_matrix(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res, W, eps)
+            stats[0] += 6
+            stats[1] += 1
+            wstate[0] = hs
+            wstate[1] = 0.0
+            its_since_W = 0
+            _residual(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
+            stats[0] += 1
+        if not _solve6(W, res, dnu):
+            wstate[1] = 1.0
+            return False
+        dv = math.sqrt(dnu[0] ** 2 + dnu[1] ** 2 + dnu[2] ** 2)
+        dw = math.sqrt(dnu[3] ** 2 + dnu[4] ** 2 + dnu[5] ** 2)
+        for i in range(6):
+            nu[i] -= dnu[i]
+        if dv <= tol_v and dw <= tol_w:
+            # the states of the evaluated iterate are committed; the correction below tolerance is applied
+            stats[2] += it + 1
+            return True
+        size = dv + dw
+        if not math.isfinite(size) or (it >= 2 and size > last):
+            break  # diverging: let the caller refresh the matrix or split the step
+        last = size
+        its_since_W += 1
+    wstate[1] = 1.0
+    return False
+
+
+MAX_SPLIT = 2
+"""A step that fails is retried with a fresh iteration matrix, then as 2, then 4 substeps (as far as the
+substeps stay >= the terrain law's rate delay)."""
+
+
+@njit(cache=True)
 def integrate(
     h,
     nsteps,
@@ -588,12 +645,16 @@ def integrate(
         s_belt, u_belt: belt coordinate [m] and speed [m/s] per side at the step times (2, nsteps + 1).
         spr_out: sprocket speeds (right, left) at the step times for the outputs [rad/s] (2, nsteps + 1).
         rp_c: the reference point RP in C [m]; sink_elem: element whose grouser sinkage is recorded.
-        opt_i: (max Newton iterations, iterations before the iteration matrix is refreshed).
+        opt_i: (max Newton iterations, iterations before the iteration matrix is refreshed, number of
+            step halvings allowed for a failing step).
         opt_f: (velocity tolerance [m/s], angular tolerance [rad/s], FD steps [m/s], [rad/s]).
         out: (nsteps // stride + 1, N_OUT) samples: t, RP position, velocity, acceleration (world),
             angular velocity (world), R (row-major), sprocket right/left, sinkage left/right.
-        stats: (4,) int64 output: residual evaluations, iteration-matrix refreshes, Newton iterations,
-            index of the failed step (-1 = none).
+        stats: (6,) int64 output: residual evaluations, iteration-matrix refreshes, Newton iterations,
+            index of the failed step (-1 = none), retried steps, split steps.
+
+    A step whose Newton iteration fails is retried with a fresh iteration matrix, then split into 2 and
+    4 substeps (each >= the law's rate delay, checked by the caller); the outputs stay on the step grid.
 
     Returns:
         number of samples written.
@@ -605,20 +666,16 @@ def integrate(
     nu_n = nu0.copy()
     nu = nu0.copy()
     nu_prev = nu0.copy()
-    res = np.empty(6)
-    dnu = np.empty(6)
+    nu_start = nu0.copy()
+    r_start = r0.copy()
+    R_start = R0.copy()
     W = np.zeros((6, 6))
+    wstate = np.array([0.0, 1.0])
+    st_b = (st_c[0].copy(), st_c[1].copy(), st_c[2].copy(), st_c[3].copy(), st_c[4].copy(), st_c[5].copy())
     eps = np.empty(6)
     eps[0:3] = opt_f[F_EPS_V]
     eps[3:6] = opt_f[F_EPS_W]
-    have_W = False
-    tol_v = opt_f[F_TOL_V]
-    tol_w = opt_f[F_TOL_W]
-    max_it = opt_i[O_MAX_IT]
-    jac_it = opt_i[O_JAC_IT]
     tcon = P[7]
-    tcon_h = ad._effective_consts(tcon, h)
-    Ph = (P[0], P[1], P[2], P[3], P[4], P[5], P[6], tcon_h, P[8], P[9], P[10])
     sb = np.empty(2)
     ub = np.empty(2)
     lever = np.empty(3)
@@ -631,58 +688,98 @@ def integrate(
     stats[3] = -1
     for step in range(nsteps + 1):
         if step > 0:
-            for s in range(2):
-                sb[s] = s_belt[s, step]
-                ub[s] = u_belt[s, step]
-            # Newton on the end velocities; predictor: linear extrapolation of the last two steps
-            for i in range(6):
-                nu[i] = 2.0 * nu_n[i] - nu_prev[i] if step > 1 else nu_n[i]
-            converged = False
-            its_since_W = 0
-            for it in range(max_it):
-                _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
-                stats[0] += 1
-                if not have_W or its_since_W >= jac_it:
-                    # iteration matrix at this iterate (its trial states are recomputed below)
-                    _iteration_matrix(nu, nu_n, r_n, R_n, h, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res, W, eps)
-                    stats[0] += 6
-                    stats[1] += 1
-                    have_W = True
-                    its_since_W = 0
-                    _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
-                    stats[0] += 1
-                ok = _solve6(W, res, dnu)
-                if not ok:
-                    break
-                dv = math.sqrt(dnu[0] ** 2 + dnu[1] ** 2 + dnu[2] ** 2)
-                dw = math.sqrt(dnu[3] ** 2 + dnu[4] ** 2 + dnu[5] ** 2)
-                if dv <= tol_v and dw <= tol_w:
-                    # the states of this iterate are the committed ones; the tiny correction is applied
+            nu_start[:] = nu_n
+            r_start[:] = r_n
+            R_start[:, :] = R_n
+            done = False
+            for attempt in range(opt_i[O_SPLIT] + 2):
+                nsub = 1 if attempt < 2 else 2 ** (attempt - 1)
+                hs = h / nsub
+                Ph = (
+                    P[0],
+                    P[1],
+                    P[2],
+                    P[3],
+                    P[4],
+                    P[5],
+                    P[6],
+                    ad._effective_consts(tcon, hs),
+                    P[8],
+                    P[9],
+                    P[10],
+                )
+                if attempt > 0:
+                    stats[4] += 1
+                    wstate[1] = 1.0
+                    r_n[:] = r_start
+                    R_n[:, :] = R_start
+                    nu_n[:] = nu_start
+                if attempt == 2:
+                    for a in range(6):
+                        st_b[a][:, :] = st_c[a]
+                if attempt >= 2:
+                    stats[5] += 1
+                ok = True
+                for sub in range(nsub):
+                    f = (sub + 1.0) / nsub
+                    for s in range(2):
+                        sb[s] = (1.0 - f) * s_belt[s, step - 1] + f * s_belt[s, step]
+                        ub[s] = (1.0 - f) * u_belt[s, step - 1] + f * u_belt[s, step]
+                    # predictor: linear extrapolation of the last two steps (constant velocity when split)
                     for i in range(6):
-                        nu[i] -= dnu[i]
-                    converged = True
-                    stats[2] += it + 1
+                        nu[i] = 2.0 * nu_n[i] - nu_prev[i] if (step > 1 and nsub == 1) else nu_n[i]
+                    if not _newton(
+                        nu,
+                        nu_n,
+                        r_n,
+                        R_n,
+                        hs,
+                        mass,
+                        Ib,
+                        grav,
+                        sb,
+                        ub,
+                        Ph,
+                        st_c,
+                        st_t,
+                        sc,
+                        W,
+                        wstate,
+                        eps,
+                        opt_i,
+                        opt_f,
+                        stats,
+                    ):
+                        ok = False
+                        break
+                    # accept the substep: configuration, states
+                    _config(r_n, R_n, nu, hs, sc.r, sc.R, sc.dR)
+                    r_n[:] = sc.r
+                    R_n[:, :] = sc.R
+                    if sub + 1 < nsub:
+                        nu_n[:] = nu
+                    for a in range(6):
+                        st_c[a][:, :] = st_t[a]
+                if ok:
+                    done = True
                     break
-                for i in range(6):
-                    nu[i] -= dnu[i]
-                its_since_W += 1
-            if not converged:
+                if attempt >= 2:
+                    # a failed split attempt has committed the states of its first substeps: restore
+                    for a in range(6):
+                        st_c[a][:, :] = st_b[a]
+            if not done:
                 stats[3] = step
                 return nsamp
-            # accept: configuration, states
-            _config(r_n, R_n, nu, h, sc.r, sc.R, sc.dR)
             for i in range(3):
-                acc[i] = (nu[i] - nu_n[i]) / h
+                acc[i] = (nu[i] - nu_start[i]) / h
             for i in range(3):  # world angular acceleration
                 alpha[i] = (
-                    sc.R[i, 0] * (nu[3] - nu_n[3]) + sc.R[i, 1] * (nu[4] - nu_n[4]) + sc.R[i, 2] * (nu[5] - nu_n[5])
+                    R_n[i, 0] * (nu[3] - nu_start[3])
+                    + R_n[i, 1] * (nu[4] - nu_start[4])
+                    + R_n[i, 2] * (nu[5] - nu_start[5])
                 ) / h
-            r_n[:] = sc.r
-            R_n[:, :] = sc.R
-            nu_prev[:] = nu_n
+            nu_prev[:] = nu_start
             nu_n[:] = nu
-            for a in range(6):
-                st_c[a][:, :] = st_t[a]
             if not math.isfinite(r_n[0] + r_n[1] + r_n[2] + nu_n[0] + nu_n[3]):
                 stats[3] = step
                 return nsamp
@@ -692,7 +789,9 @@ def integrate(
             # RP: r + R (rp - com); velocity v + w x lever; acceleration a + dw/dt x lever + w x (w x lever)
             for i in range(3):
                 lever[i] = (
-                    R_n[i, 0] * (rp_c[0] - com[0]) + R_n[i, 1] * (rp_c[1] - com[1]) + R_n[i, 2] * (rp_c[2] - com[2])
+                    R_n[i, 0] * (rp_c[0] - com[0])
+                    + R_n[i, 1] * (rp_c[1] - com[1])
+                    + R_n[i, 2] * (rp_c[2] - com[2])
                 )
             for i in range(3):
                 ww[i] = R_n[i, 0] * nu_n[3] + R_n[i, 1] * nu_n[4] + R_n[i, 2] * nu_n[5]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bunker.conventions import GRAVITY_W
 from bunker.reduced import model as rm
 from bunker.sim.inputs import filter_drive, select_input
 from bunker.sim.run import Result, SimulationError, _signals, _versions, terrain_extent_check
@@ -61,16 +62,23 @@ def run(
     wall0 = time.perf_counter()
     exp = setup.experiment
     cfg = setup.reduced
+    if cfg is None:
+        from bunker.spec import load_reduced
+
+        cfg = load_reduced()
     t_end = float(stop_time if stop_time is not None else exp.stop_time)
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
     h = cfg.step_size
     delay = setup.vehicle.terrain_contact.rate_delay
-    if h < delay:
+    if h < delay * (1 - 1e-12):
         raise ValueError(
             f"{cfg.source}: step_size_s = {h} is below the rate delay {delay} s of the terrain law "
             "(the reduced model takes the delayed values from the previous step)"
         )
+    n_split = 0
+    while n_split < rm.MAX_SPLIT and h / 2 ** (n_split + 1) >= delay * (1 - 1e-12):
+        n_split += 1
     dt_out = exp.output_interval
     stride = max(1, int(round(dt_out / h)))
     if abs(stride * h - dt_out) > 1e-9 * dt_out:
@@ -98,10 +106,40 @@ def run(
     st_c = tuple(np.zeros((2 * ne, 4)) for _ in range(6))
     st_t = tuple(np.zeros((2 * ne, 4)) for _ in range(7))
     out = np.zeros((nsteps // stride + 2, rm.N_OUT))
-    stats = np.zeros(4, np.int64)
-    opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh], np.int64)
+    stats = np.zeros(6, np.int64)
+    opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh, n_split], np.int64)
     opt_f = np.array([cfg.tolerance_velocity, cfg.tolerance_angular, cfg.fd_velocity, cfg.fd_angular])
-    t_build = time.perf_counter() - wall0
+    args = (
+        r0,
+        np.ascontiguousarray(R0),
+        np.zeros(6),
+        rv.mass,
+        np.ascontiguousarray(rv.inertia),
+        np.asarray(GRAVITY_W, float),
+        s_belt,
+        u_belt,
+        spr,
+        P,
+    )
+    # load (or compile) the numba core outside the timed solve: a zero-step run of the same types
+    t_c = time.perf_counter()
+    rm.integrate(
+        h,
+        0,
+        stride,
+        *args,
+        st_c,
+        st_t,
+        rm.scratch(),
+        np.asarray(setup.vehicle.chassis.reference_point, float),
+        SINKAGE_ELEMENT,
+        opt_i,
+        opt_f,
+        np.zeros((2, rm.N_OUT)),
+        np.zeros(4, np.int64),
+    )
+    t_compile = time.perf_counter() - t_c
+    t_build = time.perf_counter() - wall0 - t_compile
     t0 = time.perf_counter()
     nsamp = rm.integrate(
         h,
@@ -112,7 +150,7 @@ def run(
         np.zeros(6),
         rv.mass,
         np.ascontiguousarray(rv.inertia),
-        np.asarray(rm.GRAVITY_W, float),
+        np.asarray(GRAVITY_W, float),
         s_belt,
         u_belt,
         spr,
@@ -143,7 +181,7 @@ def run(
         "model": "reduced",
         "variant": setup.vehicle.variant,
         "terrain": setup.terrain.name,
-        "solver": Path(cfg.source).stem,
+        "solver": f"reduced/{Path(cfg.source).stem}",
         "input_source": sin.source,
         "input_description": sin.description,
         "stop_time_s": t_end,
@@ -152,15 +190,18 @@ def run(
         "wall_time_s": time.perf_counter() - wall0,
         "wall_time_solve_s": wall_solve,
         "wall_time_build_s": t_build,
+        "wall_time_compile_s": t_compile,
         "real_time_factor": wall_solve / t_end,
         "steps": nsteps,
         "newton_iterations": int(stats[2]),
         "residual_evaluations": int(stats[0]),
         "jacobians": int(stats[1]),
+        "retried_steps": int(stats[4]),
+        "split_steps": int(stats[5]),
         "total_mass_kg": rv.mass,
         "terrain_area_margin_m": extent,
         "overrides": list(setup.overrides),
-        "parameter_files": [str(p) for p in setup.files],
+        "parameter_files": sorted({*(str(p) for p in setup.files), str(cfg.source)}),
         "versions": _versions(),
     }
     return Result(signals=signals, info=info)

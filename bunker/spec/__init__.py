@@ -3,7 +3,7 @@
 Public entry points: :func:`load_setup` (an experiment with its vehicle, terrain and solver),
 :func:`load_vehicle`, :func:`load_terrain`, :func:`load_solver`, :func:`experiment_files`.
 Overrides are ``"section.dotted.key=value"`` strings with section one of ``vehicle``, ``terrain``,
-``solver``, ``experiment``; an unknown key is an error naming the key and the valid ones.
+``solver``, ``experiment``, ``reduced`` (the reduced mode's settings); an unknown key is an error naming the key and the valid ones.
 """
 
 from __future__ import annotations
@@ -18,10 +18,12 @@ from bunker.spec.vehicle import SIDES, VehicleSpec, build_vehicle, vehicle_files
 from bunker.spec.world import (
     SOIL_KEYS,
     ExperimentSpec,
+    ReducedSpec,
     SoilSpec,
     SolverSpec,
     TerrainSpec,
     build_experiment,
+    build_reduced,
     build_solver,
     build_terrain,
 )
@@ -30,6 +32,7 @@ __all__ = [
     "SIDES",
     "SOIL_KEYS",
     "ExperimentSpec",
+    "ReducedSpec",
     "Setup",
     "SoilSpec",
     "SolverSpec",
@@ -39,13 +42,14 @@ __all__ = [
     "default_params_dir",
     "experiment_files",
     "list_experiments",
+    "load_reduced",
     "load_setup",
     "load_solver",
     "load_terrain",
     "load_vehicle",
 ]
 
-SECTIONS = ("vehicle", "terrain", "solver", "experiment")
+SECTIONS = ("vehicle", "terrain", "solver", "experiment", "reduced")
 
 
 def default_params_dir() -> Path:
@@ -120,6 +124,13 @@ def load_solver(name: str = "default", params_dir: Path | None = None, overrides
     return build_solver(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
 
 
+def load_reduced(name: str = "default", params_dir: Path | None = None, overrides=()) -> ReducedSpec:
+    """Load ``params/reduced/<name>.yaml`` (settings of the reduced mode, :mod:`bunker.reduced`)."""
+    pdir = Path(params_dir or default_params_dir())
+    path = _named_file(pdir, "reduced", name)
+    return build_reduced(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
+
+
 def list_experiments(params_dir: Path | None = None) -> list[str]:
     """Names of the experiments in ``params/experiments``."""
     pdir = Path(params_dir or default_params_dir())
@@ -132,6 +143,8 @@ class Setup:
 
     Attributes:
         experiment, vehicle, terrain, solver: the specs.
+        reduced: settings of the reduced mode (``params/reduced/default.yaml``); not part of ``files``,
+            which lists what the full model reads.
         files: every parameter file read (sorted), for provenance and workflow dependencies.
         overrides: the override strings applied.
     """
@@ -142,6 +155,7 @@ class Setup:
     solver: SolverSpec
     files: tuple[Path, ...]
     overrides: tuple[str, ...]
+    reduced: ReducedSpec | None = None
 
 
 def experiment_files(name: str, variant: str | None = None, params_dir: Path | None = None) -> list[Path]:
@@ -197,4 +211,5 @@ def load_setup(
     ter = load_terrain(exp.terrain, pdir, ov["terrain"])
     sol = load_solver(exp.solver, pdir, ov["solver"])
     files = tuple(experiment_files(name, variant, pdir))
-    return Setup(exp, veh, ter, sol, files, tuple(overrides))
+    red = load_reduced("default", pdir, ov["reduced"])
+    return Setup(exp, veh, ter, sol, files, tuple(overrides), red)

@@ -502,6 +502,48 @@ def build_solver(data: dict, source: str) -> SolverSpec:
     return spec
 
 
+@dataclass(frozen=True)
+class ReducedSpec:
+    """Integration settings of the reduced mode (``params/reduced/<name>.yaml``, :mod:`bunker.reduced`).
+
+    Attributes:
+        source: the file.
+        step_size: implicit-Euler step [s].
+        max_iterations: Newton iterations per step before the run fails.
+        iterations_before_refresh: Newton iterations with one iteration matrix before it is refreshed.
+        tolerance_velocity, tolerance_angular: accept when the Newton correction is below both
+            [m/s], [rad/s].
+        fd_velocity, fd_angular: forward-difference steps of the 6 x 6 iteration matrix [m/s], [rad/s].
+    """
+
+    source: str
+    step_size: float
+    max_iterations: int
+    iterations_before_refresh: int
+    tolerance_velocity: float
+    tolerance_angular: float
+    fd_velocity: float
+    fd_angular: float
+
+
+def build_reduced(data: dict, source: str) -> ReducedSpec:
+    s = Section(data, source)
+    nw = s.section("newton")
+    spec = ReducedSpec(
+        source=source,
+        step_size=s.float("step_size_s", positive=True, max=0.02),
+        max_iterations=nw.int("max_iterations", min=1, max=1000),
+        iterations_before_refresh=nw.int("iterations_before_refresh", min=1, max=1000),
+        tolerance_velocity=nw.float("tolerance_velocity_m_s", positive=True, max=1.0),
+        tolerance_angular=nw.float("tolerance_angular_rad_s", positive=True, max=1.0),
+        fd_velocity=nw.float("fd_velocity_m_s", positive=True, max=0.1),
+        fd_angular=nw.float("fd_angular_rad_s", positive=True, max=0.1),
+    )
+    nw.done()
+    s.done()
+    return spec
+
+
 def _breakpoints(sec: Section, key: str) -> np.ndarray | None:
     if not sec.has(key):
         sec.raw(key, None)

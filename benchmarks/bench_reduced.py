@@ -1,0 +1,101 @@
+"""Reduced mode (rigid-track body model): speed, numerical accuracy and TIC against the full model.
+
+Usage:
+    python benchmarks/bench_reduced.py [--experiment fig15 --experiment fig20]
+        [--full-dir results/as_published] [--stop-time S] [--set section.key=value ...] [--json OUT]
+
+For each experiment it runs the reduced model with its production settings (params/reduced/default.yaml)
+and prints wall time, real-time factor (solve only; the numba load/compile is reported apart), steps,
+Newton iterations, residual evaluations and iteration-matrix refreshes. It then runs the same model at
+tight settings (h = 1 ms, Newton tolerances 1e-7) and prints the TIC of the production run against it
+(numerical error), and, when ``<full-dir>/<experiment>/signals.csv`` exists (``snakemake`` writes it),
+the TIC against the full model (model error). TIC signals: yaw, yaw rate, vx, vy, speed (issue 5).
+Target: >= 100x faster than real time (RTF <= 0.01) on this 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+SIGNALS = ("yaw", "yaw_rate", "vx", "vy", "speed")
+TIGHT = [
+    "reduced.step_size_s=1e-3",
+    "reduced.newton.tolerance_velocity_m_s=1e-7",
+    "reduced.newton.tolerance_angular_rad_s=1e-7",
+]
+
+
+def tics(a, b) -> dict[str, float]:
+    """TIC of every issue-5 signal of a against b on their common output grid."""
+    from bunker.metrics.tic import tic
+
+    n = min(len(a), len(b))
+    return {s: float(tic(a[s].to_numpy()[:n], b[s].to_numpy()[:n])) for s in SIGNALS}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--experiment", action="append", default=None, help="repeatable (default fig15, fig20)")
+    ap.add_argument("--full-dir", default="results/as_published", help="full-model results (per experiment)")
+    ap.add_argument("--stop-time", type=float, default=None)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--data-dir", default=None)
+    ap.add_argument("--json", default=None, help="also write the report to this file")
+    args = ap.parse_args()
+
+    import pandas as pd
+
+    from bunker.published import default_data_dir
+    from bunker.reduced import run_reduced
+    from bunker.spec import load_setup
+
+    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
+    report = []
+    for exp in args.experiment or ["fig15", "fig20"]:
+        setup = load_setup(exp, overrides=args.overrides)
+        res = run_reduced(setup, data_dir, "auto", args.stop_time)
+        tight_setup = load_setup(exp, overrides=[*args.overrides, *TIGHT])
+        tight = run_reduced(tight_setup, data_dir, "auto", args.stop_time)
+        i = res.info
+        row = {
+            "experiment": exp,
+            "input": i["input_source"],
+            "stop_time_s": i["stop_time_s"],
+            "step_size_s": i["step_size_s"],
+            "solve_wall_s": round(i["wall_time_solve_s"], 4),
+            "compile_or_load_s": round(i["wall_time_compile_s"], 2),
+            "real_time_factor": round(i["real_time_factor"], 5),
+            "times_faster_than_real_time": round(1.0 / i["real_time_factor"], 1),
+            "steps": i["steps"],
+            "newton_iterations": i["newton_iterations"],
+            "residual_evaluations": i["residual_evaluations"],
+            "iteration_matrices": i["jacobians"],
+            "tic_vs_tight": {k: float(f"{v:.3g}") for k, v in tics(res.signals, tight.signals).items()},
+            "tight_real_time_factor": round(tight.info["real_time_factor"], 4),
+        }
+        full_path = Path(args.full_dir) / exp / "signals.csv"
+        if full_path.is_file():
+            full = pd.read_csv(full_path)
+            run_json = full_path.with_name("run.json")
+            full_info = json.loads(run_json.read_text()) if run_json.is_file() else {}
+            if full_info.get("input_source") not in (None, i["input_source"]):
+                row["tic_vs_full"] = f"not compared: full model input {full_info.get('input_source')}"
+            else:
+                row["tic_vs_full"] = {k: float(f"{v:.3g}") for k, v in tics(res.signals, full).items()}
+                row["full_real_time_factor"] = full_info.get("real_time_factor")
+        else:
+            row["tic_vs_full"] = f"no full-model result at {full_path}"
+        report.append(row)
+        print(json.dumps(row, indent=2), flush=True)
+    worst = max(r["real_time_factor"] for r in report)
+    print(f"reduced mode: slowest RTF {worst:.4f} ({1 / worst:.0f}x faster than real time; target >= 100x)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
