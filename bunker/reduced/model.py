@@ -2,9 +2,9 @@
 
 The vehicle is ONE rigid body (chassis, suspension links, rollers and both track loops lumped with
 their composite mass and inertia in the initial configuration). Each track is a belt that moves along
-its closed path at the sprocket's surface speed; the path is the initial element layout of the full
-model (``params/vehicle/track_layout_80.yaml``, fixed relative to the chassis: no suspension travel,
-no track sag). The belt is still made of the N material elements of the full model, each carrying its
+its closed path at the sprocket's pitch speed; the path is fixed relative to the chassis (no suspension
+travel): by default the full model's own track shape at rest under load (:mod:`bunker.reduced.belt`),
+or its initial layout. The belt is still made of the N material elements of the full model, each carrying its
 own grouser piece and its own shear-displacement and sinkage states, and each element's contact with the
 soil is evaluated by the SAME law as in the full model (:func:`bunker.model.adapter._element_terrain_core`
 calling :func:`bunker.forces.terrain_contact.element_terrain_load`: Bekker sinkage with rubber in
@@ -39,7 +39,7 @@ from bunker.model import adapter as ad
 from bunker.spec import SIDES
 
 # integer option indices
-O_MAX_IT, O_JAC_IT, O_SPLIT = 0, 1, 2
+O_MAX_IT, O_JAC_IT, O_SPLIT, O_BROYDEN = 0, 1, 2, 3
 # float option indices
 F_TOL_V, F_TOL_W, F_EPS_V, F_EPS_W = 0, 1, 2, 3
 
@@ -82,9 +82,9 @@ class ReducedVehicle:
         slot_dth: slot_th[k + 1] - slot_th[k] wrapped to (-pi, pi] [rad] (2, n).
         belt_sign: d(belt coordinate)/dt per unit sprocket surface speed [-] (+-1: forward drive moves
             the lower run backwards).
-        sprocket_radius: effective pitch radius of the element chain on the sprocket [m]; the belt speed
-            is the sprocket's angular speed times this radius (0.0866 m for the Bunker Pro, the
-            firmware's r_k).
+        sprocket_radius: belt-coordinate rate per sprocket speed [m/rad] (element index x l_e per rad).
+        pitch_radius: speed of the lower run per sprocket speed [m/rad] (0.0867 m for the Bunker Pro,
+            the firmware's r_k = 0.0866 m).
         drive_ratio: sprocket speed per motor speed [-].
     """
 
@@ -97,6 +97,7 @@ class ReducedVehicle:
     slot_dth: np.ndarray
     belt_sign: float
     sprocket_radius: float
+    pitch_radius: float
     drive_ratio: float
 
 
@@ -105,8 +106,12 @@ def _rot_y(a: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def lumped_vehicle(vehicle) -> ReducedVehicle:
-    """Composite rigid body and belt paths of a :class:`bunker.spec.VehicleSpec` (initial configuration)."""
+def lumped_vehicle(vehicle, path=None) -> ReducedVehicle:
+    """Composite rigid body (initial configuration) and belt paths of a :class:`bunker.spec.VehicleSpec`.
+
+    Args:
+        path: a :class:`bunker.reduced.belt.BeltPath` (default: the initial layout).
+    """
     tr = vehicle.track
     ch = vehicle.chassis
     bodies: list[tuple[float, np.ndarray, np.ndarray]] = [(ch.mass, np.asarray(ch.com, float), ch.inertia)]
@@ -129,14 +134,13 @@ def lumped_vehicle(vehicle) -> ReducedVehicle:
     for mi, ci, Ii in bodies:
         d = ci - com
         inertia += Ii + mi * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    if path is None:
+        from bunker.reduced.belt import layout_path
+
+        path = layout_path(vehicle)
     n = tr.n
-    slot_p = np.zeros((2, n, 3))
-    slot_th = np.zeros((2, n))
-    for s, side in enumerate(SIDES):
-        slot_p[s, :, 0] = tr.layout_xz[:, 0]
-        slot_p[s, :, 1] = vehicle.side_offset(side)
-        slot_p[s, :, 2] = tr.layout_xz[:, 1]
-        slot_th[s] = tr.layout_pitch
+    slot_p = np.ascontiguousarray(path.p, dtype=float)
+    slot_th = np.ascontiguousarray(path.th, dtype=float)
     slot_d = np.roll(slot_p, -1, axis=1) - slot_p
     slot_dth = (np.roll(slot_th, -1, axis=1) - slot_th + math.pi) % (2 * math.pi) - math.pi
     # lower run: the slots nearest the ground; their path direction fixes the belt sign
@@ -147,12 +151,14 @@ def lumped_vehicle(vehicle) -> ReducedVehicle:
             "track layout: the lower run is not along the chassis x axis; cannot set belt direction"
         )
     sprocket = next(r for r in vehicle.rollers if r.name == "sprocket")
-    # pitch radius of the element chain on the sprocket: the inner surface touches the sprocket at the
-    # element's middle, the joints (frame_a, mid-thickness) lie on r_j; one element advances l_e per
-    # angle 2 asin(l_e / (2 r_j)) (chordal action averaged), so the belt speed is omega * r_eff
+    # The element chain on the sprocket: the inner surfaces touch it at the elements' middles, the joints
+    # (frame_a, mid-thickness) lie on r_j; one element passes per angle 2 asin(d / (2 r_j)), d the joint
+    # spacing on this path (the pre-stretched track: d > l_e). The belt coordinate counts elements in
+    # units of l_e, so d(belt)/dt = omega * l_e / angle, and the lower run moves at omega * d / angle.
     le = tr.element_length
-    r_j = math.hypot(sprocket.radius + 0.5 * tr.thickness, 0.5 * le)
-    r_eff = le / (2.0 * math.asin(le / (2.0 * r_j)))
+    d_mean = float(np.mean(np.linalg.norm(slot_d, axis=2)))
+    r_j = math.hypot(sprocket.radius + 0.5 * tr.thickness, 0.5 * d_mean)
+    angle = 2.0 * math.asin(d_mean / (2.0 * r_j))
     return ReducedVehicle(
         mass=float(m),
         com=com,
@@ -162,7 +168,8 @@ def lumped_vehicle(vehicle) -> ReducedVehicle:
         slot_th=slot_th,
         slot_dth=slot_dth,
         belt_sign=-1.0 if along > 0 else 1.0,
-        sprocket_radius=float(r_eff),
+        sprocket_radius=float(le / angle),
+        pitch_radius=float(d_mean / angle),
         drive_ratio=float(vehicle.drive.ratio),
     )
 
@@ -212,7 +219,8 @@ def _config(r_n, R_n, nu, h, r, R, dR):
 
 
 @njit(cache=True)
-def _loads(
+def _loads_side(
+    s,
     r,
     R,
     nu,
@@ -244,14 +252,14 @@ def _loads(
     dl_t,
     P_t,
     F,
-    Tb,
+    Tw,
     sc,
 ):
-    """Terrain force (world) and torque about the CoM (body frame) of all track elements at (r, R, nu).
+    """Terrain force and torque about the CoM (both world) of the elements of track s at (r, R, nu).
 
-    Writes the trial contact states (*_t) of every element. ``sc`` is scratch (see :func:`_scratch`).
+    Writes the trial contact states (*_t) of that track's elements. ``sc`` is this track's scratch
+    (:func:`scratch`); F and Tw are overwritten.
     """
-    nsides = slot_p.shape[0]
     ne = slot_p.shape[1]
     qe = sc.qe
     qte = sc.qte
@@ -267,7 +275,6 @@ def _loads(
     dp = sc.dp
     wloc = sc.wloc
     tmp = sc.tmp
-    Tw = sc.Tw
     rs = sc.rs
     flat = tf[sf.H_KIND] == sf.KIND_FLAT
     decay = math.exp(-tcon[tc.C_KAPPA_J] * h)
@@ -278,7 +285,7 @@ def _loads(
     for i in range(3):
         org[i] = r[i] - (R[i, 0] * com[0] + R[i, 1] * com[1] + R[i, 2] * com[2])
     wb = nu[3:6]
-    for s in range(nsides):
+    if True:
         shift = s_belt[s] / le
         sdot = u_belt[s]
         for e in range(ne):
@@ -413,19 +420,21 @@ def _loads(
                 Tw[0] += l1 * wk[32] - l2 * wk[31] + wk[33]
                 Tw[1] += l2 * wk[30] - l0 * wk[32] + wk[34]
                 Tw[2] += l0 * wk[31] - l1 * wk[30] + wk[35]
-    for i in range(3):
-        Tb[i] = R[0, i] * Tw[0] + R[1, i] * Tw[1] + R[2, i] * Tw[2]
 
 
 Scratch = namedtuple(
     "Scratch",
-    "qe qte Ae Sa Ge we Ry wk soilw loc7 pc dp wloc tmp Tw org rs r R dR F Tb res dnu",
+    "qe qte Ae Sa Ge we Ry wk soilw loc7 pc dp wloc tmp Tw org rs r R dR F Tb res dnu res_old dx Fp Tp",
 )
 """Work arrays of :func:`_loads` / :func:`_residual` (allocated once per run by :func:`scratch`)."""
 
 
-def scratch() -> Scratch:
-    """Fresh work arrays for the compiled core."""
+def scratch() -> tuple[Scratch, Scratch]:
+    """Fresh work arrays for the compiled core: one set per track."""
+    return (_scratch1(), _scratch1())
+
+
+def _scratch1() -> Scratch:
     z = np.zeros
     return Scratch(
         qe=z(7),
@@ -452,23 +461,18 @@ def scratch() -> Scratch:
         Tb=z(3),
         res=z(6),
         dnu=z(6),
+        res_old=z(6),
+        dx=z(6),
+        Fp=z(3),
+        Tp=z(3),
     )
 
 
-@njit(cache=True)
-def _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, res):
-    """Implicit-Euler residual G(nu) = M (nu - nu_n)/h + gyroscopic - loads - gravity (6,).
-
-    ``P`` is the tuple of constant arrays (com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf,
-    soils, le) built by :func:`_consts`.
-    """
+@njit(inline="always")
+def _loads_track(s, r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h):
     com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf, soils, le = P
-    r = sc.r
-    R = sc.R
-    _config(r_n, R_n, nu, h, r, R, sc.dR)
-    F = sc.F
-    Tb = sc.Tb
-    _loads(
+    _loads_side(
+        s,
         r,
         R,
         nu,
@@ -499,10 +503,40 @@ def _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st
         st_t[4],
         st_t[5],
         st_t[6],
-        F,
-        Tb,
-        sc,
+        sc[s].Fp,
+        sc[s].Tp,
+        sc[s],
     )
+
+
+@njit(cache=True)
+def _loads_serial(r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h):
+    """Both tracks, one after the other (partial sums in sc[s].Fp, sc[s].Tp)."""
+    for s in range(2):
+        _loads_track(s, r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h)
+
+
+@njit(cache=True)
+def _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, res):
+    """Implicit-Euler residual G(nu) = M (nu - nu_n)/h + gyroscopic - loads - gravity (6,).
+
+    ``P`` is the tuple of constant arrays (com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf,
+    soils, le) built by :func:`_consts`.
+    """
+    com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf, soils, le = P
+    r = sc[0].r
+    R = sc[0].R
+    _config(r_n, R_n, nu, h, r, R, sc[0].dR)
+    F = sc[0].F
+    Tb = sc[0].Tb
+    _loads_serial(r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h)
+    # per-track partial sums added in a fixed order
+    for i in range(3):
+        F[i] = sc[0].Fp[i] + sc[1].Fp[i]
+        sc[0].Tw[i] = sc[0].Tp[i] + sc[1].Tp[i]
+    Tw = sc[0].Tw
+    for i in range(3):
+        Tb[i] = R[0, i] * Tw[0] + R[1, i] * Tw[1] + R[2, i] * Tw[2]
     w0, w1, w2 = nu[3], nu[4], nu[5]
     for i in range(3):
         res[i] = mass * (nu[i] - nu_n[i]) / h - F[i] - mass * grav[i]
@@ -570,15 +604,31 @@ def _newton(
     ``wstate`` = (step length the iteration matrix W belongs to, 1 if W must be refreshed first).
     Returns True when converged; the trial states st_t then belong to the accepted velocities.
     """
-    res = sc.res
-    dnu = sc.dnu
+    res = sc[0].res
+    dnu = sc[0].dnu
     tol_v = opt_f[F_TOL_V]
     tol_w = opt_f[F_TOL_W]
     its_since_W = 0
     last = math.inf
+    res_old = sc[0].res_old
+    dx = sc[0].dx
     for it in range(opt_i[O_MAX_IT]):
         _residual(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
         stats[0] += 1
+        if it > 0 and opt_i[O_BROYDEN] > 0:
+            # Broyden's rank-one update of the iteration matrix with the secant of the last correction
+            # (dx = -dnu of the previous iteration), so later iterations converge faster
+            xx = 0.0
+            for i in range(6):
+                dx[i] = -dnu[i]
+                xx += dx[i] * dx[i]
+            if xx > 0.0:
+                for i in range(6):
+                    u = res[i] - res_old[i]
+                    for j in range(6):
+                        u -= W[i, j] * dx[j]
+                    for j in range(6):
+                        W[i, j] += u * dx[j] / xx
         if wstate[1] > 0.5 or wstate[0] != hs or its_since_W >= opt_i[O_JAC_IT]:
             # iteration matrix at this iterate (its trial states are recomputed below)
             _iteration_matrix(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res, W, eps)
@@ -589,6 +639,7 @@ def _newton(
             its_since_W = 0
             _residual(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
             stats[0] += 1
+        res_old[:] = res
         if not _solve6(W, res, dnu):
             wstate[1] = 1.0
             return False
@@ -753,9 +804,9 @@ def integrate(
                         ok = False
                         break
                     # accept the substep: configuration, states
-                    _config(r_n, R_n, nu, hs, sc.r, sc.R, sc.dR)
-                    r_n[:] = sc.r
-                    R_n[:, :] = sc.R
+                    _config(r_n, R_n, nu, hs, sc[0].r, sc[0].R, sc[0].dR)
+                    r_n[:] = sc[0].r
+                    R_n[:, :] = sc[0].R
                     if sub + 1 < nsub:
                         nu_n[:] = nu
                     for a in range(6):

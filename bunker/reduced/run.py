@@ -15,7 +15,7 @@ import numpy as np
 
 from bunker.conventions import GRAVITY_W
 from bunker.reduced import model as rm
-from bunker.sim.inputs import filter_drive, select_input
+from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.sim.run import Result, SimulationError, _signals, _versions, terrain_extent_check
 from bunker.spec import Setup
 
@@ -50,8 +50,16 @@ def run(
     data_dir: Path | None = None,
     input_source: str = "auto",
     stop_time: float | None = None,
+    belt_file: Path | None = None,
+    sprocket_input: SprocketInput | None = None,
 ) -> Result:
     """Simulate an experiment with the reduced model (settings: ``setup.reduced``).
+
+    Args:
+        belt_file: where the settled belt path is read from / written to (default: the user cache,
+            see :mod:`bunker.reduced.belt`); ignored for ``belt_path: layout``.
+        sprocket_input: reference sprocket speeds to use instead of the experiment's (e.g. a
+            controller's plan); the experiment still sets the start pose, terrain and output interval.
 
     Raises:
         SimulationError: Newton did not converge or the state became non-finite; the message gives the
@@ -63,9 +71,12 @@ def run(
     exp = setup.experiment
     cfg = setup.reduced
     if cfg is None:
+        import dataclasses
+
         from bunker.spec import load_reduced
 
-        cfg = load_reduced()
+        setup = dataclasses.replace(setup, reduced=load_reduced())
+        cfg = setup.reduced
     t_end = float(stop_time if stop_time is not None else exp.stop_time)
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
@@ -86,9 +97,14 @@ def run(
             f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
         )
     nsteps = int(math.ceil(t_end / h - 1e-9))
-    rv = rm.lumped_vehicle(setup.vehicle)
+    from bunker.reduced.belt import belt_path
+
+    t_b = time.perf_counter()
+    path = belt_path(setup, belt_file)
+    t_belt = time.perf_counter() - t_b
+    rv = rm.lumped_vehicle(setup.vehicle, path)
     P = _consts(setup, rv)
-    sin = select_input(exp, data_dir, input_source)
+    sin = sprocket_input if sprocket_input is not None else select_input(exp, data_dir, input_source)
     wc = setup.vehicle.drive.filter_omega
     tk = np.arange(nsteps + 1) * h
     belt = rv.belt_sign * rv.sprocket_radius * rv.drive_ratio
@@ -101,13 +117,16 @@ def run(
         u_belt[i] = belt * np.interp(tk, d.t, d.speed)
         spr[1 - i] = rv.drive_ratio * np.interp(tk, d.t, d.speed)  # outputs: right, left
     origin, R0 = initial_chassis_pose(setup.vehicle, exp.start_rp, exp.yaw)
+    # start from the pose in which the belt path is loaded (the full model's rest pose for "settled")
+    origin = origin + np.array([0.0, 0.0, path.dz])
+    R0 = R0 @ path.R_rel
     r0 = origin + R0 @ rv.com
     ne = setup.vehicle.track.n
     st_c = tuple(np.zeros((2 * ne, 4)) for _ in range(6))
     st_t = tuple(np.zeros((2 * ne, 4)) for _ in range(7))
     out = np.zeros((nsteps // stride + 2, rm.N_OUT))
     stats = np.zeros(6, np.int64)
-    opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh, n_split], np.int64)
+    opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh, n_split, int(cfg.broyden)], np.int64)
     opt_f = np.array([cfg.tolerance_velocity, cfg.tolerance_angular, cfg.fd_velocity, cfg.fd_angular])
     args = (
         r0,
@@ -139,7 +158,7 @@ def run(
         np.zeros(4, np.int64),
     )
     t_compile = time.perf_counter() - t_c
-    t_build = time.perf_counter() - wall0 - t_compile
+    t_build = time.perf_counter() - wall0 - t_compile - t_belt
     t0 = time.perf_counter()
     nsamp = rm.integrate(
         h,
@@ -191,6 +210,8 @@ def run(
         "wall_time_solve_s": wall_solve,
         "wall_time_build_s": t_build,
         "wall_time_compile_s": t_compile,
+        "wall_time_belt_path_s": t_belt,
+        "belt_path": path.source,
         "real_time_factor": wall_solve / t_end,
         "steps": nsteps,
         "newton_iterations": int(stats[2]),

@@ -3,7 +3,8 @@
 Public entry points: :func:`load_setup` (an experiment with its vehicle, terrain and solver),
 :func:`load_vehicle`, :func:`load_terrain`, :func:`load_solver`, :func:`experiment_files`.
 Overrides are ``"section.dotted.key=value"`` strings with section one of ``vehicle``, ``terrain``,
-``solver``, ``experiment``, ``reduced`` (the reduced mode's settings); an unknown key is an error naming the key and the valid ones.
+``solver``, ``experiment``, ``reduced`` (the reduced mode's settings); an unknown key is an error
+naming the key and the valid ones.
 """
 
 from __future__ import annotations

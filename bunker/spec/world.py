@@ -514,6 +514,9 @@ class ReducedSpec:
         tolerance_velocity, tolerance_angular: accept when the Newton correction is below both
             [m/s], [rad/s].
         fd_velocity, fd_angular: forward-difference steps of the 6 x 6 iteration matrix [m/s], [rad/s].
+        belt_path: "settled" (the full model's loaded track shape at rest) or "layout" (the initial one).
+        settle_time: simulated rest time of the settling run [s].
+        broyden: rank-one (Broyden) updates of the iteration matrix between Newton iterations.
     """
 
     source: str
@@ -524,6 +527,9 @@ class ReducedSpec:
     tolerance_angular: float
     fd_velocity: float
     fd_angular: float
+    belt_path: str
+    settle_time: float
+    broyden: bool
 
 
 def build_reduced(data: dict, source: str) -> ReducedSpec:
@@ -538,6 +544,9 @@ def build_reduced(data: dict, source: str) -> ReducedSpec:
         tolerance_angular=nw.float("tolerance_angular_rad_s", positive=True, max=1.0),
         fd_velocity=nw.float("fd_velocity_m_s", positive=True, max=0.1),
         fd_angular=nw.float("fd_angular_rad_s", positive=True, max=0.1),
+        belt_path=s.str("belt_path", choices=("settled", "layout")),
+        settle_time=s.float("settle_time_s", positive=True, max=4.0),
+        broyden=nw.bool("broyden"),
     )
     nw.done()
     s.done()

@@ -6,6 +6,8 @@
 # step input. The step must divide every experiment's output interval (0.02 s) and be >= the terrain
 # law's rate delay (1 ms): the delayed values are then those of the previous step, as in the full model.
 step_size_s: 5.0e-3
+belt_path: settled                    # settled: the full model's loaded track shape at rest (bunker/reduced/belt.py); layout: the initial one
+settle_time_s: 1.0                    # rest time of that settling run (the full model is at rest after 0.5 s)
 newton:
   max_iterations: 12                  # per step; more -> SimulationError naming the time
   iterations_before_refresh: 4        # Newton iterations with one iteration matrix before it is refreshed
@@ -13,3 +15,4 @@ newton:
   tolerance_angular_rad_s: 3.0e-3
   fd_velocity_m_s: 1.0e-5             # forward-difference steps of the iteration matrix
   fd_angular_rad_s: 1.0e-5
+  broyden: true                       # rank-one secant updates of the iteration matrix between iterations

@@ -1,0 +1,197 @@
+"""Belt paths of the reduced model: the closed path each track's elements move along, in the chassis frame.
+
+Two sources (``params/reduced/default.yaml`` key ``belt_path``):
+
+* ``layout``: the full model's initial element layout (``params/vehicle/track_layout_80.yaml``), i.e.
+  the unloaded, pre-stretched track. Cheap; the lower run is flat only between x = -0.22 and 0.20 m.
+* ``settled``: the element poses of the FULL model resting on the rigid floor (fig15's set-up, zero
+  sprocket speed) after ``settle_time_s``, relative to its chassis. It carries the suspension
+  deflection, the track's sag and the loaded contact patch (under load the lower run reaches from the
+  sprocket to the front idler, x = -0.41 to 0.32 m, 10-20 mm below the layout at the rear), which is
+  what the rigid-track model needs to turn like the full model. Computing it costs one short full-model
+  run (~10 s); the result is cached in ``$BUNKER_CACHE_DIR`` (default ``~/.cache/bunker``)
+  ``/reduced/belt_<key>.npz``, the key being the SHA-256 of the vehicle parameter files, the vehicle
+  overrides, the settle time and the package version, or written where the caller says (the workflow
+  keeps it in ``results/reduced/``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+SETTLE_EXPERIMENT = "fig15"
+"""Experiment whose set-up the settling run uses (rigid linoleum floor, sprockets at rest until 4.6 s)."""
+
+
+@dataclass(frozen=True)
+class BeltPath:
+    """Slot poses of both tracks in C (sides in :data:`bunker.spec.SIDES` order).
+
+    Attributes:
+        p: frame_a position of each slot [m] (2, n, 3).
+        th: element angle about +y_C [rad] (2, n).
+        source: "layout" or the file it was read from.
+        dz: height of the chassis frame at rest above its initial height [m] (0 for the layout).
+        R_rel: chassis attitude at rest relative to the initial one, R0^T R [-] (3, 3) (identity for
+            the layout). The reduced model starts from this pose, in which the belt path is loaded.
+    """
+
+    p: np.ndarray
+    th: np.ndarray
+    source: str
+    dz: float = 0.0
+    R_rel: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+
+def layout_path(vehicle) -> BeltPath:
+    """The initial element layout of the full model."""
+    from bunker.spec import SIDES
+
+    tr = vehicle.track
+    p = np.zeros((2, tr.n, 3))
+    th = np.zeros((2, tr.n))
+    for s, side in enumerate(SIDES):
+        p[s, :, 0] = tr.layout_xz[:, 0]
+        p[s, :, 1] = vehicle.side_offset(side)
+        p[s, :, 2] = tr.layout_xz[:, 1]
+        th[s] = tr.layout_pitch
+    return BeltPath(p, th, "layout")
+
+
+def _vehicle_overrides(overrides) -> list[str]:
+    return [o for o in overrides if o.strip().startswith("vehicle.")]
+
+
+def cache_key(setup, settle_time: float) -> str:
+    """SHA-256 over what the settled path depends on (vehicle files, vehicle overrides, time, version)."""
+    import bunker
+    from bunker.spec import experiment_files
+
+    h = hashlib.sha256()
+    files = [
+        f for f in experiment_files(SETTLE_EXPERIMENT, setup.vehicle.variant) if "vehicle" in Path(f).parts
+    ]
+    for f in sorted(files):
+        h.update(Path(f).name.encode())
+        h.update(Path(f).read_bytes())
+    h.update(json.dumps(_vehicle_overrides(setup.overrides)).encode())
+    h.update(f"{settle_time:.9g}|{bunker.__version__}".encode())
+    return h.hexdigest()[:16]
+
+
+def settle(setup, settle_time: float) -> BeltPath:
+    """Run the full model at rest on the rigid floor and return its element poses relative to the chassis."""
+    from bunker.sim.run import run
+    from bunker.spec import SIDES, load_setup
+
+    if not (settle_time > 0 and math.isfinite(settle_time)):
+        raise ValueError(f"belt path: settle_time_s must be positive, got {settle_time!r}")
+    s = load_setup(SETTLE_EXPERIMENT, setup.vehicle.variant, _vehicle_overrides(setup.overrides))
+    if float(s.experiment.commanded.V[1, 0]) < settle_time:
+        raise ValueError(
+            f"belt path: settle_time_s = {settle_time} s is longer than the rest phase of "
+            f"{SETTLE_EXPERIMENT} ({s.experiment.commanded.V[1, 0]} s)"
+        )
+    res = run(s, None, "commanded", settle_time, record_scene=True)
+    sc = res.scene
+    cp = sc["chassis_pos"][-1]
+    R = _quat_matrix(sc["chassis_quat_xyzw"][-1])
+    cp0 = sc["chassis_pos"][0]
+    R0 = _quat_matrix(sc["chassis_quat_xyzw"][0])
+    n = s.vehicle.track.n
+    p = np.zeros((2, n, 3))
+    th = np.zeros((2, n))
+    for k, side in enumerate(SIDES):
+        pe = sc["elements_pos"][side][-1]
+        qe = sc["elements_quat_xyzw"][side][-1]
+        p[k] = (pe - cp) @ R
+        for i in range(n):
+            M = R.T @ _quat_matrix(qe[i])
+            th[k, i] = math.atan2(M[0, 2], M[0, 0])
+    return BeltPath(p, th, "settled", float(cp[2] - cp0[2]), R0.T @ R)
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = (float(v) for v in q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def save(path: BeltPath, file: Path, key: str = "") -> Path:
+    """Write a belt path atomically (npz: p, th, key)."""
+    file = Path(file)
+    file.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{file.name}.", suffix=".npz", dir=file.parent)
+    os.close(fd)
+    try:
+        np.savez(tmp, p=path.p, th=path.th, dz=np.array(path.dz), R_rel=path.R_rel, key=np.array(key))
+        os.replace(tmp, file)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return file
+
+
+def load(file: Path, vehicle) -> BeltPath:
+    """Read a belt path file and check it against the vehicle (sides, element count, finiteness)."""
+    file = Path(file)
+    if not file.is_file():
+        raise FileNotFoundError(f"belt path file {file} not found")
+    try:
+        with np.load(file) as d:
+            p = np.asarray(d["p"], float)
+            th = np.asarray(d["th"], float)
+            dz = float(d["dz"])
+            R_rel = np.asarray(d["R_rel"], float)
+    except (KeyError, ValueError, OSError) as exc:
+        raise ValueError(f"belt path file {file}: not a belt path (arrays p, th): {exc}") from None
+    n = vehicle.track.n
+    if p.shape != (2, n, 3) or th.shape != (2, n):
+        raise ValueError(
+            f"belt path file {file}: p has shape {p.shape}, th {th.shape}; "
+            f"the vehicle needs (2, {n}, 3), (2, {n})"
+        )
+    if R_rel.shape != (3, 3) or not np.allclose(R_rel @ R_rel.T, np.eye(3), atol=1e-6):
+        raise ValueError(f"belt path file {file}: R_rel is not a rotation matrix")
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(th)) and math.isfinite(dz)):
+        raise ValueError(f"belt path file {file}: non-finite values")
+    return BeltPath(p, th, str(file), dz, R_rel)
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("BUNKER_CACHE_DIR", Path.home() / ".cache" / "bunker")) / "reduced"
+
+
+def belt_path(setup, file: Path | None = None) -> BeltPath:
+    """The belt path the reduced model's settings ask for (``setup.reduced.belt_path``).
+
+    Args:
+        file: for ``settled``: read this file if it exists, else compute and write it (default: the
+            cache file of :func:`cache_key`).
+    """
+    cfg = setup.reduced
+    if cfg.belt_path == "layout":
+        return layout_path(setup.vehicle)
+    key = cache_key(setup, cfg.settle_time)
+    target = Path(file) if file is not None else cache_dir() / f"belt_{key}.npz"
+    if target.is_file():
+        with np.load(target) as d:
+            stored = str(d["key"]) if "key" in d else ""
+        if stored == key:
+            return load(target, setup.vehicle)
+    bp = settle(setup, cfg.settle_time)
+    save(bp, target, key)
+    return BeltPath(bp.p, bp.th, str(target), bp.dz, bp.R_rel)

@@ -1,0 +1,262 @@
+"""Reduced mode (rigid-track body model): mass, equilibrium, kinematics, law identity, numerics, errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bunker.columns import SIGNAL_COLUMNS
+from bunker.reduced import belt as bt
+from bunker.reduced import model as rm
+from bunker.reduced import run_reduced
+from bunker.sim.inputs import SprocketInput
+from bunker.sim.run import SimulationError
+from bunker.spec import SpecError, load_setup
+
+G = 9.80665
+LAYOUT = ["reduced.belt_path=layout"]
+
+
+def _speeds(t_end: float, right: float, left: float, t_on: float = 0.5) -> SprocketInput:
+    """Rest until t_on, then constant sprocket speeds [rad/s]."""
+    t = np.array([0.0, t_on, t_on, t_end + 1.0])
+    return SprocketInput(
+        "commanded",
+        f"test {right}/{left} rad/s",
+        t,
+        np.array([0.0, 0.0, right, right]),
+        np.array([0.0, 0.0, left, left]),
+    )
+
+
+def _run(t_end, right=0.0, left=0.0, experiment="fig15", overrides=LAYOUT, **kw):
+    setup = load_setup(experiment, overrides=list(overrides))
+    return run_reduced(setup, None, "commanded", t_end, sprocket_input=_speeds(t_end, right, left), **kw)
+
+
+def test_lumped_body_has_the_full_models_mass_and_centre_of_mass():
+    for variant in ("as_published", "corrected"):
+        v = load_setup("fig15", variant).vehicle
+        rv = rm.lumped_vehicle(v)
+        m, com = v.mass_properties()
+        assert rv.mass == pytest.approx(m, rel=1e-12)
+        assert np.allclose(rv.com, com, atol=1e-12)
+        eig = np.linalg.eigvalsh(rv.inertia)
+        assert np.all(eig > 0)
+        assert np.allclose(rv.inertia, rv.inertia.T)
+        # principal moments of a real body obey the triangle inequality
+        assert eig[0] + eig[1] >= eig[2]
+    assert load_setup("fig15").vehicle.mass_properties()[0] == pytest.approx(181.1826, abs=1e-4)
+
+
+def test_belt_pitch_radius_is_the_firmware_wheel_radius():
+    setup = load_setup("fig15")
+    rv = rm.lumped_vehicle(setup.vehicle)
+    # closed form of the chain's pitch radius vs the independent firmware value r_k = 0.0866 m
+    assert rv.pitch_radius == pytest.approx(setup.experiment.commanded.wheel_radius, rel=3e-3)
+    assert rv.pitch_radius > 0.08  # larger than the sprocket itself (joints at mid-thickness)
+    assert rv.belt_sign == -1.0  # forward drive moves the lower run backwards (its slots point +x)
+
+
+def test_the_element_law_is_the_full_models():
+    """The reduced loop calls the full model's per-element law (inlined clone of the same source)."""
+    from bunker.model import adapter as ad
+
+    setup = load_setup("fig20")
+    from bunker.reduced.run import _consts
+
+    P = _consts(setup, rm.lumped_vehicle(setup.vehicle))
+    geo, gr, tcon, tf, soils = P[5], P[6], ad._effective_consts(P[7], 5e-3), P[8], P[9]
+    rng = np.random.default_rng(3)
+    n_contact = 0
+    for trial in range(40):
+        e = trial % 80
+        a = rng.normal(size=3) * 0.05
+        c, s = math.cos(a[1]), math.sin(a[1])
+        Ae = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) @ np.array(
+            [[math.cos(a[2]), -math.sin(a[2]), 0], [math.sin(a[2]), math.cos(a[2]), 0], [0, 0, 1]]
+        )
+        Sa = Ae @ ad.M_AUTH
+        qe = np.zeros(7)
+        qe[:3] = [rng.uniform(-1, 1), rng.uniform(-1, 1), 0.006 + rng.uniform(-0.012, 0.004)]
+        qte = np.zeros(7)
+        qte[:3] = rng.normal(size=3) * 0.2
+        we = rng.normal(size=3) * 0.5
+        states = [rng.uniform(0, 1e-3, 4) for _ in range(6)]
+        outs = []
+        for fn in (ad._element_terrain_core, rm._element_terrain):
+            wk = np.zeros(48)
+            o = [np.zeros(4) for _ in range(7)]
+            act = fn(
+                qe, qte, Ae, Sa, np.zeros((3, 4)), we, geo, gr[e], tcon, tf, soils, 5e-3,
+                *states, np.zeros(7), *o, wk, np.zeros((4, 9)),
+            )  # fmt: skip
+            outs.append((act, wk[30:39].copy(), [x.copy() for x in o]))
+        assert outs[0][0] == outs[1][0]
+        assert np.array_equal(outs[0][1], outs[1][1])
+        for x, y in zip(outs[0][2], outs[1][2], strict=True):
+            assert np.array_equal(x, y)
+        n_contact += bool(outs[0][0])
+    assert 5 < n_contact < 40  # both branches exercised
+
+
+def test_rest_on_the_rigid_floor_is_a_static_equilibrium():
+    res = _run(1.5)
+    s = res.signals
+    last = s.iloc[-1]
+    # contact forces carry the weight: the specific force is g, upwards (the body tilts by < 1 mrad)
+    f = np.array([last.imu_ax, last.imu_ay, last.imu_az])
+    assert np.linalg.norm(f) == pytest.approx(G, rel=1e-5)
+    assert last.imu_az == pytest.approx(G, rel=1e-5)
+    assert abs(last.v_forward) < 1e-4 and abs(last.yaw_rate) < 1e-5
+    assert abs(s.z.iloc[-1] - s.z.iloc[-10]) < 1e-6
+    assert res.info["total_mass_kg"] == pytest.approx(181.1826, abs=1e-4)
+    assert res.info["model"] == "reduced"
+    assert list(s.columns) == list(SIGNAL_COLUMNS)
+
+
+def test_straight_driving_matches_skid_steer_kinematics():
+    w = 6.0
+    res = _run(4.0, w, w)
+    s = res.signals[res.signals.t > 3.0]
+    rv = rm.lumped_vehicle(load_setup("fig15").vehicle)
+    # the lower run's material speed: belt rate x the joint spacing there (slots nearest the ground)
+    low = np.argsort(rv.slot_p[0, :, 2])[:10]
+    spacing = float(np.mean(np.linalg.norm(rv.slot_d[0, low], axis=1)))
+    v_kin = w * rv.sprocket_radius * spacing / load_setup("fig15").vehicle.track.element_length
+    assert v_kin == pytest.approx(w * rv.pitch_radius, rel=5e-3)
+    v = float(s.v_forward.mean())
+    slip = 1 - v / v_kin
+    # no load to pull on the rigid floor: the speed is the belt speed within the chordal effects at the
+    # ends of the contact patch (-0.1 %) and the little slip the Janosi law needs
+    assert -5e-3 < slip < 0.03, slip
+    assert abs(float(s.yaw_rate.mean())) < 1e-3
+    assert abs(float(s.sprocket_right.mean()) - w) < 1e-9
+
+
+def test_turning_is_left_for_a_faster_right_track_and_slower_than_kinematic():
+    setup = load_setup("fig15", overrides=LAYOUT)
+    res = _run(5.0, 8.0, 2.0)
+    s = res.signals[res.signals.t > 4.0]
+    rv = rm.lumped_vehicle(setup.vehicle)
+    B = setup.vehicle.chassis.track_gauge  # distance of the track planes (0.574 m)
+    yaw_kin = (8.0 - 2.0) * rv.pitch_radius / B  # no-slip skid-steer kinematics
+    yr = float(s.yaw_rate.mean())
+    assert 0.3 * yaw_kin < yr < yaw_kin  # skid steering slips
+    assert float(s.v_forward.mean()) == pytest.approx(5.0 * rv.pitch_radius, rel=0.02)  # mean belt speed
+
+
+def test_first_order_convergence_in_step_size():
+    finals = {}
+    for h in (5e-3, 2.5e-3, 1.25e-3):
+        ov = [*LAYOUT, f"reduced.step_size_s={h}", "reduced.newton.tolerance_velocity_m_s=1e-7",
+              "reduced.newton.tolerance_angular_rad_s=1e-7"]  # fmt: skip
+        res = _run(3.0, 8.0, 3.0, overrides=ov)
+        finals[h] = float(res.signals.yaw.iloc[-1])
+    e1 = abs(finals[5e-3] - finals[1.25e-3])
+    e2 = abs(finals[2.5e-3] - finals[1.25e-3])
+    assert e2 < e1
+    assert e1 < 0.05  # the production step is within a few hundredths of a radian after 2.5 s of turning
+
+
+def test_runs_are_reproducible():
+    a = _run(2.0, 5.0, 3.0).signals
+    b = _run(2.0, 5.0, 3.0).signals
+    assert a.equals(b)
+
+
+def test_bad_settings_are_named():
+    with pytest.raises(ValueError, match=r"reduced/default.yaml.*step_size_s = 0.0005.*rate delay"):
+        _run(0.1, overrides=[*LAYOUT, "reduced.step_size_s=5e-4"])
+    with pytest.raises(ValueError, match=r"step_size_s = 0.003 must divide the output interval 0.02"):
+        _run(0.1, overrides=[*LAYOUT, "reduced.step_size_s=3e-3"])
+    with pytest.raises(SpecError, match=r"newton.foo.*valid: broyden"):
+        load_setup("fig15", overrides=["reduced.newton.foo=1"])
+    with pytest.raises(SpecError, match=r"belt_path"):
+        load_setup("fig15", overrides=["reduced.belt_path=rigid"])
+
+
+def test_newton_failure_raises_with_the_time_reached():
+    ov = [*LAYOUT, "reduced.newton.max_iterations=1", "reduced.newton.tolerance_velocity_m_s=1e-9"]
+    with pytest.raises(SimulationError, match=r"fig15 \(reduced model\): Newton did not converge at t = "):
+        _run(1.0, overrides=ov)
+
+
+@pytest.fixture(scope="module")
+def settled(tmp_path_factory):
+    """One settled belt path (a 1 s full-model run at rest), written to a temporary file."""
+    setup = load_setup("fig15")
+    f = tmp_path_factory.mktemp("belt") / "belt.npz"
+    path = bt.belt_path(setup, f)
+    return setup, f, path
+
+
+def test_settled_belt_path_is_the_loaded_track(settled):
+    setup, f, path = settled
+    lay = bt.layout_path(setup.vehicle)
+    assert path.source == str(f) and f.is_file()
+    assert path.p.shape == lay.p.shape
+    # the chassis sinks onto its springs, and under load the lower run lies on the floor from the
+    # sprocket to the front idler (x = -0.37 ... 0.31 m), where the layout's rear part is lifted by 2 cm
+    assert path.dz < 0
+    pw = path.p[0] @ path.R_rel.T  # in the chassis axes at rest (level floor)
+    run_ = (pw[:, 0] > -0.37) & (pw[:, 0] < 0.31) & (pw[:, 2] < 0)
+    assert run_.sum() >= 24
+    assert np.ptp(pw[run_, 2]) < 4e-3
+    lw = lay.p[0]
+    lrun = (lw[:, 0] > -0.37) & (lw[:, 0] < 0.31) & (lw[:, 2] < 0)
+    assert np.ptp(lw[lrun, 2]) > 0.015
+    # both sides identical (the same geometry) and the elements keep their pitch
+    assert np.allclose(path.p[0, :, [0, 2]], path.p[1, :, [0, 2]], atol=1e-6)
+    d = np.linalg.norm(np.roll(path.p[0], -1, 0) - path.p[0], axis=1)
+    assert np.allclose(d, setup.vehicle.track.element_length, rtol=0.02)
+
+
+def test_settled_belt_path_file_is_reused_and_checked(settled, monkeypatch, tmp_path):
+    setup, f, path = settled
+
+    def no_settle(*a, **k):
+        raise AssertionError("settled again although the file matches")
+
+    monkeypatch.setattr(bt, "settle", no_settle)
+    again = bt.belt_path(setup, f)
+    assert np.array_equal(again.p, path.p) and again.dz == path.dz
+    # a different vehicle (override) has a different key: it must settle again
+    other = load_setup("fig15", overrides=["vehicle.chassis.mass_kg=120"])
+    assert bt.cache_key(other, 1.0) != bt.cache_key(setup, 1.0)
+    with pytest.raises(AssertionError, match="settled again"):
+        bt.belt_path(other, f)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, p=np.zeros((2, 3, 3)), th=np.zeros((2, 3)), dz=np.array(0.0), R_rel=np.eye(3))
+    with pytest.raises(ValueError, match=r"bad.npz: p has shape \(2, 3, 3\)"):
+        bt.load(bad, setup.vehicle)
+    with pytest.raises(FileNotFoundError, match="missing.npz"):
+        bt.load(tmp_path / "missing.npz", setup.vehicle)
+
+
+def test_reduced_run_with_the_settled_path_turns(settled):
+    setup, f, _ = settled
+    res = run_reduced(setup, None, "commanded", 3.0, belt_file=f, sprocket_input=_speeds(3.0, 8.0, 2.0))
+    assert res.info["belt_path"] == str(f)
+    s = res.signals[res.signals.t > 2.5]
+    assert float(s.yaw_rate.mean()) > 0.2
+    assert res.info["retried_steps"] >= 0 and res.info["steps"] == 600
+
+
+def test_cli_simulate_reduced(tmp_path):
+    out = tmp_path / "r"
+    cmd = [sys.executable, "-m", "bunker.cli", "simulate", "fig15", "--model", "reduced", "--stop-time", "1",
+           "--input", "commanded", "--set", "reduced.belt_path=layout", "--out", str(out)]  # fmt: skip
+    p = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert p.returncode == 0, p.stderr
+    assert "(reduced)" in p.stdout and "x real time" in p.stdout
+    info = json.loads((out / "run.json").read_text())
+    assert info["model"] == "reduced" and info["steps"] == 200
+    assert (out / "signals.csv").read_text().splitlines()[0].split(",") == list(SIGNAL_COLUMNS)
+    p = subprocess.run([*cmd, "--scene"], capture_output=True, text=True, check=False)
+    assert p.returncode != 0 and "--scene needs the full model" in p.stderr
