@@ -23,6 +23,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/metrics.smk"
 include: "workflow/rules/visualize.smk"
 include: "workflow/rules/sweeps.smk"
+include: "workflow/rules/reduced.smk"
 
 
 rule all:

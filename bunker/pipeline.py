@@ -14,12 +14,15 @@ simulate                  :func:`simulate_experiment`
 metrics                   :func:`score_experiment`, :func:`summarise`, :func:`compare_variants`
 visualize                 :func:`visualize_experiment`, :func:`record_experiment`
 sweeps                    :func:`sweep_summary`
+reduced mode              :func:`reduced_belt_path`, :func:`simulate_reduced`, :func:`compare_reduced`
 ========================  =====================================================================
 
 Result layout (relative to the working directory): ``results/published/`` (verified copies of the
 published inputs and ``inputs.json``), ``results/measured/<experiment>/measured.csv``,
 ``results/<variant>/<experiment>/{signals.csv, run.json, scene.npz, scores.csv, figure.png,
-sinkage.png, <experiment>_<variant>.rrd}``, ``results/metrics/`` and ``results/sweeps/<name>/``.
+sinkage.png, <experiment>_<variant>.rrd}``, ``results/metrics/`` and ``results/sweeps/<name>/``;
+the reduced mode writes ``results/reduced/{belt_path.npz, <experiment>/signals.csv, run.json}`` and
+``results/metrics/reduced_vs_full.{csv,png}``.
 """
 
 from __future__ import annotations
@@ -39,15 +42,18 @@ __all__ = [
     "ConfigError",
     "SWEEP_STATS",
     "check_config",
+    "compare_reduced",
     "compare_variants",
     "measured_spec",
     "paper_signals",
     "preprocess_experiment",
     "provide_published",
     "record_experiment",
+    "reduced_belt_path",
     "runtime_minutes",
     "score_experiment",
     "simulate_experiment",
+    "simulate_reduced",
     "summarise",
     "sweep_summary",
     "sweep_table",
@@ -229,6 +235,23 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> N
                     load_setup(e, v, overrides, pdir)
                 except SpecError as exc:
                     problems.append(f"experiment {e}, variant {v}, overrides {overrides}: {exc}")
+    red = config.get("reduced") or {}
+    for e in red.get("experiments", []) or []:
+        if exp_ok(e, "reduced.experiments") and e not in config.get("experiments", []):
+            problems.append(
+                f"reduced.experiments: {e!r} is not one of experiments {config.get('experiments')} "
+                "(the reduced runs are compared with the full ones)"
+            )
+    rvar = red.get("variant", "as_published")
+    if var_ok(rvar, "reduced.variant") and red.get("experiments") and rvar not in config.get("variants", []):
+        problems.append(f"reduced.variant: {rvar!r} is not one of variants {config.get('variants')}")
+    if not problems:
+        red_ov = overrides + list(red.get("overrides", []) or [])
+        for e in red.get("experiments", []) or []:
+            try:
+                load_setup(e, rvar, red_ov, pdir)
+            except SpecError as exc:
+                problems.append(f"reduced, experiment {e}, overrides {red_ov}: {exc}")
     names = [s.get("name") for s in config.get("sweeps", [])]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -837,3 +860,126 @@ def _plot_sweep(df: pd.DataFrame, params: list[str], outputs: list[str], out_png
             os.replace(tmp, out_png)
         finally:
             tmp.unlink(missing_ok=True)
+
+
+# --------------------------------------------------------------------------------------------------
+# reduced mode
+
+REDUCED_SIGNALS = ("yaw", "yaw_rate", "vx", "vy", "speed", "v_forward", "z", "pitch", "roll")
+"""Signals compared between the reduced and the full model (issue 5: yaw, yaw rate, vx, vy, speed)."""
+
+
+def reduced_belt_path(variant: str | None, out_file: str | Path, overrides: Sequence[str] = ()) -> Path:
+    """Settle the full model at rest and write the reduced model's belt path (:mod:`bunker.reduced.belt`).
+
+    The file is written atomically; an existing file with the same cache key is kept as it is.
+    """
+    from bunker.reduced.belt import SETTLE_EXPERIMENT, belt_path
+    from bunker.spec import load_setup
+
+    setup = load_setup(SETTLE_EXPERIMENT, variant, list(overrides))
+    if setup.reduced.belt_path == "layout":
+        # nothing to settle; still write the file so that the workflow has one input
+        from bunker.reduced.belt import layout_path, save
+
+        return save(layout_path(setup.vehicle), Path(out_file), "layout")
+    belt_path(setup, Path(out_file))
+    return Path(out_file)
+
+
+def simulate_reduced(
+    experiment: str,
+    variant: str | None,
+    out_dir: str | Path,
+    *,
+    data_dir: str | Path | None = None,
+    input_source: str = "auto",
+    stop_time: float | None = None,
+    overrides: Sequence[str] = (),
+    belt_file: str | Path | None = None,
+    log: IO[str] | None = None,
+) -> dict[str, Any]:
+    """Run the reduced model and write ``out_dir/signals.csv`` and ``run.json`` (atomically).
+
+    Args:
+        belt_file: the belt path written by :func:`reduced_belt_path` (None: the user cache).
+        Others as :func:`simulate_experiment`.
+    """
+    from bunker.reduced import run_reduced
+    from bunker.sim.output import write_result
+    from bunker.spec import load_setup
+
+    setup = load_setup(experiment, variant, list(overrides))
+    res = run_reduced(
+        setup,
+        Path(data_dir) if data_dir is not None else None,
+        input_source,
+        stop_time,
+        belt_file=Path(belt_file) if belt_file is not None else None,
+    )
+    write_result(res, Path(out_dir))
+    if log is not None:
+        i = res.info
+        print(
+            f"{experiment} (reduced, {setup.vehicle.variant}): {i['stop_time_s']:g} s in "
+            f"{i['wall_time_solve_s']:.2f} s (RTF {i['real_time_factor']:.4f}), input {i['input_source']}",
+            file=log,
+            flush=True,
+        )
+    return res.info
+
+
+def compare_reduced(
+    runs: Iterable[tuple[str, str | Path, str | Path, str | Path, str | Path]],
+    out_csv: str | Path,
+    out_png: str | Path | None = None,
+    signals: Sequence[str] = REDUCED_SIGNALS,
+    dt: float = 0.02,
+) -> pd.DataFrame:
+    """TIC of the reduced model against the full model, per experiment and signal, with both speeds.
+
+    Args:
+        runs: ``(experiment, full signals.csv, full run.json, reduced signals.csv, reduced run.json)``.
+        out_csv: the table; out_png: yaw rate and forward speed of both models over time, per experiment.
+
+    Returns:
+        Columns experiment, signal, tic, rmse, bias, n, status, rtf_full, rtf_reduced, speed_up.
+    """
+    from bunker.metrics import variant_tic
+
+    rows = []
+    traces = []
+    for exp, full_csv, full_json, red_csv, red_json in runs:
+        full = _with_derived(pd.read_csv(full_csv))
+        red = _with_derived(pd.read_csv(red_csv))
+        rtf_f = float(json.loads(Path(full_json).read_text())["real_time_factor"])
+        rtf_r = float(json.loads(Path(red_json).read_text())["real_time_factor"])
+        traces.append((exp, full, red))
+        for c in signals:
+            row = {"experiment": exp, "signal": c}
+            try:
+                r = variant_tic(red, full, [c], dt).iloc[0]
+                row.update(tic=r["tic"], rmse=r["rmse"], bias=r["bias"], n=int(r["n"]), status="ok")
+            except (KeyError, ValueError) as exc:
+                row.update(tic=np.nan, rmse=np.nan, bias=np.nan, n=0, status=str(exc))
+            row.update(rtf_full=rtf_f, rtf_reduced=rtf_r, speed_up=rtf_f / rtf_r if rtf_r > 0 else np.nan)
+            rows.append(row)
+    cols = [
+        "experiment",
+        "signal",
+        "tic",
+        "rmse",
+        "bias",
+        "n",
+        "status",
+        "rtf_full",
+        "rtf_reduced",
+        "speed_up",
+    ]
+    out = pd.DataFrame(rows, columns=cols)
+    _write_csv(out, Path(out_csv))
+    if out_png is not None:
+        from bunker.viz.figures import plot_reduced_vs_full
+
+        plot_reduced_vs_full(traces, out, Path(out_png))
+    return out

@@ -78,6 +78,15 @@ def test_check_config_accepts_a_good_config():
         ({"overrides": ["solver.no_such_key=1"]}, "no_such_key"),
         ({"metrics": {"signals": ["yaww"]}}, "metrics.signals: unknown column 'yaww'"),
         ({"measured": {"fig77": {"sources": ["a.csv"]}}}, "measured: unknown experiment 'fig77'"),
+        ({"reduced": {"experiments": ["fig20"]}}, "reduced.experiments: 'fig20' is not one of experiments"),
+        (
+            {"reduced": {"experiments": ["fig15"], "variant": "corrected"}},
+            "reduced.variant: 'corrected' is not",
+        ),
+        (
+            {"reduced": {"experiments": ["fig15"], "overrides": ["reduced.step_size_s=-1"]}},
+            "reduced, experiment fig15",
+        ),
         (
             {
                 "sweeps": [
@@ -438,3 +447,27 @@ def test_visualize_and_record(tmp_path):
     from bunker.viz.rerun_log import recording_id_for
 
     assert entry.recording_id == recording_id_for("fig18_as_published")
+
+
+# ------------------------------------------------------------------------------------------- reduced mode
+
+
+def test_compare_reduced_table_and_figure(tmp_path):
+    full = _signals(4.0, yaw_rate=0.9, v=0.5)
+    red = _signals(4.0, yaw_rate=0.99, v=0.5)
+    paths = {}
+    for name, df, rtf in (("full", full, 6.0), ("red", red, 0.01)):
+        paths[name] = _csv(df, tmp_path / name / "signals.csv")
+        (tmp_path / name / "run.json").write_text(json.dumps({"real_time_factor": rtf}))
+    runs = [
+        ("fig15", paths["full"], tmp_path / "full" / "run.json", paths["red"], tmp_path / "red" / "run.json")
+    ]
+    out = pipeline.compare_reduced(runs, tmp_path / "m" / "rvf.csv", tmp_path / "m" / "rvf.png")
+    assert (tmp_path / "m" / "rvf.png").read_bytes()[:4] == b"\x89PNG"
+    table = pd.read_csv(tmp_path / "m" / "rvf.csv")
+    assert list(table.columns) == list(out.columns)
+    yr = table[table.signal == "yaw_rate"].iloc[0]
+    # constant series: TIC = |a - b| / (|a| + |b|)
+    assert yr.tic == pytest.approx(0.09 / 1.89, rel=1e-5)  # the table keeps 6 digits
+    assert yr.speed_up == pytest.approx(600.0)
+    assert table[table.signal == "speed"].iloc[0].tic == pytest.approx(0.0, abs=1e-12)

@@ -232,3 +232,38 @@ def plot_metrics_table(scores_df: pd.DataFrame, out_png: str | Path, *, title: s
         if title:
             ax.set_title(title)
         return _save(fig, out_png, tight=True)
+
+
+def plot_reduced_vs_full(traces, table: pd.DataFrame, out_png: str | Path) -> Path:
+    """Yaw rate and forward speed of the full and the reduced model, one row per experiment.
+
+    Args:
+        traces: ``(experiment, full signals, reduced signals)`` DataFrames.
+        table: the :func:`bunker.pipeline.compare_reduced` table (TIC and speeds shown in the titles).
+        out_png: output PNG path.
+    """
+    if not traces:
+        raise ValueError("plot_reduced_vs_full: no runs to plot")
+    with mpl_style.context("default"):
+        fig = Figure(figsize=(10.0, 2.4 * len(traces)), layout="constrained")
+        axes = fig.subplots(len(traces), 2, squeeze=False)
+        for row, (exp, full, red) in zip(axes, traces, strict=True):
+            t = table[table.experiment == exp]
+            tic = {r.signal: r.tic for r in t.itertuples()}
+            speed_up = float(t.speed_up.iloc[0]) if len(t) else float("nan")
+            for ax, col, label, unit in (
+                (row[0], "yaw_rate", "yaw rate", "rad/s"),
+                (row[1], "v_forward", "forward speed", "m/s"),
+            ):
+                ax.plot(_time(full), full[col], color="C0", lw=1.0, label="full model")
+                ax.plot(_time(red), red[col], color="C3", lw=1.0, ls="--", label="reduced model")
+                name = "yaw_rate" if col == "yaw_rate" else "speed"
+                ax.set_title(f"{exp}: {label} (TIC {tic.get(name, float('nan')):.3f})", fontsize=9)
+                ax.set_ylabel(f"{label} [{unit}]")
+                ax.grid(alpha=0.3)
+            row[0].legend(
+                fontsize=8, loc="best", title=f"reduced: {speed_up:.0f}x faster than full", title_fontsize=8
+            )
+        for ax in axes[-1]:
+            ax.set_xlabel("t [s]")
+        return _save(fig, out_png)

@@ -9,6 +9,8 @@ data:
   published_dir: ../shared/raw_data/published
   download: false
   measured_dir: measured
+reduced:
+  experiments: [fig15]
 outputs:
   rrd: true
   figures: true

@@ -154,7 +154,12 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
     }
     if len(cfg["variants"]) > 1:
         expected["variant_tic"] = 1
+    n_reduced = len(cfg["reduced"]["experiments"])
+    if n_reduced:
+        expected.update(reduced_belt_path=1, simulate_reduced=n_reduced, reduced_vs_full=1)
+        expected["total"] += 2 + n_reduced
     assert counts == expected
+    assert n_reduced == 4  # fig21 needs the full model (vertical step edge)
     assert counts["simulate"] == 5 * len(cfg["variants"]) and counts["sweep_run"] == 6
     assert not (tmp_path / "results").exists()
 
@@ -215,6 +220,11 @@ def test_tiny_run_jobs(tiny_run):
     _, out = tiny_run
     counts = job_counts(out)
     assert counts["simulate"] == 2 and counts["sweep_run"] == 2 and counts["preprocess"] == 1
+    assert (
+        counts["reduced_belt_path"] == 1
+        and counts["simulate_reduced"] == 1
+        and counts["reduced_vs_full"] == 1
+    )
     assert "variant_tic" not in counts and "sinkage" not in counts
 
 
@@ -231,6 +241,17 @@ def test_tiny_run_simulations(tiny_run):
         assert info["input_source"] == source and info["stop_time_s"] == 0.3
         assert (run_dir / "scene.npz").is_file()
         assert (work / "logs" / "as_published" / exp / "simulate.log").read_text().strip()
+    red = work / "results" / "reduced" / "fig15"
+    sig = pd.read_csv(red / "signals.csv")
+    assert tuple(sig.columns) == SIGNAL_COLUMNS and sig["t"].iloc[-1] == pytest.approx(0.3)
+    info = json.loads((red / "run.json").read_text())
+    assert info["model"] == "reduced" and info["input_source"] == "recorded"
+    assert info["belt_path"].endswith("results/reduced/belt_path.npz")
+    table = pd.read_csv(work / "results" / "metrics" / "reduced_vs_full.csv")
+    assert set(table["experiment"]) == {"fig15"} and {"yaw", "yaw_rate", "vx", "vy", "speed"} <= set(
+        table["signal"]
+    )
+    assert (table["speed_up"] > 1).all()
     inputs = json.loads((work / "results" / "published" / "inputs.json").read_text())
     assert inputs["source"].startswith("copied from") and all(
         f["available"] for f in inputs["files"].values()
@@ -267,6 +288,7 @@ def test_tiny_run_figures_recordings_sweep_report(tiny_run):
         res / "as_published" / "fig21" / "figure.png",
         res / "metrics" / "summary.png",
         res / "sweeps" / "bushing" / "summary.png",
+        res / "metrics" / "reduced_vs_full.png",
     ]:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
     for exp in ("fig15", "fig21"):

@@ -14,6 +14,10 @@ SWEEPS = {s["name"]: s for s in config["sweeps"]}
 SWEEP_TABLES = {name: pipeline.sweep_table(s) for name, s in SWEEPS.items()}
 SINKAGE_EXPERIMENTS = [e for e in EXPERIMENTS if e in ("fig18", "fig20")]
 PUBLISHED = "results/published/inputs.json"
+REDUCED = config["reduced"]
+REDUCED_EXPERIMENTS = list(REDUCED["experiments"])
+REDUCED_VARIANT = REDUCED["variant"]
+REDUCED_OVERRIDES = list(config["overrides"]) + list(REDUCED["overrides"])
 
 
 wildcard_constraints:
@@ -67,4 +71,6 @@ def all_targets():
             "results/{variant}/{experiment}/{experiment}_{variant}.rrd", variant=VARIANTS, experiment=EXPERIMENTS
         )
     targets += expand("results/sweeps/{sweep}/summary.{ext}", sweep=SWEEPS, ext=("csv", "png"))
+    if REDUCED_EXPERIMENTS:
+        targets += ["results/metrics/reduced_vs_full.csv", "results/metrics/reduced_vs_full.png"]
     return targets

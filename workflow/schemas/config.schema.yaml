@@ -90,6 +90,28 @@ properties:
           description: Path of a preprocess YAML, or the options as a mapping.
           type: [string, object, "null"]
           default: null
+  reduced:
+    description: >-
+      The reduced mode (rigid-track body model for control design) run beside the full model, and its
+      TIC against it (results/metrics/reduced_vs_full.csv). An empty experiment list turns it off.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      experiments:
+        description: Experiments to run with the reduced model (each must also be in experiments).
+        type: array
+        items: {type: string}
+        default: []
+      variant:
+        description: Vehicle variant of the reduced runs and of the full runs they are compared with.
+        type: string
+        default: as_published
+      overrides:
+        description: Extra section.key=value overrides of the reduced runs (after the global overrides).
+        type: array
+        items: {type: string}
+        default: []
   outputs:
     description: Which optional outputs to make.
     type: object
