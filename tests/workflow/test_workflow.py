@@ -157,7 +157,6 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
     n_reduced = len(cfg["reduced"]["experiments"])
     if n_reduced:
         expected.update(reduced_belt_path=1, simulate_reduced=n_reduced, reduced_vs_full=1)
-        expected["total"] += 2 + n_reduced
     assert counts == expected
     assert n_reduced == 4  # fig21 needs the full model (vertical step edge)
     assert counts["simulate"] == 5 * len(cfg["variants"]) and counts["sweep_run"] == 6

@@ -3,7 +3,7 @@
 
 rule reduced_belt_path:
     input:
-        params=lambda wildcards: param_files("fig15", REDUCED_VARIANT) + ["params/reduced/default.yaml"],
+        params=lambda wildcards: param_files("fig15", REDUCED_VARIANT) + [REDUCED_PARAMS],
     output:
         belt="results/reduced/belt_path.npz",
     log:
@@ -23,8 +23,7 @@ rule reduced_belt_path:
 
 rule simulate_reduced:
     input:
-        params=lambda wildcards: param_files(wildcards.experiment, REDUCED_VARIANT)
-        + ["params/reduced/default.yaml"],
+        params=lambda wildcards: param_files(wildcards.experiment, REDUCED_VARIANT) + [REDUCED_PARAMS],
         belt="results/reduced/belt_path.npz",
         published=PUBLISHED,
     output:
