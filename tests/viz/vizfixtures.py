@@ -200,5 +200,7 @@ def real_chassis_stl() -> Path | None:
     candidates = []
     if os.environ.get("BUNKER_DATA_DIR"):
         candidates.append(Path(os.environ["BUNKER_DATA_DIR"]) / "chassis.stl")
-    candidates.append(Path(__file__).resolve().parents[2].parent / "shared" / "raw_data" / "published" / "chassis.stl")
+    candidates.append(
+        Path(__file__).resolve().parents[2].parent / "shared" / "raw_data" / "published" / "chassis.stl"
+    )
     return next((p for p in candidates if p.is_file()), None)
