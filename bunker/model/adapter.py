@@ -250,16 +250,21 @@ def _element_terrain(
     dZ_o,
     dl_o,
     P_o,
+    fm,
+    fv,
+    wk,
+    soil,
 ):
-    """Generalized forces (7) of the terrain load on one element; writes the trial states (4 points)."""
-    Ae = np.empty((3, 3))
-    Sa = np.empty((3, 3))
-    Ge = np.empty((3, 4))
-    we = np.empty(3)
+    """Generalized forces (7) of the terrain load on one element; writes the trial states (4 points).
+
+    fm (4, 3, 3), fv (9, 4), wk (48,), soil (4, 9): scratch (no allocation per call).
+    """
+    Ae = fm[0]
+    Sa = fm[1]
+    Ge = fv[0:3, :]
+    we = fv[6, 0:3]
     _frame(qe, qte, Ae, Sa, Ge, we)
-    wk = np.empty(48)
-    soil = np.empty((4, 9))
-    return _element_terrain_core(
+    return _element_terrain_core_inl(
         qe,
         qte,
         Ae,
@@ -472,6 +477,13 @@ def _effective_consts(tcon, h):
     return out
 
 
+# Inlined copies (same source) of the per-pair and per-element functions for the kernels below: a call
+# of the non-inlined versions, with their ~20-30 array arguments, costs about as much as a far-away
+# element's whole evaluation (measured 0.44 -> 0.2 us per element).
+_pair_core_inl = njit(inline="always")(_pair_core.py_func)
+_element_terrain_core_inl = njit(inline="always")(_element_terrain_core.py_func)
+
+
 @njit(cache=True)
 def kernel_force(
     t,
@@ -557,7 +569,7 @@ def kernel_force(
                     continue
                 orr = ir * NC
                 loc[:] = 0.0
-                sw = _pair_core(
+                sw = _pair_core_inl(
                     X[ie],
                     XT[ie],
                     Aa[ie],
@@ -585,7 +597,7 @@ def kernel_force(
                         out[orr + c] += loc[NC + c]
             loc7[:] = 0.0
             k = s * ne + e
-            act = _element_terrain_core(
+            act = _element_terrain_core_inl(
                 X[ie],
                 XT[ie],
                 A[ie],
@@ -682,12 +694,13 @@ def kernel_jacobian(
     f1 = np.empty(2 * NC)
     idx = np.empty(2 * NC, np.int64)
     s4 = np.empty((7, 4))  # scratch states
-    f1v = np.empty(2 * NC)
     lin = np.zeros(3)
     pw = np.empty(64)
     pm = np.empty((2, 3, 3))
     fm = np.empty((4, 3, 3))
     fv = np.empty((9, 4))
+    wk = np.empty(48)
+    soilw = np.empty((4, 9))
     for s in range(nsides):
         base = s * nn
         for e in range(ne):
@@ -758,6 +771,10 @@ def kernel_jacobian(
                 s4[4],
                 s4[5],
                 s4[6],
+                fm,
+                fv,
+                wk,
+                soilw,
             )
             eps = eps_vt / fqt if fqt > 0.0 else eps_q / fq
             for j in range(NC):
@@ -789,6 +806,10 @@ def kernel_jacobian(
                     s4[4],
                     s4[5],
                     s4[6],
+                    fm,
+                    fv,
+                    wk,
+                    soilw,
                 )
                 x[j] = keep
                 xt[j] = keepv
