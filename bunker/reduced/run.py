@@ -128,62 +128,16 @@ def run(
     stats = np.zeros(6, np.int64)
     opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh, n_split, int(cfg.broyden)], np.int64)
     opt_f = np.array([cfg.tolerance_velocity, cfg.tolerance_angular, cfg.fd_velocity, cfg.fd_angular])
-    args = (
-        r0,
-        np.ascontiguousarray(R0),
-        np.zeros(6),
-        rv.mass,
-        np.ascontiguousarray(rv.inertia),
-        np.asarray(GRAVITY_W, float),
-        s_belt,
-        u_belt,
-        spr,
-        P,
-    )
+    head = (r0, np.ascontiguousarray(R0), np.zeros(6), rv.mass, np.ascontiguousarray(rv.inertia))
+    head += (np.asarray(GRAVITY_W, float), s_belt, u_belt, spr, P, st_c, st_t, rm.scratch())
+    head += (np.asarray(setup.vehicle.chassis.reference_point, float), SINKAGE_ELEMENT, opt_i, opt_f)
     # load (or compile) the numba core outside the timed solve: a zero-step run of the same types
     t_c = time.perf_counter()
-    rm.integrate(
-        h,
-        0,
-        stride,
-        *args,
-        st_c,
-        st_t,
-        rm.scratch(),
-        np.asarray(setup.vehicle.chassis.reference_point, float),
-        SINKAGE_ELEMENT,
-        opt_i,
-        opt_f,
-        np.zeros((2, rm.N_OUT)),
-        np.zeros(4, np.int64),
-    )
+    rm.integrate(h, 0, stride, *head, np.zeros((2, rm.N_OUT)), np.zeros_like(stats))
     t_compile = time.perf_counter() - t_c
     t_build = time.perf_counter() - wall0 - t_compile - t_belt
     t0 = time.perf_counter()
-    nsamp = rm.integrate(
-        h,
-        nsteps,
-        stride,
-        r0,
-        np.ascontiguousarray(R0),
-        np.zeros(6),
-        rv.mass,
-        np.ascontiguousarray(rv.inertia),
-        np.asarray(GRAVITY_W, float),
-        s_belt,
-        u_belt,
-        spr,
-        P,
-        st_c,
-        st_t,
-        rm.scratch(),
-        np.asarray(setup.vehicle.chassis.reference_point, float),
-        SINKAGE_ELEMENT,
-        opt_i,
-        opt_f,
-        out,
-        stats,
-    )
+    nsamp = rm.integrate(h, nsteps, stride, *head, out, stats)
     wall_solve = time.perf_counter() - t0
     if stats[3] >= 0:
         raise SimulationError(
