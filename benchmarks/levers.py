@@ -2,15 +2,17 @@
 
 Usage:
     python benchmarks/levers.py [--lever NAME ...] [--window fig15=8 --window fig20=6] [--out DIR]
-        [--json OUT.json]
+        [--base-set section.key=value ...] [--json OUT.json]
     python benchmarks/levers.py --list
 
 Every lever is a set of ``--set`` overrides on the production settings (``params/solver/default.yaml``
-at the default physics). Each run is a fresh subprocess, one at a time. The reference is
-``params/solver/reference.yaml`` at the DEFAULT physics (the lever's overrides are not applied to it),
-run once per experiment and window and kept in ``--out`` (reused by later calls). Per lever and
-experiment the table gives RTF, Newton iterations and Jacobians per step, the time split and the worst
-TIC over yaw, yaw rate, vx, vy and speed (the issue's acceptance: worst TIC < 0.01).
+at the default physics); ``--base-set`` changes that base for every lever, e.g.
+``--base-set solver.newton.relative_tolerance=1e-3`` for the settings before issue 5. Each run is a
+fresh subprocess, one at a time. The reference is ``params/solver/reference.yaml`` at the DEFAULT
+physics (neither the lever's nor the base overrides are applied to it), run once per experiment and
+window and kept in ``--out`` (reused by later calls). Per lever and experiment the table gives RTF,
+Newton iterations and Jacobians per step, the time split and the worst TIC over yaw, yaw rate, vx, vy
+and speed (the issue's acceptance: worst TIC < 0.01).
 """
 
 from __future__ import annotations
@@ -32,7 +34,12 @@ LEVERS: dict[str, list[str]] = {
     "threads=2": ["solver.threads=2"],
     "h=3ms": ["solver.step_size_s=3e-3"],
     "h=4ms": ["solver.step_size_s=4e-3"],
+    "rtol=1e-3": ["solver.newton.relative_tolerance=1e-3"],
     "rtol=3e-3": ["solver.newton.relative_tolerance=3e-3"],
+    "rtol=1e-2": ["solver.newton.relative_tolerance=1e-2"],
+    "rtol=3e-2": ["solver.newton.relative_tolerance=3e-2"],
+    "h=3ms+rtol=3e-3": ["solver.step_size_s=3e-3", "solver.newton.relative_tolerance=3e-3"],
+    "h=3ms+rtol=1e-2": ["solver.step_size_s=3e-3", "solver.newton.relative_tolerance=1e-2"],
     "jacobian_reuse": ["solver.newton.jacobian_update_per_step=false"],
     "exudyn_fast=off": ["solver.exudyn_fast=false"],
     "bushing_k=30": ["vehicle.track.bushing.stiffening_factor=30"],
@@ -61,7 +68,9 @@ def _child(exp: str, window: float, prefix: str, overrides: list[str], data_dir:
     return 0
 
 
-def _run(exp: str, window: float, prefix: Path, overrides: list[str], data_dir: str | None) -> dict:
+def _run(
+    exp: str, window: float, prefix: Path, overrides: list[str], data_dir: str | None, timeout: float | None
+) -> dict:
     cmd = [sys.executable, __file__, "--child", exp, str(window), str(prefix)]
     for o in overrides:
         cmd += ["--set", o]
@@ -71,7 +80,10 @@ def _run(exp: str, window: float, prefix: Path, overrides: list[str], data_dir: 
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=env)
+    try:
+        proc = subprocess.run(cmd, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"error": f"stopped after {timeout:g} s"}
     if proc.returncode != 0:
         return {"error": f"exit {proc.returncode} after {time.perf_counter() - t0:.0f} s"}
     return json.loads(Path(f"{prefix}.json").read_text())
@@ -110,6 +122,8 @@ def main() -> int:
     ap.add_argument("--out", default="/tmp/bunker_levers", help="runs and cached reference runs")
     ap.add_argument("--json", default=None, help="also write the rows to this file")
     ap.add_argument("--data-dir", default=None)
+    ap.add_argument("--base-set", action="append", default=[], help="k=v for every lever, not the reference")
+    ap.add_argument("--timeout", type=float, default=900.0, help="wall seconds per run before it is stopped")
     ap.add_argument("--list", action="store_true", help="print the levers and their overrides")
     ap.add_argument("--child", nargs=3, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--set", dest="overrides", action="append", default=[], help=argparse.SUPPRESS)
@@ -133,15 +147,16 @@ def main() -> int:
     for exp, window in windows.items():
         ref = out / f"reference_{exp}_{window:g}s"
         if not Path(f"{ref}.csv").is_file():
-            info = _run(exp, window, ref, REFERENCE, args.data_dir)
+            info = _run(exp, window, ref, REFERENCE, args.data_dir, None)
             if "error" in info:
                 print(f"reference {exp}: {info['error']}", file=sys.stderr)
                 return 1
         for name in args.lever or list(LEVERS):
             prefix = out / f"{name.replace('/', '_')}_{exp}_{window:g}s"
-            info = _run(exp, window, prefix, LEVERS[name], args.data_dir)
+            overrides = [*args.base_set, *LEVERS[name]]
+            info = _run(exp, window, prefix, overrides, args.data_dir, args.timeout)
             info["_signals"] = f"{prefix}.csv"
-            row = _row(name, LEVERS[name], exp, window, info, Path(f"{ref}.csv"))
+            row = _row(name, overrides, exp, window, info, Path(f"{ref}.csv"))
             rows.append(row)
             print(json.dumps(row), flush=True)
     print()

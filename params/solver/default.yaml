@@ -3,7 +3,9 @@
 # * a fresh Jacobian at the start of every step (the sprocket windows and the Stribeck/Janosi laws
 #   change the contact Jacobian within one step): steady turning RTF 16.5 -> 10 at h = 1 ms;
 # * then h = 2 ms: RTF 10 -> 6;
-# * Newton tolerance 1e-3 relative, as the authors' CVODE run (MODEL.md §11).
+# * Newton relative tolerance 1e-2 (was 1e-3, the authors' CVODE tolerance, MODEL.md §11): half the
+#   Newton iterations per step, RTF -18 % (fig15) / -12 % (fig20) with the worst TIC against the
+#   reference unchanged (benchmarks/levers.py, benchmarks/README.md "Levers measured for issue 5").
 # benchmarks/accuracy.py compares these settings with params/solver/reference.yaml (TIC < 0.01).
 integrator: generalized_alpha
 spectral_radius: 0.6
@@ -11,7 +13,7 @@ step_size_s: 2.0e-3
 minimum_step_size_s: 1.0e-7
 adaptive_step: true
 newton:
-  relative_tolerance: 1.0e-3
+  relative_tolerance: 1.0e-2
   absolute_tolerance: 1.0e-2
   modified_newton: true
   contractivity: 0.9
