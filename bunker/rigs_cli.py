@@ -213,7 +213,7 @@ def plot_drawbar(result, path: Path) -> None:
     """DP/W vs slip (model) with Wong's curve and the soil limit; DP/W time series per slip."""
     import numpy as np
 
-    from bunker.sim.rigs import wong_tractive_effort
+    from bunker.forces.closed_form import wong_tractive_effort
 
     sm, tab = result.summary, result.table
     fig, (a, b) = _figure(2)

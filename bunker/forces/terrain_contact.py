@@ -155,7 +155,7 @@ _MAX_IT = 60
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Python helpers (parameter vectors and closed-form references)
+# Python helpers (parameter vectors; the closed-form references are in bunker.forces.closed_form)
 # ---------------------------------------------------------------------------------------------------------
 
 _SCHEME_NAMES = {"backward_euler": SHEAR_BACKWARD_EULER, "trapezoidal": SHEAR_TRAPEZOIDAL}
@@ -291,49 +291,6 @@ def soil_params(
     row[SOIL_K] = _check("K", K, positive=True)
     row[SOIL_GAMMA] = _check("gamma_s", gamma_s)
     return row
-
-
-def bekker_static_sinkage(p: float, kc: float, kphi: float, n: float, b: float) -> float:
-    """Static Bekker sinkage under a pressure: z = (p/(kc/b + kphi))^(1/n) [m].
-
-    Args:
-        p: pressure [Pa], >= 0.
-        kc: cohesive modulus [N/m^(n+1)].
-        kphi: frictional modulus [N/m^(n+2)].
-        n: sinkage exponent [-].
-        b: plate width [m] (the authors use the full track width 0.15 m).
-    """
-    return (p / (kc / b + kphi)) ** (1.0 / n)
-
-
-def static_soil_rubber_split(
-    sigma: float, cos_theta: float, k: float, n: float, k_r: float
-) -> tuple[float, float, float]:
-    """Reference static series-spring split by plain bisection (pure Python, for tests).
-
-    Solves k dZ^n = k_r dl, dZ + dl cos_theta = sigma (no rate terms).
-
-    Args:
-        sigma: vertical penetration [m], > 0.
-        cos_theta: cosine of the element tilt [-].
-        k: Bekker stiffness kc/b + kphi [N/m^(n+2)].
-        n: sinkage exponent [-].
-        k_r: rubber stiffness [Pa/m].
-
-    Returns:
-        (dZ [m], dl [m], P [Pa]).
-    """
-    lo, hi = 0.0, sigma
-    for _ in range(2000):
-        mid = 0.5 * (lo + hi)
-        if mid in (lo, hi):
-            break
-        if k * mid**n - k_r * (sigma - mid) / cos_theta < 0.0:
-            lo = mid
-        else:
-            hi = mid
-    dz = 0.5 * (lo + hi)
-    return dz, (sigma - dz) / cos_theta, k * dz**n
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -22,11 +22,14 @@ Rigs:
   yaw, and leaves heave, pitch and roll free. Both sprockets turn at omega; v = (1 - i) omega r, with both
   ramped together so the slip is i during the ramp. The drawbar pull DP is the joint's reaction along the
   initial chassis x (the force the vehicle exerts on the hitch), averaged over ``window_s`` after
-  ``transient_s``. Each slip is its own run. Theory: :func:`wong_tractive_effort`.
+  ``transient_s``. Each slip is its own run. Theory: Wong's tractive effort
+  (:func:`bunker.forces.closed_form.wong_tractive_effort`).
 * :func:`run_sinkage`: the vehicle at rest; per-point soil sinkage dZ and pressure P from the contact
-  kernel, averaged over ``window_s`` after ``settle_s``. Theory: :func:`bekker_sinkage`.
+  kernel, averaged over ``window_s`` after ``settle_s``. Theory: Bekker's plate sinkage
+  (:func:`bunker.forces.closed_form.bekker_sinkage`).
 * :func:`run_turning`: fixed sprocket speeds (ramped from rest); window means of the yaw rate, forward and
-  lateral velocity of the reference point RP. Theory: :func:`kinematic_turn`.
+  lateral velocity of the reference point RP. Theory: no-slip skid-steer kinematics
+  (:func:`bunker.forces.closed_form.kinematic_turn`).
 
 Contact measures (drawbar and sinkage; documented choices):
 
@@ -53,6 +56,13 @@ import numpy as np
 import pandas as pd
 
 from bunker.conventions import G_N, rot_y
+from bunker.forces.closed_form import (
+    bekker_sinkage,
+    bekker_stiffness,
+    kinematic_turn,
+    mohr_coulomb_thrust_limit,
+    wong_tractive_effort,
+)
 from bunker.spec import Setup, default_params_dir, load_setup
 from bunker.spec._reader import Section, SpecError, apply_override, load_yaml
 
@@ -198,63 +208,6 @@ def load_rig(name: str, overrides=(), params_dir: Path | None = None) -> RigSpec
         common["sprocket_speeds"] = sp
     s.done()
     return RigSpec(**common)
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Closed-form theory (pure functions)
-# ---------------------------------------------------------------------------------------------------------
-
-
-def wong_tractive_effort(
-    slip: float,
-    weight: float,
-    area: float,
-    length: float,
-    c: float,
-    tanphi: float,
-    K: float,
-    mu: float | None = None,
-) -> float:
-    """Tractive effort of a track with uniform pressure (Wong, Theory of Ground Vehicles, eq. 2.56) [N].
-
-    F = F_max [1 - K/(i L) (1 - exp(-i L/K))] with F_max = A c + W tan(phi), capped at mu W when mu is
-    given (the model's shear law is min(mu P, c + P tan(phi)), integrated over a uniform pressure).
-
-    Args:
-        slip: i [-] (> 0); weight: W [N]; area: A = 2 b L [m^2]; length: L [m]; c: cohesion [Pa];
-        tanphi: tan of the internal friction angle [-]; K: shear deformation modulus [m];
-        mu: friction cap [-] or None.
-    """
-    f_max = area * c + weight * tanphi
-    if mu is not None:
-        f_max = min(f_max, mu * weight)
-    if slip <= 0.0:
-        return 0.0
-    x = slip * length / K
-    return f_max * (1.0 - (1.0 - math.exp(-x)) / x)
-
-
-def bekker_sinkage(pressure: float, kc: float, kphi: float, n: float, b: float) -> float:
-    """Bekker's static sinkage of a plate of width b, z0 = (p / (kc/b + kphi))^(1/n) [m].
-
-    Args:
-        pressure: p [Pa]; kc [N/m^(n+1)]; kphi [N/m^(n+2)]; n [-]; b: plate width [m] (the model uses the
-            full track width, MODEL.md §13.7).
-    """
-    k = kc / b + kphi
-    return (max(pressure, 0.0) / k) ** (1.0 / n)
-
-
-def kinematic_turn(
-    omega_right: float, omega_left: float, r: float, gauge: float
-) -> tuple[float, float, float]:
-    """No-slip skid-steer kinematics: (V [m/s], yaw rate [rad/s], turning radius R = V / yaw rate [m]).
-
-    V = r (omega_R + omega_L)/2, yaw rate = r (omega_R - omega_L)/B; R = inf for straight driving.
-    """
-    v = r * (omega_right + omega_left) / 2.0
-    w = r * (omega_right - omega_left) / gauge
-    return v, w, (v / w if w != 0.0 else math.inf)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -642,7 +595,7 @@ def run_drawbar(
                 "dp_over_w": float(w.dp_n.mean() / weight),
                 "dp_std_over_w": float(w.dp_n.std() / weight),
                 "wong_over_w": wong / weight,
-                "soil_limit_over_w": (A * soil.c + weight * soil.tanphi) / weight,
+                "soil_limit_over_w": mohr_coulomb_thrust_limit(A, weight, soil.c, soil.tanphi) / weight,
                 "contact_length_m": L,
                 "contact_area_m2": A,
                 "n_contact": float(w.n_contact.mean()),
@@ -798,7 +751,7 @@ def run_sinkage(
         "supported_load_n": float(w.supported_load_n.mean()),
         "weight_n": weight,
         "mass_kg": mass,
-        "k_eq_pa_m_n": soil.kc / tr.width + soil.kphi,
+        "k_eq_pa_m_n": bekker_stiffness(soil.kc, soil.kphi, tr.width),
         "definitions": {
             "mean_sinkage_m": "mean over the elements in contact (any point with P > 0) of the soil sinkage "
             "of their deepest point (grouser tip if the element carries one), window mean",

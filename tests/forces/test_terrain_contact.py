@@ -10,6 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from bunker.forces import closed_form as cf
 from bunker.forces import terrain_contact as tc
 
 # Reference numbers of the authors' model (MODEL.md §8 and §9.2; bunker_pro.yaml `terrain_contact`,
@@ -274,7 +275,7 @@ def test_no_grouser_makes_o2_points_inactive():
 def test_static_bekker_split_sandy_loam(cos_theta, sig):
     sigma = np.array([sig, 0.7 * sig, 1.3 * sig, 0.5 * sig])
     kr = [KR_BASE, KR_BASE, KR_GROUSER, KR_GROUSER]
-    ref = [tc.static_soil_rubber_split(sigma[k], cos_theta, K_SANDY, 0.9, kr[k]) for k in range(4)]
+    ref = [cf.static_soil_rubber_split(sigma[k], cos_theta, K_SANDY, 0.9, kr[k]) for k in range(4)]
     dz_ref = np.array([r[0] for r in ref])
     dl_ref = np.array([r[1] for r in ref])
     # Steady state: the delayed values equal the static solution, so the rate terms vanish.
@@ -289,9 +290,9 @@ def test_static_bekker_split_sandy_loam(cos_theta, sig):
 @pytest.mark.parametrize("p", [1.0e3, 5.0e4, 3.0e5])
 def test_static_sinkage_under_given_pressure(p):
     kc, kphi, n = SANDY["kc"], SANDY["kphi"], SANDY["n"]
-    z = tc.bekker_static_sinkage(p, kc, kphi, n, W_E)
+    z = cf.bekker_sinkage(p, kc, kphi, n, W_E)
     assert K_SANDY * z**n == pytest.approx(p, rel=1e-14)
-    assert tc.bekker_static_sinkage(p, 0.0, 2.0e6, 1.0, W_E) == pytest.approx(p / 2.0e6, rel=1e-15)
+    assert cf.bekker_sinkage(p, 0.0, 2.0e6, 1.0, W_E) == pytest.approx(p / 2.0e6, rel=1e-15)
     cos_theta = 0.9
     dl = p / KR_BASE
     o = run(z + dl * cos_theta, cos_theta=cos_theta, dZ_delay=z, dl_delay=dl, element=NONE)

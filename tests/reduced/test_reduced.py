@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from bunker.columns import SIGNAL_COLUMNS
+from bunker.forces.closed_form import kinematic_turn
 from bunker.reduced import belt as bt
 from bunker.reduced import model as rm
 from bunker.reduced import run_reduced
@@ -148,7 +149,7 @@ def test_turning_is_left_for_a_faster_right_track_and_slower_than_kinematic():
     s = res.signals[res.signals.t > 4.0]
     rv = rm.lumped_vehicle(setup.vehicle)
     B = setup.vehicle.chassis.track_gauge  # distance of the track planes (0.574 m)
-    yaw_kin = (8.0 - 2.0) * rv.pitch_radius / B  # no-slip skid-steer kinematics
+    _, yaw_kin, _ = kinematic_turn(8.0, 2.0, rv.pitch_radius, B)  # no-slip skid-steer kinematics
     yr = float(s.yaw_rate.mean())
     assert 0.3 * yaw_kin < yr < yaw_kin  # skid steering slips
     assert float(s.v_forward.mean()) == pytest.approx(5.0 * rv.pitch_radius, rel=0.02)  # mean belt speed

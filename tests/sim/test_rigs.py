@@ -27,41 +27,6 @@ SHORT_TURNING = ["rig.settle_s=0.8", "rig.ramp_s=0.2", "rig.transient_s=0.3", "r
 # ---------------------------------------------------------------------------------------------------------
 
 
-def test_wong_tractive_effort_closed_forms():
-    W, L, K, tanphi, c = 1800.0, 0.7, 0.025, math.tan(math.radians(20)), 0.0
-    A = 2 * 0.15 * L
-    f_max = A * c + W * tanphi
-    # large slip: the soil limit; small slip: linear, F ~ F_max i L / (2 K)
-    assert rigs.wong_tractive_effort(1e4, W, A, L, c, tanphi, K) == pytest.approx(f_max, rel=1e-5)
-    i = 1e-4
-    assert rigs.wong_tractive_effort(i, W, A, L, c, tanphi, K) == pytest.approx(
-        f_max * i * L / (2 * K), rel=1e-3
-    )
-    # monotone in slip, zero at zero slip
-    vals = [rigs.wong_tractive_effort(s, W, A, L, c, tanphi, K) for s in (0.0, 0.02, 0.1, 0.3, 1.0)]
-    assert vals[0] == 0.0 and np.all(np.diff(vals) > 0)
-    # the friction cap of the model's shear law (rigid floor: huge cohesion)
-    assert rigs.wong_tractive_effort(1e4, W, A, L, 2.2539e6, 0.98, 2e-4, mu=0.7) == pytest.approx(
-        0.7 * W, rel=1e-6
-    )
-    # i L / K = 2: 1 - (1 - e^-2)/2
-    assert rigs.wong_tractive_effort(2 * K / L, W, A, L, c, tanphi, K) == pytest.approx(
-        f_max * (1 - (1 - math.exp(-2)) / 2), rel=1e-12
-    )
-
-
-def test_bekker_and_kinematics():
-    kc, kphi, n, b = 52530.0, 1127970.0, 0.9, 0.15
-    z = rigs.bekker_sinkage(7720.0, kc, kphi, n, b)
-    assert (kc / b + kphi) * z**n == pytest.approx(7720.0, rel=1e-12)
-    assert rigs.bekker_sinkage(0.0, kc, kphi, n, b) == 0.0
-    # fig15 steady sprocket speeds (MODEL.md §10.1): V 0.498 m/s, yaw rate 1.225 rad/s
-    V, w, R = rigs.kinematic_turn(9.8776, 1.6988, 0.086, 0.574)
-    assert V == pytest.approx(0.4978, abs=1e-4) and w == pytest.approx(1.2254, abs=1e-4)
-    assert R == pytest.approx(V / w)
-    assert rigs.kinematic_turn(5.0, 5.0, 0.086, 0.574)[2] == math.inf
-
-
 def test_rig_files_load_and_unknown_keys_are_named(tmp_path):
     for name in rigs.RIGS:
         spec = rigs.load_rig(name)
