@@ -400,50 +400,95 @@ def _box_inertia_authors(m: float, lx: float, ly: float, lz: float) -> tuple[flo
 
 
 def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> VehicleSpec:
-    """Validate a (merged) vehicle mapping and derive the project-frame VehicleSpec."""
+    """Validate a (merged) vehicle mapping and derive the project-frame VehicleSpec.
+
+    One parser per section of the file, in the file's order; each reads its keys, rejects unknown ones
+    and returns its frozen spec. Errors name the file and the dotted key.
+
+    Args:
+        data: the vehicle mapping (the variant merged onto its ``base`` chain, overrides applied).
+        source: the variant's file (named in errors).
+        layout: the initial track layout mapping (``track.layout_file``); layout_source: its file.
+
+    Raises:
+        SpecError: a missing, unknown or out-of-range key, naming the file and the key.
+    """
     top = Section(data, source)
-    frame = top.str("frame", choices=("authors_y_up",))
-    del frame
+    top.str("frame", choices=("authors_y_up",))
     variant = top.str("variant")
     description = top.str("description", "")
     top.raw("base", None)
+    chassis = parse_chassis(top.section("chassis"))
+    suspension, roller_centers = parse_suspension(top.section("suspension"))
+    rollers = parse_rollers(top.section("rolling_bodies"), roller_centers)
+    drive = parse_drive(top.section("drive"))
+    track = parse_track(top.section("track"), layout, layout_source, suspension.points["sprocket_arm_pivot"])
+    contact_types, window_kappa, friction = parse_roller_contact(top.section("roller_contact"))
+    terrain_contact = parse_terrain_contact(top.section("terrain_contact"))
+    top.done()
+    proto = VehicleSpec(
+        variant=variant,
+        description=description,
+        source=source,
+        chassis=chassis,
+        suspension=suspension,
+        rollers=rollers,
+        roller_contact_types=contact_types,
+        roller_window_kappa=window_kappa,
+        friction=friction,
+        drive=drive,
+        track=track,
+        terrain_contact=terrain_contact,
+    )
+    return compensate_link_masses(proto)
 
-    # chassis
-    c = top.section("chassis")
-    ch_mass = c.float("mass_kg", positive=True)
+
+def parse_chassis(c: Section) -> ChassisSpec:
+    """``chassis``: mass, CoM, inertia, gauge and RP, converted from the authors' frame (MODEL.md §3).
+
+    The mass and CoM are those of the file; :func:`compensate_link_masses` later takes the stand-in link
+    masses out of them.
+    """
+    from bunker.conventions import from_authors
+
+    mass = c.float("mass_kg", positive=True)
     com_a = np.array(c.vector("com_m", 3))
     inertia_a = c.vector("inertia_kgm2", 3)
     for i, v in enumerate(inertia_a):
         if v <= 0:
-            raise SpecError(f"{source}: chassis.inertia_kgm2[{i}] must be > 0, got {v}")
+            raise SpecError(f"{c.source}: chassis.inertia_kgm2[{i}] must be > 0, got {v}")
     gauge = c.float("track_gauge_m", positive=True, max=2.0)
     rp_a = np.array(c.vector("reference_point_m", 3))
     c.done()
-    from bunker.conventions import from_authors
+    return ChassisSpec(mass, from_authors(com_a), _diag_from_authors(*inertia_a), gauge, from_authors(rp_a))
 
-    chassis_com = from_authors(com_a)
-    chassis_inertia = _diag_from_authors(*inertia_a)
-    rp = from_authors(rp_a)
 
-    # suspension
-    s = top.section("suspension")
-    pts = {}
-    for key in (
-        "sprocket_arm_pivot",
-        "sprocket_center",
-        "idler_bracket_pivot",
-        "idler_1_center",
-        "idler_2_center",
-        "upper_wheel_center",
-        "bogie_pivot",
-        "front_cart_pivot",
-        "rear_cart_pivot",
-        "road_wheel_1_center",
-        "road_wheel_2_center",
-        "road_wheel_3_center",
-        "road_wheel_4_center",
-    ):
-        pts[key] = _xz(s.vector(key, 2))
+SUSPENSION_POINTS = (
+    "sprocket_arm_pivot",
+    "sprocket_center",
+    "idler_bracket_pivot",
+    "idler_1_center",
+    "idler_2_center",
+    "upper_wheel_center",
+    "bogie_pivot",
+    "front_cart_pivot",
+    "rear_cart_pivot",
+    "road_wheel_1_center",
+    "road_wheel_2_center",
+    "road_wheel_3_center",
+    "road_wheel_4_center",
+)
+"""Keys of the track-plane points under ``suspension`` (pivots, and ``<roller>_center`` per roller)."""
+
+
+def parse_suspension(s: Section) -> tuple[SuspensionSpec, dict[str, np.ndarray]]:
+    """``suspension``: key points, springs, cart stops, massless links (MODEL.md §4.1, §4.4, §4.5).
+
+    Returns:
+        (spec, roller centres): the roller centres (x, z) relative to A [m] by roller name, the
+        ``<roller>_center`` points, which the rollers' spec holds (not the suspension's).
+    """
+    pts = {key: _xz(s.vector(key, 2)) for key in SUSPENSION_POINTS}
     sp = s.section("springs")
     springs = []
     bodies = ("chassis", *LINK_NAMES)
@@ -473,9 +518,25 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     link_inertia = ml.float("inertia_kgm2", positive=True, max=1.0)
     ml.done()
     s.done()
+    spec = SuspensionSpec(
+        points={k: v for k, v in pts.items() if not k.endswith("_center")},
+        springs=tuple(springs),
+        stop_limit=stop_limit,
+        stop_stiffness=stop_k,
+        stop_damping=stop_d,
+        link_mass=link_mass,
+        link_inertia=link_inertia,
+    )
+    return spec, {k.removesuffix("_center"): v for k, v in pts.items() if k.endswith("_center")}
 
-    # rolling bodies
-    rb = top.section("rolling_bodies")
+
+def parse_rollers(rb: Section, centers: dict[str, np.ndarray]) -> tuple[RollerSpec, ...]:
+    """``rolling_bodies``: solid cylinders, m = rho pi (d/2)^2 L, :data:`ROLLER_NAMES` order (MODEL.md §4.2).
+
+    Args:
+        rb: the section.
+        centers: roller name -> centre (x, z) relative to A [m] (from :func:`parse_suspension`).
+    """
     inertia_conv = rb.str("inertia_convention", choices=("msl_quirk", "geometric"))
     rollers = []
     for name in ROLLER_NAMES:
@@ -496,19 +557,15 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
             inertia = np.array([transverse, polar, transverse])
         rollers.append(
             RollerSpec(
-                name=name,
-                center=pts[f"{name}_center"],
-                radius=r,
-                length=L,
-                mass=m,
-                inertia=inertia,
-                contact=contact,
+                name=name, center=centers[name], radius=r, length=L, mass=m, inertia=inertia, contact=contact
             )
         )
     rb.done()
+    return tuple(rollers)
 
-    # drive
-    dr = top.section("drive")
+
+def parse_drive(dr: Section) -> DriveSpec:
+    """``drive``: motor speed filter and chain (MODEL.md §4.6); only the chain ratio 1 is supported."""
     drive = DriveSpec(
         filter_omega=2 * math.pi * dr.float("filter_cutoff_Hz", positive=True, max=1e4),
         chain_stiffness=dr.float("chain_stiffness_Nm_rad", positive=True),
@@ -517,12 +574,141 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     )
     if drive.ratio != 1.0:
         raise SpecError(
-            f"{source}: drive.chain_ratio = {drive.ratio} is not supported (only 1.0, as in MODEL.md §4.6)"
+            f"{dr.source}: drive.chain_ratio = {drive.ratio} is not supported (only 1.0, as in MODEL.md §4.6)"
         )
     dr.done()
+    return drive
 
-    # track
-    t = top.section("track")
+
+def bushing_constants(
+    element_length: float,
+    thickness: float,
+    width: float,
+    E: float,
+    poisson: float,
+    stiffening: float,
+    damping_ratio: float,
+    damping_ratio_bending: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal stiffness and damping of the bushing between two elements (MODEL.md §6.3).
+
+    A rubber beam of length l_e and cross-section h x b: axial k E A / l_e, shear k G A / l_e (twice),
+    torsion k G h b^3 / (12 l_e), out-of-plane bending k E h b^3 / (12 l_e), in-plane bending (not
+    stiffened) E b h^3 / (12 l_e), with G = E / (2 (1 + nu)), A = h b; damping D = zeta K (zeta_b for the
+    in-plane bending).
+
+    Args:
+        element_length: l_e [m]; thickness: h [m]; width: b [m]; E: rubber modulus [Pa]; poisson: nu [-];
+        stiffening: k [-]; damping_ratio: zeta [s]; damping_ratio_bending: zeta_b [s].
+
+    Returns:
+        (K, D) 6-vectors in the authors' element frame order (axial x, normal y, lateral z, torsion,
+        about normal, in-plane bending) [N/m, N m/rad; N s/m, N m s/rad].
+    """
+    le, thick, kfac = element_length, thickness, stiffening
+    G = E / (2 * (1 + poisson))
+    A = thick * width
+    K = np.array(
+        [
+            kfac * E * A / le,
+            kfac * G * A / le,
+            kfac * G * A / le,
+            kfac * G * thick * width**3 / (12 * le),
+            kfac * E * thick * width**3 / (12 * le),
+            E * width * thick**3 / (12 * le),
+        ]
+    )
+    zeta = damping_ratio
+    D = K * np.array([zeta, zeta, zeta, zeta, zeta, damping_ratio_bending])
+    return K, D
+
+
+def element_bodies(
+    n: int,
+    element_length: float,
+    thickness: float,
+    width: float,
+    track_mass: float,
+    inertia_mass: float,
+    grousers: dict,
+    grouser_length: float,
+    grouser_height: float,
+    grouser_mass: float,
+    split: str,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass, CoM in E and inertia of every element body with its merged grouser piece (MODEL.md §6.1-§6.2).
+
+    Args:
+        n: elements; element_length, thickness, width: [m]; track_mass: whole track [kg] (element mass =
+        track_mass / n); inertia_mass: the mass the box inertia of a bare element is computed with [kg]
+        (the whole track's for ``whole_track_mass``, as implemented by the authors); grousers: the arrays
+        of :func:`grouser_layout`; grouser_length, grouser_height: [m]; grouser_mass: per full grouser
+        [kg]; split: ``full_per_piece`` (each piece of a split grouser has the full mass) or ``by_length``.
+
+    Returns:
+        masses (n,) [kg], CoMs in E (n, 3) [m], inertias about the CoM, axes || E (n, 3, 3) [kg m^2].
+    """
+    le, thick = element_length, thickness
+    me = track_mass / n
+    el_I_a = _box_inertia_authors(inertia_mass, le, thick, width)  # authors: x along, y thickness, z width
+    el_I = _diag_from_authors(*el_I_a)
+    el_com = np.array([le / 2, 0.0, 0.0])
+    masses = np.zeros(n)
+    coms = np.zeros((n, 3))
+    inertias = np.zeros((n, 3, 3))
+    for i in range(n):
+        mi, ci, Ii = me, el_com.copy(), el_I.copy()
+        if grousers["has"][i]:
+            lg = grousers["lg"][i]
+            mg = grouser_mass if split == "full_per_piece" else grouser_mass * lg / grouser_length
+            cg = np.array([grousers["cm2"][i], 0.0, -thick / 2 - grouser_height / 2])
+            Ig = _diag_from_authors(*_box_inertia_authors(mg, lg, grouser_height, width))
+            mt = mi + mg
+            ct = (mi * ci + mg * cg) / mt
+            It = np.zeros((3, 3))
+            for mm, cc, II in ((mi, ci, Ii), (mg, cg, Ig)):
+                dvec = cc - ct
+                It += II + mm * (dvec @ dvec * np.eye(3) - np.outer(dvec, dvec))
+            mi, ci, Ii = mt, ct, It
+        masses[i], coms[i], inertias[i] = mi, ci, Ii
+    return masses, coms, inertias
+
+
+def parse_layout(
+    layout: dict, layout_source: str, pivot: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The initial track layout file (MODEL.md §6.4): frame_a points relative to A and element angles.
+
+    Args:
+        layout: the layout mapping; layout_source: its file (named in errors).
+        pivot: the sprocket-arm pivot (x, z) relative to A [m], the origin of the published points.
+        n: elements per track; a layout with another count is resampled (:func:`resample_layout`).
+
+    Returns:
+        (n, 2) frame_a positions (x, z) relative to A [m] and (n,) angles about +y_C [rad].
+    """
+    lay = Section(layout, layout_source)
+    lay.str("frame", choices=("authors_y_up",))
+    sx = np.array(lay.array("startX_P0_m"))
+    sy = np.array(lay.array("startY_P0_m", len(sx)))
+    thz = np.array(lay.array("thZ_rad", len(sx)))
+    lay.done()
+    layout_xz = np.stack([pivot[0] + sx, pivot[1] + sy], axis=1)
+    layout_pitch = -thz
+    if n != len(sx):
+        layout_xz, layout_pitch = resample_layout(layout_xz, n)
+    return layout_xz, layout_pitch
+
+
+def parse_track(t: Section, layout: dict, layout_source: str, pivot: np.ndarray) -> TrackSpec:
+    """``track``: elements, bushing, grousers and the initial layout (MODEL.md §6).
+
+    Args:
+        t: the section; layout, layout_source: the layout file's mapping and path (``track.layout_file``).
+        pivot: the sprocket-arm pivot (x, z) relative to A [m] (origin of the layout's points).
+    """
+    from bunker.conventions import from_authors
+
     n = t.int("n_elements", min=8, max=400)
     total_length = t.float("total_length_m", positive=True, max=10.0)
     thick = t.float("thickness_m", positive=True, max=0.1)
@@ -549,65 +735,29 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     le = total_length / n
     if g_len >= le and g_count:
         raise SpecError(
-            f"{source}: track.grousers.length_m = {g_len} must be shorter than an element ({le:.6f} m)"
+            f"{t.source}: track.grousers.length_m = {g_len} must be shorter than an element ({le:.6f} m)"
         )
     if g_count * g_pitch > total_length + 1e-9:
         raise SpecError(
-            f"{source}: {g_count} grousers at pitch {g_pitch} m do not fit on a {total_length} m track"
+            f"{t.source}: {g_count} grousers at pitch {g_pitch} m do not fit on a {total_length} m track"
         )
     gl = grouser_layout(n, total_length, g_count, g_pitch, g_len)
-
-    G = E / (2 * (1 + nu))
-    A = thick * width
-    # authors' element frame order: axial x, normal y, lateral z, torsion, about normal, in-plane bending
-    K = np.array(
-        [
-            kfac * E * A / le,
-            kfac * G * A / le,
-            kfac * G * A / le,
-            kfac * G * thick * width**3 / (12 * le),
-            kfac * E * thick * width**3 / (12 * le),
-            E * width * thick**3 / (12 * le),
-        ]
+    K, D = bushing_constants(le, thick, width, E, nu, kfac, zeta, zeta_b)
+    masses, coms, inertias = element_bodies(
+        n,
+        le,
+        thick,
+        width,
+        track_mass,
+        track_mass if el_inertia_conv == "whole_track_mass" else track_mass / n,
+        gl,
+        g_len,
+        g_h,
+        g_mass,
+        split,
     )
-    D = K * np.array([zeta, zeta, zeta, zeta, zeta, zeta_b])
-
-    me = track_mass / n
-    m_inertia = track_mass if el_inertia_conv == "whole_track_mass" else me
-    el_I_a = _box_inertia_authors(m_inertia, le, thick, width)  # authors: x along, y thickness, z width
-    el_I = _diag_from_authors(*el_I_a)
-    el_com = np.array([le / 2, 0.0, 0.0])
-    masses = np.zeros(n)
-    coms = np.zeros((n, 3))
-    inertias = np.zeros((n, 3, 3))
-    for i in range(n):
-        mi, ci, Ii = me, el_com.copy(), el_I.copy()
-        if gl["has"][i]:
-            mg = g_mass if split == "full_per_piece" else g_mass * gl["lg"][i] / g_len
-            cg = np.array([gl["cm2"][i], 0.0, -thick / 2 - g_h / 2])
-            Ig = _diag_from_authors(*_box_inertia_authors(mg, gl["lg"][i], g_h, width))
-            mt = mi + mg
-            ct = (mi * ci + mg * cg) / mt
-            It = np.zeros((3, 3))
-            for mm, cc, II in ((mi, ci, Ii), (mg, cg, Ig)):
-                dvec = cc - ct
-                It += II + mm * (dvec @ dvec * np.eye(3) - np.outer(dvec, dvec))
-            mi, ci, Ii = mt, ct, It
-        masses[i], coms[i], inertias[i] = mi, ci, Ii
-
-    lay = Section(layout, layout_source)
-    lay.str("frame", choices=("authors_y_up",))
-    sx = np.array(lay.array("startX_P0_m"))
-    sy = np.array(lay.array("startY_P0_m", len(sx)))
-    thz = np.array(lay.array("thZ_rad", len(sx)))
-    lay.done()
-    p0 = pts["sprocket_arm_pivot"]
-    layout_xz = np.stack([p0[0] + sx, p0[1] + sy], axis=1)
-    layout_pitch = -thz
-    if n != len(sx):
-        layout_xz, layout_pitch = resample_layout(layout_xz, n)
-
-    track = TrackSpec(
+    layout_xz, layout_pitch = parse_layout(layout, layout_source, pivot, n)
+    return TrackSpec(
         n=n,
         total_length=total_length,
         element_length=le,
@@ -632,8 +782,16 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         ground_frame_S=from_authors([0.0, -thick / 2, -width / 2]),
     )
 
-    # roller contact
-    rc = top.section("roller_contact")
+
+def parse_roller_contact(rc: Section) -> tuple[dict[str, RollerContactType], float, FrictionCurve]:
+    """``roller_contact``: per-type contact constants, window width and Stribeck curve (MODEL.md §7.5).
+
+    K_n = pi/4 E* L_c with 1/E* = (1 - nu_r^2)/E_r + (1 - nu_roller^2)/E_roller, D_n = zeta_n K_n; lateral
+    constants equal the normal ones; alignment constants K_n (b/2 - L_c/4)^2.
+
+    Returns:
+        (types by name, window kappa [1/m], friction curve).
+    """
     kappa = rc.float("window_kappa_1_m", positive=True)
     Er = rc.float("E_rubber_Pa", positive=True)
     nur = rc.float("poisson_rubber", min=0.0, max=0.5)
@@ -667,7 +825,7 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         )
         if tang == "viscous" and Dt <= 0:
             raise SpecError(
-                f"{source}: roller_contact.types.{name}.tangential_damping_Ns_m must be > 0 for viscous"
+                f"{rc.source}: roller_contact.types.{name}.tangential_damping_Ns_m must be > 0 for viscous"
             )
     ty.done()
     fq = rc.section("friction")
@@ -680,8 +838,11 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     )
     fq.done()
     rc.done()
+    return types, kappa, fc
 
-    tc = top.section("terrain_contact")
+
+def parse_terrain_contact(tc: Section) -> TerrainContactSpec:
+    """``terrain_contact``: the vehicle's track-terrain constants (MODEL.md §8); 2 lateral patches only."""
     tcs = TerrainContactSpec(
         n_lateral=tc.int("n_lateral", min=1, max=2),
         E_rubber=tc.float("E_rubber_Pa", positive=True),
@@ -698,36 +859,25 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
     )
     if tcs.n_lateral != 2:
         raise SpecError(
-            f"{source}: terrain_contact.n_lateral = {tcs.n_lateral}: only 2 lateral patches are implemented"
+            f"{tc.source}: terrain_contact.n_lateral = {tcs.n_lateral}: "
+            "only 2 lateral patches are implemented"
         )
     tc.done()
-    top.done()
+    return tcs
 
-    susp = SuspensionSpec(
-        points={k: v for k, v in pts.items() if not k.endswith("_center")},
-        springs=tuple(springs),
-        stop_limit=stop_limit,
-        stop_stiffness=stop_k,
-        stop_damping=stop_d,
-        link_mass=link_mass,
-        link_inertia=link_inertia,
-    )
-    # The massless links get small stand-in masses; they are taken from the chassis (mass and first
-    # moment) so that the vehicle's total mass and centre of mass stay exactly those of the spec.
-    proto = VehicleSpec(
-        variant=variant,
-        description=description,
-        source=source,
-        chassis=ChassisSpec(ch_mass, chassis_com, chassis_inertia, gauge, rp),
-        suspension=susp,
-        rollers=tuple(rollers),
-        roller_contact_types=types,
-        roller_window_kappa=kappa,
-        friction=fc,
-        drive=drive,
-        track=track,
-        terrain_contact=tcs,
-    )
+
+def compensate_link_masses(proto: VehicleSpec) -> VehicleSpec:
+    """The vehicle with the massless links' stand-in masses taken out of the chassis (MODEL.md §15).
+
+    The stand-in bodies (``suspension.massless_links.mass_kg`` each, at :meth:`VehicleSpec.link_positions`)
+    are taken from the chassis mass and first moment, so that the vehicle's total mass and centre of mass
+    stay exactly those of the spec.
+
+    Raises:
+        SpecError: the stand-ins weigh as much as the chassis or more.
+    """
+    ch = proto.chassis
+    link_mass = proto.suspension.link_mass
     m_links = 0.0
     mom = np.zeros(3)
     for side in SIDES:
@@ -735,13 +885,14 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         for pos in proto.link_positions().values():
             m_links += link_mass
             mom += link_mass * np.array([pos[0], off, pos[1]])
-    m_ch = ch_mass - m_links
+    m_ch = ch.mass - m_links
     if m_ch <= 0:
         raise SpecError(
-            f"{source}: suspension.massless_links.mass_kg = {link_mass} is too large for the chassis mass"
+            f"{proto.source}: suspension.massless_links.mass_kg = {link_mass} "
+            "is too large for the chassis mass"
         )
-    com_ch = (ch_mass * chassis_com - mom) / m_ch
-    return replace(proto, chassis=ChassisSpec(m_ch, com_ch, chassis_inertia, gauge, rp))
+    com_ch = (ch.mass * ch.com - mom) / m_ch
+    return replace(proto, chassis=ChassisSpec(m_ch, com_ch, ch.inertia, ch.track_gauge, ch.reference_point))
 
 
 def vehicle_files(params_dir: Path, variant: str) -> list[Path]:

@@ -153,3 +153,56 @@ def test_element_count_resamples_the_published_layout():
     assert gaps.mean() > t76.element_length  # pre-stretched like the published layout
     with pytest.raises(SpecError, match="two grouser pieces"):
         load_vehicle(overrides=[("track.n_elements", 40)])
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        (("chassis.inertia_kgm2", [3.5, -2.0, 8.0]), r"chassis\.inertia_kgm2\[1\] must be > 0, got -2\.0"),
+        (
+            ("suspension.springs.bogie.body_a", "wheel"),
+            r"suspension\.springs\.bogie\.body_a = 'wheel' is not one of chassis, sprocket_arm, ",
+        ),
+        (
+            ("suspension.cart_stops.limit_rad", 2.0),
+            r"suspension\.cart_stops\.limit_rad = 2\.0 is above the maximum",
+        ),
+        (
+            ("rolling_bodies.idler_2.contact", "belt"),
+            r"rolling_bodies\.idler_2\.contact = 'belt' is not one of",
+        ),
+        (("drive.chain_ratio", 2.0), r"drive\.chain_ratio = 2\.0 is not supported \(only 1\.0"),
+        (
+            ("track.bushing.poisson_rubber", 0.7),
+            r"track\.bushing\.poisson_rubber = 0\.7 is above the maximum 0\.5",
+        ),
+        (
+            ("track.grousers.length_m", 0.05),
+            r"track\.grousers\.length_m = 0\.05 must be shorter than an element \(0\.027835 m\)",
+        ),
+        (("track.grousers.count", 39), r"39 grousers at pitch 0\.0586 m do not fit on a 2\.2268 m track"),
+        (
+            ("roller_contact.types.sprocket.tangential_damping_Ns_m", 0.0),
+            r"roller_contact\.types\.sprocket\.tangential_damping_Ns_m must be > 0 for viscous",
+        ),
+        (
+            ("roller_contact.friction.mu_s", "high"),
+            r"roller_contact\.friction\.mu_s must be a number, got 'high'",
+        ),
+        (("terrain_contact.n_lateral", 1), r"terrain_contact\.n_lateral = 1: only 2 lateral patches"),
+        (("terrain_contact.shear_scheme", "euler"), r"terrain_contact\.shear_scheme = 'euler' is not one of"),
+    ],
+)
+def test_every_vehicle_section_names_file_and_key(override, message):
+    """Each section's parser (bunker.spec.vehicle.parse_*) names the variant's file and the dotted key."""
+    with pytest.raises(SpecError, match=r"params/vehicle/as_published\.yaml: " + message):
+        load_vehicle(overrides=[override])
+
+
+def test_link_stand_in_masses_must_leave_a_chassis():
+    over = [("chassis.mass_kg", 5.0), ("suspension.massless_links.mass_kg", 0.5)]  # 2 x 6 x 0.5 kg > 5 kg
+    with pytest.raises(SpecError, match=r"massless_links\.mass_kg = 0\.5 is too large for the chassis mass"):
+        load_vehicle(overrides=over)
+    ok = load_vehicle(overrides=[("suspension.massless_links.mass_kg", 0.5)])
+    assert ok.mass_properties()[0] == pytest.approx(load_vehicle().mass_properties()[0], rel=1e-13)
+    assert ok.chassis.mass == pytest.approx(load_vehicle().chassis.mass - 12 * (0.5 - 0.01), rel=1e-13)
