@@ -140,7 +140,8 @@ def _describe(args) -> int:
     _use_fast_exudyn(setup.solver.exudyn_fast)
     from bunker.model.describe import describe
 
-    print(json.dumps(describe(setup.vehicle, setup.terrain), indent=2))
+    exp = setup.experiment
+    print(json.dumps(describe(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw), indent=2))
     return 0
 
 

@@ -8,13 +8,18 @@ from bunker.model.build import DriveFunctions, build_model, mass_properties
 from bunker.spec import SIDES, TerrainSpec, VehicleSpec
 
 
-def describe(
-    vehicle: VehicleSpec, terrain: TerrainSpec, start_rp=(0.0, 0.0, 0.45838), yaw: float = 0.0
-) -> dict:
+def describe(vehicle: VehicleSpec, terrain: TerrainSpec, start_rp, yaw: float) -> dict:
     """Build the model at a pose and report what Exudyn holds (JSON-ready dict, SI units).
 
-    The centre of mass is given in the chassis frame C (x forward, y left, z up, origin at the left
-    track attachment point).
+    The pose is an experiment's start (``ExperimentSpec.start_rp`` and ``yaw``; ``bunker describe``
+    uses fig15's); what is reported does not depend on it. The centre of mass is given in the chassis
+    frame C (x forward, y left, z up, origin at the left track attachment point).
+
+    Args:
+        vehicle: the vehicle spec.
+        terrain: the terrain spec the model is built with.
+        start_rp: world position (x, y, z) of the reference point RP [m] (project frame W, z up).
+        yaw: heading about world z [rad].
     """
     zero = DriveFunctions(
         angle={s: (lambda t: 0.0) for s in SIDES}, speed={s: (lambda t: 0.0) for s in SIDES}

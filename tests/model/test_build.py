@@ -13,7 +13,7 @@ from bunker.spec import load_setup, load_vehicle
 @pytest.mark.parametrize(("variant", "mass"), [("as_published", 181.1826), ("corrected", 180.0)])
 def test_built_mass_and_com_match_spec(variant, mass):
     s = load_setup("fig15", variant)
-    d = describe(s.vehicle, s.terrain)
+    d = describe(s.vehicle, s.terrain, s.experiment.start_rp, s.experiment.yaw)
     assert d["total_mass_kg"] == pytest.approx(mass, abs=1e-4)
     _, com_spec = s.vehicle.mass_properties()
     np.testing.assert_allclose(d["center_of_mass_chassis_m"], com_spec, atol=2e-6)
