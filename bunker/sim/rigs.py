@@ -1,13 +1,14 @@
 """Test rigs on the whole vehicle: drawbar pull, static sinkage and steady turning, beside closed-form theory.
 
 A rig is an experiment (STYLE.md): its numbers (settle time, windows, default slips and speeds) live in
-``params/rigs/<rig>.yaml`` (:func:`load_rig`); the vehicle, solver and sprocket-speed input form come from
-the rig's ``base_experiment`` (``fig21``: both sprockets commanded in rad/s), whose terrain, start pose,
-stop time and inputs the rig replaces through ordinary ``--set``-style overrides. Every run starts with
-the vehicle at rest ``initial_clearance_m`` above the ground (the experiments' 1.5 mm: measured at the
-grouser tips, or at the rubber when the grousers are off) and settles for ``settle_s`` before anything
-moves. This module simulates and computes; it writes no files and prints nothing (see
-:mod:`bunker.rigs_cli`).
+``params/rigs/<rig>.yaml`` (:func:`load_rig`, :mod:`bunker.sim.rig_spec`); the vehicle, solver and
+sprocket-speed input form come from the rig's ``base_experiment`` (``fig21``: both sprockets commanded in
+rad/s), whose terrain, start pose, stop time and inputs the rig replaces through ordinary ``--set``-style
+overrides. Every run starts with the vehicle at rest ``initial_clearance_m`` above the ground (the
+experiments' 1.5 mm: measured at the grouser tips, or at the rubber when the grousers are off) and settles
+for ``settle_s`` before anything moves (:func:`rig_setup`; the set-up, contact probe and run shared by the
+rigs are in :mod:`bunker.sim.rig_setup`). This module simulates and computes; it writes no files and
+prints nothing (see :mod:`bunker.rigs_cli`).
 
 Frames and units: project world frame W (z up), chassis C (x forward, y left, z up), SI units. Speeds of the
 sprockets in rad/s relative to the chassis, positive forward. r = sprocket contact radius + track
@@ -45,17 +46,14 @@ Contact measures (drawbar and sinkage; documented choices):
 
 from __future__ import annotations
 
-import copy
 import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from bunker.conventions import G_N, rot_y
+from bunker.conventions import G_N
 from bunker.forces.closed_form import (
     bekker_sinkage,
     bekker_stiffness,
@@ -63,402 +61,42 @@ from bunker.forces.closed_form import (
     mohr_coulomb_thrust_limit,
     wong_tractive_effort,
 )
-from bunker.spec import Setup, default_params_dir, load_setup
-from bunker.spec._reader import Section, SpecError, apply_override, load_yaml
+from bunker.sim.rig_setup import (
+    ContactProbe,
+    Progress,
+    RigResult,
+    lowest_point_height,
+    pitch_radius,
+    ramp,
+    rig_setup,
+    simulate_rig,
+    soil_dict,
+    terrain_under,
+    window,
+)
+from bunker.sim.rig_spec import RIGS, RigError, RigSpec, check_slips, load_rig
+from bunker.spec import Setup
 
-RIGS = ("drawbar", "sinkage", "turning")
-"""Rig names (``params/rigs/<name>.yaml``)."""
-
-
-class RigError(ValueError):
-    """A rig argument or parameter is invalid (the message names it, its value and what is allowed)."""
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Rig parameters
-# ---------------------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class RigSpec:
-    """Parameters of one rig (``params/rigs/<rig>.yaml``; project frame, SI units).
-
-    Attributes:
-        rig: rig name; source: file.
-        base_experiment: experiment whose vehicle, solver and sprocket-speed input form are used.
-        terrain: default terrain name.
-        start_xy: initial world (x, y) of the reference point RP [m]; yaw: initial yaw [rad].
-        initial_clearance: height of the lowest track point above the ground at t = 0 [m].
-        settle_s: time at rest before any motion [s].
-        ramp_s: duration of the speed ramp [s] (drawbar, turning; 0 for sinkage).
-        transient_s: wait after the ramp before averaging [s] (drawbar, turning; 0 for sinkage).
-        window_s: averaging window [s].
-        max_relief: largest elevation range allowed under the vehicle's path [m] (drawbar, sinkage).
-        sprocket_speed: both sprockets [rad/s] (drawbar).
-        slips: default slips [-] (drawbar).
-        hitch_height: hitch height above the ground [m] (drawbar).
-        sprocket_speeds: default (right, left) [rad/s] (turning).
-    """
-
-    rig: str
-    source: str
-    base_experiment: str
-    terrain: str
-    start_xy: tuple[float, float]
-    yaw: float
-    initial_clearance: float
-    settle_s: float
-    window_s: float
-    ramp_s: float = 0.0
-    transient_s: float = 0.0
-    max_relief: float = math.inf
-    sprocket_speed: float = 0.0
-    slips: tuple[float, ...] = ()
-    hitch_height: float = 0.0
-    sprocket_speeds: tuple[float, float] = (0.0, 0.0)
-
-    def as_dict(self) -> dict:
-        """The parameters as a JSON-ready dict."""
-        out = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
-            out[f.name] = list(v) if isinstance(v, tuple) else (None if v == math.inf else v)
-        return out
-
-
-def check_slips(slips) -> tuple[float, ...]:
-    """Validate slips: a non-empty list of numbers with 0 < i <= 1.
-
-    Raises:
-        RigError: naming the offending value.
-    """
-    out = []
-    for s in slips:
-        if isinstance(s, bool) or not isinstance(s, int | float) or not math.isfinite(float(s)):
-            raise RigError(f"slip {s!r} is not a finite number")
-        if not 0.0 < float(s) <= 1.0:
-            raise RigError(f"slip {s!r} is outside (0, 1] (slip i = 1 - v / (omega r), as a fraction)")
-        out.append(float(s))
-    if not out:
-        raise RigError("at least one slip is needed")
-    return tuple(out)
-
-
-def load_rig(name: str, overrides=(), params_dir: Path | None = None) -> RigSpec:
-    """Load and validate ``params/rigs/<name>.yaml``.
-
-    Args:
-        name: one of :data:`RIGS`.
-        overrides: ``"key=value"`` strings (dotted keys of the rig file, e.g. ``settle_s=0.8``), or
-            (key, value) pairs.
-        params_dir: the parameter directory (default :func:`bunker.spec.default_params_dir`).
-
-    Raises:
-        SpecError: unknown rig, missing file, unknown or missing key, value out of range; the message
-            names the file, the key and the value.
-    """
-    from bunker.spec._reader import parse_scalar
-
-    if name not in RIGS:
-        raise SpecError(f"unknown rig {name!r}; valid: {', '.join(RIGS)}")
-    path = Path(params_dir or default_params_dir()) / "rigs" / f"{name}.yaml"
-    data = copy.deepcopy(load_yaml(path))
-    for item in overrides:
-        if isinstance(item, str):
-            if "=" not in item:
-                raise SpecError(f"rig override {item!r} must have the form rig.key=value")
-            key, value = item.split("=", 1)
-            item = (key.strip(), parse_scalar(value.strip()))
-        apply_override(data, item[0], item[1], f"{path} (override)")
-    s = Section(data, path)
-    rig = s.str("rig", choices=RIGS)
-    if rig != name:
-        raise SpecError(f"{path}: rig = {rig!r} does not match the file name {name!r}")
-    common = dict(
-        rig=rig,
-        source=str(path),
-        base_experiment=s.str("base_experiment"),
-        terrain=s.str("terrain"),
-        start_xy=s.vector("start_xy_m", 2),
-        yaw=s.float("yaw_rad", min=-math.pi, max=math.pi),
-        initial_clearance=s.float("initial_clearance_m", min=0.0, max=0.05),
-        settle_s=s.float("settle_s", positive=True, max=60.0),
-        window_s=s.float("window_s", positive=True, max=600.0),
-    )
-    if rig in ("drawbar", "turning"):
-        common["ramp_s"] = s.float("ramp_s", positive=True, max=60.0)
-        common["transient_s"] = s.float("transient_s", min=0.0, max=600.0)
-    if rig in ("drawbar", "sinkage"):
-        common["max_relief"] = s.float("max_relief_m", positive=True)
-    if rig == "drawbar":
-        common["sprocket_speed"] = s.float("sprocket_speed_rad_s", positive=True, max=100.0)
-        raw = s.raw("slips")
-        if not isinstance(raw, list):
-            raise SpecError(f"{path}: slips must be a list of numbers in (0, 1], got {raw!r}")
-        try:
-            common["slips"] = check_slips(raw)
-        except RigError as exc:
-            raise SpecError(f"{path}: slips: {exc}") from None
-        common["hitch_height"] = s.float("hitch_height_m", min=-0.2, max=1.0)
-    if rig == "turning":
-        sp = s.vector("sprocket_speeds_rad_s", 2)
-        for v in sp:
-            if abs(v) > 100.0:
-                raise SpecError(f"{path}: sprocket_speeds_rad_s = {list(sp)}: |speed| must be <= 100 rad/s")
-        common["sprocket_speeds"] = sp
-    s.done()
-    return RigSpec(**common)
-
-
-# ---------------------------------------------------------------------------------------------------------
-# Set-up shared by the rigs
-# ---------------------------------------------------------------------------------------------------------
-
-
-def pitch_radius(setup: Setup) -> float:
-    """Sprocket pitch radius r = sprocket contact radius + track thickness / 2 [m] (0.086 m)."""
-    v = setup.vehicle
-    return float(v.rollers[0].radius + v.track.thickness / 2.0)
-
-
-def lowest_point_height(vehicle) -> float:
-    """Height (chassis z, relative to the track attachment A) of the lowest contact point at t = 0 [m].
-
-    The contact points of every element in its initial layout (MODEL.md §8.1): the base point at (cm1, -h/2)
-    and, on elements with a grouser, the tip at (cm2, -h/2 - h_g), element axes (x along, z inner normal).
-    """
-    tr = vehicle.track
-    low = math.inf
-    for i in range(tr.n):
-        R = rot_y(tr.layout_pitch[i])
-        pts = [(tr.grouser_cm1[i], -tr.thickness / 2)]
-        if tr.grouser_has[i]:
-            pts.append((tr.grouser_cm2[i], -tr.thickness / 2 - tr.grouser_height))
-        for px, pz in pts:
-            low = min(low, tr.layout_xz[i, 1] + float((R @ np.array([px, 0.0, pz]))[2]))
-    return low
-
-
-def _footprint(
-    xy: tuple[float, float], yaw: float, x_range: tuple[float, float], half_width: float, step=0.02
-):
-    """World (x, y) points of a chassis-aligned rectangle around the RP position (x forward, y left)."""
-    xs = np.arange(x_range[0], x_range[1] + step / 2, step)
-    ys = np.arange(-half_width, half_width + step / 2, step)
-    X, Y = np.meshgrid(xs, ys)
-    c, s = math.cos(yaw), math.sin(yaw)
-    return xy[0] + c * X - s * Y, xy[1] + s * X + c * Y
-
-
-def _terrain_under(setup: Setup, xy, yaw, x_range, rig: str, max_relief: float | None):
-    """Ground height (max) under a region and the one soil there; errors for relief or mixed soils."""
-    from bunker.forces import surface
-
-    ter = setup.terrain
-    half = setup.vehicle.chassis.track_gauge / 2 + setup.vehicle.track.width / 2
-    X, Y = _footprint(xy, yaw, x_range, half)
-    z = surface.elevation(ter, X, Y)
-    if max_relief is not None and float(np.ptp(z)) > max_relief:
-        raise RigError(
-            f"{rig} rig: terrain {ter.name!r} is not level under the vehicle's path (elevation range "
-            f"{np.ptp(z):.4g} m > max_relief_m = {max_relief:g} m); the theory it is compared with assumes "
-            "level ground: choose another terrain or start_xy_m"
-        )
-    rows = np.unique(surface.soil_rows(ter, X, Y))
-    soils = [ter.soils[int(k)] for k in rows]
-    if max_relief is not None and len({s.name for s in soils}) > 1:
-        raise RigError(
-            f"{rig} rig: terrain {ter.name!r} has several soils under the vehicle's path "
-            f"({', '.join(sorted({s.name for s in soils}))}); the comparison needs one soil"
-        )
-    return float(np.max(z)), soils[0]
-
-
-def _profile(t_points: list[tuple[float, float]]) -> str:
-    return "[" + ", ".join(f"[{t:.9g}, {v:.9g}]" for t, v in t_points) + "]"
-
-
-def rig_setup(
-    rig: RigSpec,
-    terrain: str | None,
-    grousers: bool,
-    stop_time: float,
-    speeds: tuple[list[tuple[float, float]], list[tuple[float, float]]],
-    overrides=(),
-    path_x: tuple[float, float] = (-0.7, 0.7),
-    check_level: bool = True,
-) -> tuple[Setup, dict]:
-    """The rig's Setup: base experiment with the rig's terrain, start pose, stop time and inputs.
-
-    Args:
-        rig: rig parameters.
-        terrain: terrain name (None: the rig's default).
-        grousers: False removes the grousers (``vehicle.track.grousers.count=0``); the start height is
-            then computed for the rubber surface.
-        stop_time: [s].
-        speeds: (right, left) sprocket-speed breakpoints [(t [s], rad/s)].
-        overrides: user ``section.key=value`` strings, applied after the rig's own (they win).
-        path_x: chassis-x range swept by the footprint (level/soil check and start height) [m].
-        check_level: require a level terrain with one soil under path_x.
-
-    Returns:
-        (setup, info) with info: ground height, soil (SoilSpec), start RP [m], the override list.
-    """
-    ter = terrain or rig.terrain
-    veh_over = [] if grousers else ["vehicle.track.grousers.count=0"]
-    base = [f"experiment.terrain={ter}", f"experiment.yaw_rad={rig.yaw!r}", "experiment.frame=project_z_up"]
-    user = list(overrides)
-    # a first load gives the vehicle (grousers, layout) and terrain for the start height
-    probe = load_setup(rig.base_experiment, None, [*base, *veh_over, *user])
-    ground, soil = _terrain_under(
-        probe, rig.start_xy, rig.yaw, path_x, rig.rig, rig.max_relief if check_level else None
-    )
-    v = probe.vehicle
-    z_rp = ground + rig.initial_clearance + v.chassis.reference_point[2] - lowest_point_height(v)
-    start = [float(rig.start_xy[0]), float(rig.start_xy[1]), float(z_rp)]
-    over = [
-        *base,
-        f"experiment.start_rp_m=[{start[0]!r}, {start[1]!r}, {start[2]!r}]",
-        f"experiment.stop_time_s={stop_time!r}",
-        f"experiment.inputs.commanded.sprocket_right_rad_s={_profile(speeds[0])}",
-        f"experiment.inputs.commanded.sprocket_left_rad_s={_profile(speeds[1])}",
-        *veh_over,
-        *user,
-    ]
-    setup = load_setup(rig.base_experiment, None, over)
-    if setup.experiment.commanded.sprocket_right is None:
-        raise RigError(
-            f"{rig.source}: base_experiment {rig.base_experiment!r} does not command sprocket speeds "
-            "(inputs.commanded.sprocket_right_rad_s / sprocket_left_rad_s); the rigs need one that does "
-            "(fig21)"
-        )
-    return setup, {"ground_z_m": ground, "soil": soil, "start_rp_m": start, "overrides": over}
-
-
-def _ramp(t0: float, t1: float, value: float, t_end: float) -> list[tuple[float, float]]:
-    return [(0.0, 0.0), (t0, 0.0), (t1, value), (t_end + 1.0, value)]
-
-
-@dataclass
-class _ContactProbe:
-    """Contact statistics of the committed kernel state (both tracks) and element positions."""
-
-    model: object
-    setup: Setup
-
-    def __post_init__(self):
-        tr = self.setup.vehicle.track
-        self.ne = tr.n
-        self.le = tr.element_length
-        self.b = tr.width
-        ag = tr.grouser_lg * tr.width / 2.0
-        af = tr.element_length * tr.width / 2.0 - ag
-        self.area = np.tile(np.stack([af, af, ag, ag], axis=1), (2, 1))  # (2 ne, 4), kernel side order
-        self.has = np.tile(tr.grouser_has, 2)
-        self.side_names = ("left", "right")  # kernel side order = SIDES
-
-    def element_x(self, mbs) -> np.ndarray:
-        """Chassis-x of every element centre (2 ne,), kernel order [m]."""
-        import exudyn as exu
-
-        ovt = exu.OutputVariableType
-        m = self.model
-        R = np.asarray(
-            mbs.GetObjectOutputBody(m.chassis, ovt.RotationMatrix, localPosition=[0, 0, 0])
-        ).reshape(3, 3)
-        o = np.asarray(mbs.GetObjectOutputBody(m.chassis, ovt.Position, localPosition=[0, 0, 0]))
-        xs = []
-        for s in self.side_names:
-            for b in m.sides[s].elements:
-                p = np.asarray(
-                    mbs.GetObjectOutputBody(b, ovt.Position, localPosition=[self.le / 2, 0.0, 0.0])
-                )
-                xs.append(float((p - o) @ R[:, 0]))
-        return np.array(xs)
-
-    def stats(self, mbs) -> dict:
-        """Contact count, length, footprint/bearing area, mean sinkage, supported load (committed state)."""
-        k = self.model.kernel
-        P = np.asarray(k.P_c)
-        dZ = np.asarray(k.dZ_c)
-        loaded = P > 0.0
-        act = loaded.any(axis=1)
-        x = self.element_x(mbs)
-        lengths = []
-        for s in range(2):
-            a = act[s * self.ne : (s + 1) * self.ne]
-            xs = x[s * self.ne : (s + 1) * self.ne][a]
-            lengths.append(float(xs.max() - xs.min() + self.le) if xs.size else 0.0)
-        sink = np.where(self.has[:, None], dZ, dZ * np.array([1.0, 1.0, 0.0, 0.0])).max(axis=1)
-        return {
-            "n_contact": int(act.sum()),
-            "contact_length_left_m": lengths[0],
-            "contact_length_right_m": lengths[1],
-            "contact_length_m": 0.5 * (lengths[0] + lengths[1]),
-            "footprint_area_m2": float(act.sum() * self.le * self.b),
-            "bearing_area_m2": float((self.area * loaded).sum()),
-            "mean_sinkage_m": float(sink[act].mean()) if act.any() else 0.0,
-            "max_sinkage_m": float(sink.max()),
-            "supported_load_n": float((P * self.area).sum()),
-        }
-
-
-def _window(df: pd.DataFrame, t0: float, t1: float) -> pd.DataFrame:
-    w = df[(df.t >= t0 - 1e-9) & (df.t <= t1 + 1e-9)]
-    if len(w) < 2:
-        raise RigError(
-            f"averaging window [{t0:g}, {t1:g}] s holds {len(w)} output samples; lengthen window_s"
-        )
-    return w
-
-
-def _soil_dict(soil) -> dict:
-    from bunker.spec import SOIL_KEYS
-
-    return {"name": soil.name, **{k: float(getattr(soil, k)) for k in SOIL_KEYS}}
+__all__ = [
+    "RIGS",
+    "Progress",
+    "RigError",
+    "RigResult",
+    "RigSpec",
+    "check_slips",
+    "load_rig",
+    "lowest_point_height",
+    "pitch_radius",
+    "rig_setup",
+    "run_drawbar",
+    "run_sinkage",
+    "run_turning",
+]
 
 
 # ---------------------------------------------------------------------------------------------------------
 # Drawbar pull
 # ---------------------------------------------------------------------------------------------------------
-
-
-@dataclass
-class RigResult:
-    """Outcome of a rig.
-
-    Attributes:
-        rig: rig name.
-        summary: the comparison (the content of summary.json; JSON-ready).
-        series: raw time series of every run (DataFrame, column ``t`` [s]).
-        table: one row per run or per element (drawbar: per slip; sinkage: per element; turning: None).
-        info: metadata (wall times, setup overrides, parameter files).
-    """
-
-    rig: str
-    summary: dict
-    series: pd.DataFrame
-    table: pd.DataFrame | None = None
-    info: dict = field(default_factory=dict)
-
-
-Progress = Callable[[str, float, float, float], None]
-"""progress(label, t_sim [s], t_end [s], wall [s])."""
-
-
-def _simulate(setup: Setup, data_dir, add_items=None, extra=None, progress: Progress | None = None, label=""):
-    from bunker.sim.run import prepare, simulate
-
-    wall0 = time.perf_counter()
-    model, sin, _drives, t_end = prepare(
-        setup, data_dir, "commanded", setup.experiment.stop_time, assemble=False
-    )
-    handles = add_items(model) if add_items is not None else None
-    model.mbs.Assemble()
-    sample = extra(model, handles) if extra is not None else None
-    prog = None if progress is None else (lambda t, te, w: progress(label, t, te, w))
-    res = simulate(model, setup, sin, t_end, progress=prog, extra_sample=sample, wall0=wall0)
-    return model, res
 
 
 def _add_hitch(model, setup: Setup, rig: RigSpec, ground_z: float, v: float, t_start: float, t_ramp: float):
@@ -537,12 +175,12 @@ def run_drawbar(
     w0 = t1 + rig.transient_s
     t_end = w0 + rig.window_s
     wall0 = time.perf_counter()
-    speeds = (_ramp(t0, t1, omega, t_end), _ramp(t0, t1, omega, t_end))
+    speeds = (ramp(t0, t1, omega, t_end), ramp(t0, t1, omega, t_end))
     setup, sinfo = rig_setup(rig, terrain, grousers, t_end, speeds, overrides)
     r = pitch_radius(setup)
     # the footprint's path at the smallest slip must be level and of one soil
     travel = (1.0 - min(slips)) * omega * r * (t_end - t0)
-    _terrain_under(setup, rig.start_xy, rig.yaw, (-0.7, 0.7 + travel), "drawbar", rig.max_relief)
+    terrain_under(setup, rig.start_xy, rig.yaw, (-0.7, 0.7 + travel), "drawbar", rig.max_relief)
     rows, series = [], []
     for i in slips:
         v = (1.0 - i) * omega * r
@@ -553,7 +191,7 @@ def run_drawbar(
             return _add_hitch(model, setup, rig, sinfo["ground_z_m"], v, t0, rig.ramp_s)
 
         def extra(model, h, probe_box=probe_box):
-            probe = _ContactProbe(model, setup)
+            probe = ContactProbe(model, setup)
             probe_box["probe"] = probe
             ovt = h["ovt"]
 
@@ -569,7 +207,7 @@ def run_drawbar(
             probe_box["h"] = h
             return sample
 
-        _model, res = _simulate(setup, data_dir, add, extra, progress, label=f"slip {i:g}")
+        _model, res = simulate_rig(setup, data_dir, add, extra, progress, label=f"slip {i:g}")
         h = probe_box["h"]
         weight = h["mass"] * G_N
         s = res.signals
@@ -579,7 +217,7 @@ def run_drawbar(
         df["dp_over_w"] = df.dp_n / weight
         df.insert(0, "slip", i)
         series.append(df)
-        w = _window(df, w0, t_end)
+        w = window(df, w0, t_end)
         L = float(w.contact_length_m.mean())
         soil = sinfo["soil"]
         A = 2.0 * setup.vehicle.track.width * L
@@ -611,7 +249,7 @@ def run_drawbar(
     summary = {
         "rig": "drawbar",
         "terrain": setup.terrain.name,
-        "soil": _soil_dict(soil),
+        "soil": soil_dict(soil),
         "grousers": bool(grousers),
         "slip": table.slip.tolist(),
         "dp_over_w": table.dp_over_w.tolist(),
@@ -671,7 +309,7 @@ def run_sinkage(
     box: dict = {}
 
     def extra(model, _h):
-        probe = _ContactProbe(model, setup)
+        probe = ContactProbe(model, setup)
         box["probe"] = probe
 
         def sample(mbs, t):
@@ -684,7 +322,7 @@ def run_sinkage(
 
         return sample
 
-    model, res = _simulate(setup, data_dir, None, extra, progress, label="sinkage")
+    model, res = simulate_rig(setup, data_dir, None, extra, progress, label="sinkage")
     from bunker.model.build import mass_properties
 
     mass = mass_properties(model)[0]
@@ -692,7 +330,7 @@ def run_sinkage(
     df = res.extra.copy()
     for c in ("z", "pitch", "roll"):
         df[c] = np.interp(df.t, res.signals.t, res.signals[c])
-    w = _window(df, w0, t_end)
+    w = window(df, w0, t_end)
     probe = box["probe"]
     tr = setup.vehicle.track
     P = np.mean(acc["P"], axis=0)
@@ -734,7 +372,7 @@ def run_sinkage(
     summary = {
         "rig": "sinkage",
         "terrain": setup.terrain.name,
-        "soil": _soil_dict(soil),
+        "soil": soil_dict(soil),
         "grousers": bool(grousers),
         "mean_sinkage_m": float(w.mean_sinkage_m.mean()),
         "bekker_sinkage_m": z_b,
@@ -812,12 +450,12 @@ def run_turning(
     w0 = t1 + rig.transient_s
     t_end = w0 + rig.window_s
     wall0 = time.perf_counter()
-    speeds = (_ramp(t0, t1, wr, t_end), _ramp(t0, t1, wl, t_end))
+    speeds = (ramp(t0, t1, wr, t_end), ramp(t0, t1, wl, t_end))
     setup, sinfo = rig_setup(rig, terrain, True, t_end, speeds, overrides, check_level=False)
-    _model, res = _simulate(setup, data_dir, None, None, progress, label="turning")
+    _model, res = simulate_rig(setup, data_dir, None, None, progress, label="turning")
     s = res.signals.copy()
     s["v_lateral"] = -np.sin(s.yaw) * s.vx + np.cos(s.yaw) * s.vy
-    w = _window(s, w0, t_end)
+    w = window(s, w0, t_end)
     r = pitch_radius(setup)
     gauge = setup.vehicle.chassis.track_gauge
     v_kin, w_kin, r_kin = kinematic_turn(wr, wl, r, gauge)

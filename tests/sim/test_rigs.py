@@ -16,7 +16,7 @@ import pytest
 
 from bunker.rigs_cli import main
 from bunker.sim import rigs
-from bunker.spec import SpecError, load_setup
+from bunker.spec import SpecError, default_params_dir, load_setup
 
 SHORT_DRAWBAR = ["rig.settle_s=0.8", "rig.ramp_s=0.2", "rig.transient_s=0.8", "rig.window_s=0.4"]
 SHORT_TURNING = ["rig.settle_s=0.8", "rig.ramp_s=0.2", "rig.transient_s=0.3", "rig.window_s=0.5"]
@@ -44,7 +44,7 @@ def test_rig_files_load_and_unknown_keys_are_named(tmp_path):
     # a stray key in a rig file is named with the file
     pdir = tmp_path / "params"
     (pdir / "rigs").mkdir(parents=True)
-    text = (rigs.default_params_dir() / "rigs" / "turning.yaml").read_text()
+    text = (default_params_dir() / "rigs" / "turning.yaml").read_text()
     (pdir / "rigs" / "turning.yaml").write_text(text + "windows_s: 3\n")
     with pytest.raises(SpecError, match=r"turning.yaml: unknown key\(s\) windows_s"):
         rigs.load_rig("turning", params_dir=pdir)
