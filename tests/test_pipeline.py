@@ -1,4 +1,4 @@
-"""bunker.pipeline and bunker.viz.from_result without Snakemake and without simulating (synthetic tables)."""
+"""bunker.steps and bunker.viz.from_result without Snakemake and without simulating (synthetic tables)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bunker import pipeline
+from bunker import steps
 from bunker.columns import SIGNAL_COLUMNS
-from bunker.pipeline import ConfigError
+from bunker.errors import BunkerError, ConfigError
 from bunker.spec import load_setup
 
 
@@ -64,9 +64,33 @@ def _base_config(**kw) -> dict:
 
 
 def test_check_config_accepts_a_good_config():
-    pipeline.check_config(
-        _base_config(variants=["as_published", "corrected"], overrides=["solver.step_size_s=5e-4"])
+    config = _base_config(
+        experiments=["fig15", "fig21"],
+        variants=["as_published", "corrected"],
+        overrides=["solver.step_size_s=5e-4"],
+        reduced={"experiments": ["fig15"], "variant": "corrected", "overrides": ["reduced.belt_path=layout"]},
+        sweeps=[{"name": "h", "experiment": "fig16", "rows": [{"solver.step_size_s": 1e-3}], "outputs": []}],
     )
+    checked = steps.check_config(config)
+    assert checked == [
+        "fig15 x as_published",
+        "fig15 x corrected",
+        "fig21 x as_published",
+        "fig21 x corrected",
+        "reduced fig15 x corrected",
+        "sweep h run run000",
+    ]
+    # the same config with one bad value is refused: the checks above did load every setup
+    config["reduced"]["overrides"] = ["reduced.belt_path=straight"]
+    with pytest.raises(ConfigError, match="reduced, experiment fig15.*belt_path"):
+        steps.check_config(config)
+
+
+def test_old_import_path_and_error_base():
+    from bunker import pipeline
+
+    assert pipeline.check_config is steps.check_config and pipeline.__all__ == steps.__all__
+    assert issubclass(ConfigError, BunkerError) and issubclass(ConfigError, ValueError)
 
 
 @pytest.mark.parametrize(
@@ -120,7 +144,7 @@ def test_check_config_accepts_a_good_config():
 )
 def test_check_config_names_the_problem(changes, message):
     with pytest.raises(ConfigError) as err:
-        pipeline.check_config(_base_config(**changes))
+        steps.check_config(_base_config(**changes))
     assert message in str(err.value)
 
 
@@ -132,15 +156,15 @@ def test_sweep_table_from_tsv_and_rows(tmp_path):
     tsv.write_text(
         "id\tsolver.step_size_s\tvehicle.track.bushing.stiffening_factor\na\t1e-3\t50\nb\t5e-4\t100\n"
     )
-    table = pipeline.sweep_table({"name": "s", "table": str(tsv)})
+    table = steps.sweep_table({"name": "s", "table": str(tsv)})
     assert list(table.index) == ["a", "b"] and table.index.name == "id"
-    assert pipeline.sweep_overrides(table, "b") == [
+    assert steps.sweep_overrides(table, "b") == [
         "solver.step_size_s=5e-4",
         "vehicle.track.bushing.stiffening_factor=100",
     ]
-    rows = pipeline.sweep_table({"name": "r", "rows": [{"x.y": 0.3}, {"x.y": True}]})
+    rows = steps.sweep_table({"name": "r", "rows": [{"x.y": 0.3}, {"x.y": True}]})
     assert list(rows.index) == ["run000", "run001"]
-    assert pipeline.sweep_overrides(rows, "run001") == ["x.y=true"]
+    assert steps.sweep_overrides(rows, "run001") == ["x.y=true"]
 
 
 @pytest.mark.parametrize(
@@ -153,7 +177,7 @@ def test_sweep_table_from_tsv_and_rows(tmp_path):
 )
 def test_sweep_table_errors(sweep, message):
     with pytest.raises(ConfigError, match=message):
-        pipeline.sweep_table(sweep)
+        steps.sweep_table(sweep)
 
 
 def test_sweep_summary_stats_and_plot(tmp_path):
@@ -163,7 +187,7 @@ def test_sweep_summary_stats_and_plot(tmp_path):
         _csv(_signals(yaw_rate=w, v=v), tmp_path / f"r{i}.csv")
         for i, (w, v) in enumerate([(0.1, 1), (0.2, 2), (0.3, 3)])
     ]
-    out = pipeline.sweep_summary(sweep, csvs, tmp_path / "sum.csv", tmp_path / "sum.png")
+    out = steps.sweep_summary(sweep, csvs, tmp_path / "sum.csv", tmp_path / "sum.png")
     assert list(out["id"]) == ["run000", "run001", "run002"]
     np.testing.assert_allclose(out["final_yaw"], [0.1 + 2 * w for w in (0.1, 0.2, 0.3)])
     np.testing.assert_allclose(out["mean_speed"], [1, 2, 3])
@@ -172,14 +196,14 @@ def test_sweep_summary_stats_and_plot(tmp_path):
     assert pd.read_csv(tmp_path / "sum.csv").shape == (3, 6)
     assert (tmp_path / "sum.png").read_bytes()[:4] == b"\x89PNG"
     with pytest.raises(ValueError, match="3 runs but 2 signal tables"):
-        pipeline.sweep_summary(sweep, csvs[:2], tmp_path / "x.csv", tmp_path / "x.png")
+        steps.sweep_summary(sweep, csvs[:2], tmp_path / "x.csv", tmp_path / "x.png")
 
 
 def test_sweep_summary_two_parameters(tmp_path):
     rows = [{"a.b": a, "c.d": c} for a in (1, 2) for c in ("soft", "hard")]
     sweep = {"name": "s2", "experiment": "fig15", "rows": rows, "outputs": ["final_x"]}
     csvs = [_csv(_signals(v=0.1 * (i + 1)), tmp_path / f"r{i}.csv") for i in range(4)]
-    out = pipeline.sweep_summary(sweep, csvs, tmp_path / "sum.csv", tmp_path / "sum.png")
+    out = steps.sweep_summary(sweep, csvs, tmp_path / "sum.csv", tmp_path / "sum.png")
     np.testing.assert_allclose(out["final_x"], [0.2, 0.4, 0.6, 0.8])
 
 
@@ -191,7 +215,7 @@ def test_score_experiment_with_and_without_measurement(tmp_path):
     meas = _signals(duration=1.0)[["t", "x", "y", "yaw", "vx", "vy", "speed"]].iloc[::1]
     meas["yaw"] += 0.01
     mpath = _csv(meas, tmp_path / "measured.csv")
-    scored = pipeline.score_experiment(sim, tmp_path / "scores.csv", "fig15", "as_published", mpath)
+    scored = steps.score_experiment(sim, tmp_path / "scores.csv", "fig15", "as_published", mpath)
     assert list(scored.columns[:3]) == ["experiment", "variant", "signal"]
     s = scored.set_index("signal")
     assert list(s.index) == ["yaw", "vx", "vy", "speed", "yaw_rate"]
@@ -203,17 +227,17 @@ def test_score_experiment_with_and_without_measurement(tmp_path):
     assert s.loc["yaw", "n"] == 51
     assert pd.read_csv(tmp_path / "scores.csv").shape == scored.shape
 
-    none = pipeline.score_experiment(sim, tmp_path / "s2.csv", "fig21")
+    none = steps.score_experiment(sim, tmp_path / "s2.csv", "fig21")
     assert list(none["signal"]) == ["pitch_rate", "pitch", "long_accel"]
     assert (none["status"] == "no measurement").all() and none["tic"].isna().all()
 
     late = meas.assign(t=meas["t"] + 10.0)
-    shifted = pipeline.score_experiment(
+    shifted = steps.score_experiment(
         sim, tmp_path / "s3.csv", "fig15", measured_csv=_csv(late, tmp_path / "late.csv")
     )
     assert (shifted["status"] == "no common time").all()
 
-    custom = pipeline.score_experiment(
+    custom = steps.score_experiment(
         sim, tmp_path / "s4.csv", "fig21", signals=["x", "long_accel"], measured_csv=mpath
     )
     assert list(custom["status"]) == ["ok", "no measurement"]
@@ -227,7 +251,7 @@ def test_summarise_and_compare_variants(tmp_path):
             sig = _csv(_signals(yaw_rate=w), d / "signals.csv")
             meas = _csv(_signals(yaw_rate=0.52)[["t", "yaw", "vx", "vy", "speed", "yaw_rate"]], d / "m.csv")
             scores.append(
-                pipeline.score_experiment(sig, d / "scores.csv", exp, var, meas if exp == "fig15" else None)
+                steps.score_experiment(sig, d / "scores.csv", exp, var, meas if exp == "fig15" else None)
             )
             info = {
                 "experiment": exp,
@@ -239,7 +263,7 @@ def test_summarise_and_compare_variants(tmp_path):
             )
             (d / "run.json").write_text(json.dumps(info))
             runs.append((exp, var, sig))
-    summary = pipeline.summarise(
+    summary = steps.summarise(
         [tmp_path / v / e / "scores.csv" for v in ("as_published", "corrected") for e in ("fig15", "fig21")],
         [tmp_path / v / e / "run.json" for v in ("as_published", "corrected") for e in ("fig15", "fig21")],
         tmp_path / "m" / "scores.csv",
@@ -258,14 +282,14 @@ def test_summarise_and_compare_variants(tmp_path):
     assert (tmp_path / "m" / "summary.png").read_bytes()[:4] == b"\x89PNG"
     assert len(pd.read_csv(tmp_path / "m" / "scores.csv")) == 2 * (5 + 3)
 
-    comp = pipeline.compare_variants(runs, "as_published", tmp_path / "v.csv", tmp_path / "v.png")
+    comp = steps.compare_variants(runs, "as_published", tmp_path / "v.csv", tmp_path / "v.png")
     assert set(comp["variant"]) == {"corrected"} and set(comp["reference"]) == {"as_published"}
     c = comp.set_index(["experiment", "signal"])
     assert c.loc[("fig15", "yaw_rate"), "tic"] == pytest.approx(0.05 / 1.05)
     assert c.loc[("fig15", "speed"), "tic"] == pytest.approx(0.0)
     assert c.loc[("fig21", "long_accel"), "status"] == "ok"  # long_accel = imu_ax
     assert (tmp_path / "v.png").is_file()
-    single = pipeline.compare_variants(runs[:2], "as_published", tmp_path / "v1.csv", tmp_path / "v1.png")
+    single = steps.compare_variants(runs[:2], "as_published", tmp_path / "v1.csv", tmp_path / "v1.png")
     assert single.empty and (tmp_path / "v1.png").is_file()
 
 
@@ -280,18 +304,18 @@ def test_measured_spec_discovers_and_declares(tmp_path, monkeypatch):
         (d / name).write_text("x")
     (d / "bag").mkdir()
     cfg = {"data": {"measured_dir": "meas"}, "measured": {}}
-    spec = pipeline.measured_spec(cfg, "fig15")
+    spec = steps.measured_spec(cfg, "fig15")
     assert spec == {
         "sources": [str(Path("meas/fig15") / n) for n in ("bag", "imu.csv", "vicon.csv")],
         "options": str(Path("meas/fig15/preprocess.yaml")),
     }
-    assert pipeline.measured_spec(cfg, "fig16") is None
+    assert steps.measured_spec(cfg, "fig16") is None
     cfg["measured"] = {"fig16": {"sources": ["x.bag"], "options": {"gear_ratio": 30.0}}}
-    assert pipeline.measured_spec(cfg, "fig16") == {"sources": ["x.bag"], "options": {"gear_ratio": 30.0}}
+    assert steps.measured_spec(cfg, "fig16") == {"sources": ["x.bag"], "options": {"gear_ratio": 30.0}}
 
 
 def test_provide_published_unavailable_is_not_an_error(tmp_path):
-    info = pipeline.provide_published(tmp_path / "pub", source_dir=tmp_path / "empty", download=False)
+    info = steps.provide_published(tmp_path / "pub", source_dir=tmp_path / "empty", download=False)
     assert info["source"] == "unavailable"
     assert not any(f["available"] for f in info["files"].values())
     assert any("commanded profiles" in n for n in info["notes"])
@@ -305,7 +329,7 @@ def test_provide_published_copies_and_verifies(tmp_path):
     )
     if not (src / "Fig_15_speeds.mat").is_file():
         pytest.skip(f"published files not in {src}")
-    info = pipeline.provide_published(tmp_path / "pub", source_dir=src, download=False)
+    info = steps.provide_published(tmp_path / "pub", source_dir=src, download=False)
     assert info["source"] == f"copied from {src}" and info["notes"] == []
     assert info["files"]["Fig_15_speeds.mat"] == {
         "available": True,
@@ -314,7 +338,7 @@ def test_provide_published_copies_and_verifies(tmp_path):
         "experiment": "fig15",
     }
     assert (tmp_path / "pub" / "chassis.stl").is_file()
-    again = pipeline.provide_published(tmp_path / "pub", source_dir=tmp_path / "gone", download=False)
+    again = steps.provide_published(tmp_path / "pub", source_dir=tmp_path / "gone", download=False)
     assert {f["origin"] for f in again["files"].values()} == {"kept"}
 
     # a source with one file missing and one corrupt: the others are still copied
@@ -324,7 +348,7 @@ def test_provide_published_copies_and_verifies(tmp_path):
         if f.name != "Fig_16_speeds.mat":
             (part / f.name).write_bytes(f.read_bytes())
     (part / "Fig_18_speeds.mat").write_bytes(b"corrupt")
-    info = pipeline.provide_published(tmp_path / "pub2", source_dir=part, download=False)
+    info = steps.provide_published(tmp_path / "pub2", source_dir=part, download=False)
     assert info["source"] == "partial"
     avail = {k: v["available"] for k, v in info["files"].items()}
     assert avail == {
@@ -339,15 +363,95 @@ def test_provide_published_copies_and_verifies(tmp_path):
 
 
 def test_runtime_minutes():
-    assert pipeline.runtime_minutes("fig21", 6.0) == 8
-    assert pipeline.runtime_minutes("fig21", None) == 11  # 12 s
-    assert pipeline.runtime_minutes("fig21", 6.0, seconds_per_second=10) == 6
+    assert steps.runtime_minutes("fig21", 6.0) == 8
+    assert steps.runtime_minutes("fig21", None) == 11  # 12 s
+    assert steps.runtime_minutes("fig21", 6.0, seconds_per_second=10) == 6
 
 
-def test_paper_signals():
-    assert pipeline.paper_signals("fig18") == ["yaw", "vx", "vy", "speed", "yaw_rate"]
-    assert pipeline.paper_signals("fig21") == ["pitch_rate", "pitch", "long_accel"]
-    assert pipeline.paper_signals("my_experiment") == list(pipeline.DEFAULT_SIGNALS)
+def test_paper_signals(tmp_path):
+    assert steps.paper_signals("fig18") == ["yaw", "vx", "vy", "speed", "yaw_rate"]
+    assert steps.paper_signals("fig21") == ["pitch_rate", "pitch", "long_accel"]
+    pdir = _params_with(tmp_path, "mine", "")  # no report section: no TIC from the paper
+    assert steps.paper_signals("mine", pdir) == list(steps.DEFAULT_SIGNALS)
+    with pytest.raises(BunkerError, match="unknown experiment 'my_experiment'"):
+        steps.paper_signals("my_experiment")
+
+
+def _params_with(tmp_path: Path, name: str, report: str) -> Path:
+    """A copy of params/ with one more experiment: fig20's set-up under ``name`` with ``report``."""
+    import shutil
+
+    from bunker.spec import default_params_dir
+
+    pdir = tmp_path / "params"
+    shutil.copytree(default_params_dir(), pdir)
+    text = (pdir / "experiments" / "fig20.yaml").read_text()
+    text = text[: text.index("report:")].replace("name: fig20", f"name: {name}")
+    (pdir / "experiments" / f"{name}.yaml").write_text(text + report)
+    return pdir
+
+
+NEW_REPORT = """report:
+  figure: 42
+  panels: step
+  sinkage_plot: true
+  description: "a new field test"
+  paper_tic:
+    pitch: {label: "pitch angle", value: 0.25}
+    vx: {label: "velocity along x", value: 0.5}
+"""
+
+
+def test_an_experiment_is_a_params_file(tmp_path):
+    """Panels, sinkage plot and TIC table of an experiment come from its file, not from its name."""
+    from bunker.metrics import paper_experiments, paper_tic_table, summary_table
+    from bunker.spec.experiment import load_experiment
+    from bunker.viz.panels import all_panels, main_panels
+
+    pdir = _params_with(tmp_path, "field_test", NEW_REPORT)
+    spec = load_experiment("field_test", pdir)
+    assert spec.report.figure == 42 and spec.sinkage_sensor == 12
+    assert [p.key for p in main_panels(spec)] == ["pitch_rate_nose_up", "pitch_nose_up", "long_accel"]
+    assert "sinkage_grouser13_left" in [p.key for p in all_panels(spec)]
+    assert steps.sinkage_experiments(["fig15", "field_test", "fig20"], pdir) == ["field_test", "fig20"]
+    assert steps.paper_signals("field_test", pdir) == ["pitch", "vx"]
+    assert paper_experiments(pdir)["field_test"] == "a new field test"
+    paper = paper_tic_table(pdir)
+    mine = paper[paper.figure == "field_test"]
+    assert mine[["signal", "paper_label", "tic"]].values.tolist() == [
+        ["pitch", "pitch angle", 0.25],
+        ["vx", "velocity along x", 0.5],
+    ]
+    scores = pd.DataFrame(
+        {"experiment": "field_test", "signal": ["pitch", "vx"], "tic": [0.2, 0.6], "n": 10, "status": "ok"}
+    )
+    table = summary_table(scores, ["field_test"], pdir)
+    assert table.project_tic.tolist() == [0.2, 0.6] and table.paper_tic.tolist() == [0.25, 0.5]
+    # the same name without the file is not an experiment
+    with pytest.raises(KeyError, match="unknown paper figure"):
+        summary_table(scores, ["field_test"])
+
+
+@pytest.mark.parametrize(
+    ("report", "message"),
+    [
+        ("report:\n  panels: stepped\n", "report.panels = 'stepped' is not one of standard, step"),
+        ("report:\n  sinkage: true\n", "unknown key.*report.sinkage"),
+        (
+            "report:\n  paper_tic: {speed_kmh: {label: v, value: 0.1}}\n",
+            "paper_tic.speed_kmh: unknown signal",
+        ),
+        ("report:\n  paper_tic: {yaw: {label: yaw, value: 1.5}}\n", "paper_tic.yaw.value = 1.5 is above"),
+        ("report:\n  figure: fifteen\n", "report.figure must be an integer"),
+    ],
+)
+def test_bad_report_section_names_file_and_key(tmp_path, report, message):
+    from bunker.spec import SpecError
+    from bunker.spec.experiment import load_experiment
+
+    pdir = _params_with(tmp_path, "bad", report)
+    with pytest.raises(SpecError, match=f"bad.yaml: .*{message}"):
+        load_experiment("bad", pdir)
 
 
 # -------------------------------------------------------------------------------------- visualisation
@@ -415,11 +519,11 @@ def test_visualize_and_record(tmp_path):
     sig = _signals(0.08)
     write_result(Result(sig, {"experiment": "fig18"}, _fake_scene()), tmp_path / "run")
     meas = _csv(sig[["t", "yaw", "x", "y"]], tmp_path / "measured.csv")
-    scores = pipeline.score_experiment(
+    scores = steps.score_experiment(
         tmp_path / "run" / "signals.csv", tmp_path / "scores.csv", "fig18", measured_csv=meas
     )
     assert (scores["status"] == "ok").sum() == 1
-    out = pipeline.visualize_experiment(
+    out = steps.visualize_experiment(
         tmp_path / "run" / "signals.csv",
         "fig18",
         tmp_path / "f.png",
@@ -428,10 +532,10 @@ def test_visualize_and_record(tmp_path):
         tmp_path / "s.png",
     )
     assert [p.name for p in out] == ["f.png", "s.png"]
-    assert pipeline.visualize_experiment(
+    assert steps.visualize_experiment(
         tmp_path / "run" / "signals.csv", "fig18", None, sinkage_png=tmp_path / "s2.png"
     )
-    rrd = pipeline.record_experiment(
+    rrd = steps.record_experiment(
         tmp_path / "run" / "signals.csv",
         tmp_path / "run" / "scene.npz",
         "fig18",
@@ -462,7 +566,7 @@ def test_compare_reduced_table_and_figure(tmp_path):
     runs = [
         ("fig15", paths["full"], tmp_path / "full" / "run.json", paths["red"], tmp_path / "red" / "run.json")
     ]
-    out = pipeline.compare_reduced(runs, tmp_path / "m" / "rvf.csv", tmp_path / "m" / "rvf.png")
+    out = steps.compare_reduced(runs, tmp_path / "m" / "rvf.csv", tmp_path / "m" / "rvf.png")
     assert (tmp_path / "m" / "rvf.png").read_bytes()[:4] == b"\x89PNG"
     table = pd.read_csv(tmp_path / "m" / "rvf.csv")
     assert list(table.columns) == list(out.columns)

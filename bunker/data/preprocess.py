@@ -36,8 +36,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -47,6 +45,7 @@ import pandas as pd
 import yaml
 from scipy.spatial.transform import Rotation
 
+from bunker.atomic import atomic_dir
 from bunker.columns import COLUMNS
 from bunker.data.detect import detect_source
 from bunker.data.imu_csv import FRAMES, read_imu_csv
@@ -587,20 +586,10 @@ def _onset(df: pd.DataFrame, opt: PreprocessOptions) -> dict[str, Any]:
 
 
 def _atomic_write(out_dir: Path, files: dict[str, str]) -> None:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp: dict[str, Path] = {}
-    try:
+    """Write ``{name: text}`` into ``out_dir`` as one set (:func:`bunker.atomic.atomic_dir`)."""
+    with atomic_dir(out_dir) as tmp:
         for name, text in files.items():
-            fd, p = tempfile.mkstemp(dir=out_dir, prefix=f".{name}.", suffix=".tmp")
-            tmp[name] = Path(p)
-            with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-                fh.write(text)
-        for name, p in tmp.items():
-            os.replace(p, out_dir / name)
-    finally:
-        for p in tmp.values():
-            if p.exists():
-                p.unlink()
+            (tmp / name).write_text(text, encoding="utf-8", newline="")
 
 
 def _true_runs(table: pd.DataFrame, col: str) -> list[tuple[float, float]]:

@@ -1,15 +1,15 @@
 """Agreement metrics of aligned tables: Theil's inequality coefficient (paper eq. 6), RMSE, bias."""
 
 from bunker.metrics.compare import NO_MEASUREMENT, align_on_common_time, score_table, variant_tic
-from bunker.metrics.paper import EXPERIMENTS, NOT_SCORED, paper_tic_table, summary_table
+from bunker.metrics.paper import NOT_SCORED, paper_experiments, paper_tic_table, summary_table
 from bunker.metrics.tic import bias, rmse, tic
 
 __all__ = [
-    "EXPERIMENTS",
     "NOT_SCORED",
     "NO_MEASUREMENT",
     "align_on_common_time",
     "bias",
+    "paper_experiments",
     "paper_tic_table",
     "rmse",
     "score_table",

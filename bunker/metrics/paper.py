@@ -1,8 +1,10 @@
-"""The paper's published TIC values and the summary table that puts the project's beside them."""
+"""The paper's published TIC values (the experiments' ``report.paper_tic``) and the summary table that
+puts the project's beside them."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 import pandas as pd
 
@@ -11,63 +13,58 @@ from bunker.metrics.compare import NO_MEASUREMENT
 NOT_SCORED = "not scored"
 """Status of a paper row whose experiment has no project scores at all."""
 
-EXPERIMENTS: dict[str, str] = {
-    "fig15": "indoor step steering (VICON + IMU), V = 0.5 m/s, omega = 1 rad/s",
-    "fig16": "indoor ramp steering (VICON + IMU), V = 1 m/s, omega ramp 0 -> 1 rad/s",
-    "fig18": "outdoor pivot turn (RTK GPS + IMU), V = 0, omega = 1 rad/s",
-    "fig20": "outdoor step steering (RTK GPS + IMU), V = 0.5 m/s, omega = 1 rad/s",
-    "fig21": "overcoming a 0.153 m step on concrete (IMU only), V = 0.5 m/s",
-}
-"""Paper figures with TIC values, keyed as in :func:`paper_tic_table`."""
 
-# (figure, paper label, project column, TIC) from the figure captions of the paper.
-_PAPER = [
-    ("fig15", "yaw angle", "yaw", 0.004),
-    ("fig15", "velocity of the centre of mass along x", "vx", 0.039),
-    ("fig15", "velocity of the centre of mass along y", "vy", 0.046),
-    ("fig15", "linear velocity V", "speed", 0.028),
-    ("fig15", "angular velocity omega", "yaw_rate", 0.037),
-    ("fig16", "yaw angle", "yaw", 0.005),
-    ("fig16", "velocity of the centre of mass along x", "vx", 0.060),
-    ("fig16", "velocity of the centre of mass along y", "vy", 0.048),
-    ("fig16", "linear velocity V", "speed", 0.021),
-    ("fig16", "angular velocity omega", "yaw_rate", 0.044),
-    ("fig18", "yaw angle", "yaw", 0.012),
-    ("fig18", "velocity of the centre of mass along x", "vx", 0.756),
-    ("fig18", "velocity of the centre of mass along y", "vy", 0.740),
-    ("fig18", "linear velocity V", "speed", 0.424),
-    ("fig18", "angular velocity omega", "yaw_rate", 0.037),
-    ("fig20", "yaw angle", "yaw", 0.012),
-    ("fig20", "velocity of the centre of mass along x", "vx", 0.216),
-    ("fig20", "velocity of the centre of mass along y", "vy", 0.212),
-    ("fig20", "linear velocity V", "speed", 0.068),
-    ("fig20", "angular velocity omega", "yaw_rate", 0.080),
-    ("fig21", "pitch angle rate", "pitch_rate", 0.229),
-    ("fig21", "pitch angle", "pitch", 0.101),
-    ("fig21", "longitudinal acceleration", "long_accel", 0.374),
-]
+def paper_experiments(params_dir: Path | None = None) -> dict[str, str]:
+    """The experiments with TIC values from the paper: name -> description (``report`` section).
+
+    Args:
+        params_dir: the parameter directory (default ``params/``).
+    """
+    return {e.name: e.report.description for e in _with_paper_tic(params_dir)}
 
 
-def paper_tic_table() -> pd.DataFrame:
-    """The TIC values published in the captions of Figs 15, 16, 18, 20 and 21.
+def _with_paper_tic(params_dir: Path | None):
+    from bunker.spec import list_experiments
+    from bunker.spec.experiment import load_experiment
 
-    Signals are mapped to project columns: yaw angle -> ``yaw``, velocities along x/y -> ``vx``/``vy``,
-    linear velocity V -> ``speed``, angular velocity omega -> ``yaw_rate``, pitch angle rate ->
-    ``pitch_rate``, pitch angle -> ``pitch``, longitudinal acceleration -> ``long_accel``. (Fig 21 plots
-    the pitch nose-up positive; TIC is unchanged when both series change sign.)
+    specs = (load_experiment(name, params_dir) for name in list_experiments(params_dir))
+    return [e for e in specs if e.report.paper_tic]
+
+
+def paper_tic_table(params_dir: Path | None = None) -> pd.DataFrame:
+    """The TIC values the paper publishes, from the ``report.paper_tic`` sections of the experiments.
+
+    The values are those of the captions of Figs 15, 16, 18, 20 and 21, each signal given as a project
+    column: yaw angle -> ``yaw``, velocities along x/y -> ``vx``/``vy``, linear velocity V -> ``speed``,
+    angular velocity omega -> ``yaw_rate``, pitch angle rate -> ``pitch_rate``, pitch angle ->
+    ``pitch``, longitudinal acceleration -> ``long_accel``. (Fig 21 plots the pitch nose-up positive;
+    TIC is unchanged when both series change sign.)
+
+    Args:
+        params_dir: the parameter directory (default ``params/``).
 
     Returns:
-        Columns figure (``fig15``...), description, signal, paper_label, tic [-].
+        Columns figure (the experiment, ``fig15``...), description, signal, paper_label, tic [-];
+        experiments in name order, signals in file order.
     """
     rows = [
-        {"figure": f, "description": EXPERIMENTS[f], "signal": s, "paper_label": label, "tic": v}
-        for f, label, s, v in _PAPER
+        {
+            "figure": e.name,
+            "description": e.report.description,
+            "signal": t.signal,
+            "paper_label": t.label,
+            "tic": t.value,
+        }
+        for e in _with_paper_tic(params_dir)
+        for t in e.report.paper_tic
     ]
     return pd.DataFrame(rows, columns=["figure", "description", "signal", "paper_label", "tic"])
 
 
 def summary_table(
-    project_scores: pd.DataFrame, experiments: Mapping[str, str] | Sequence[str]
+    project_scores: pd.DataFrame,
+    experiments: Mapping[str, str] | Sequence[str],
+    params_dir: Path | None = None,
 ) -> pd.DataFrame:
     """The paper's TIC beside the project's, one row per published value.
 
@@ -76,6 +73,7 @@ def summary_table(
             signal, tic, n, status).
         experiments: project experiment name -> paper figure key (``fig15``...), or a list of names that
             are the figure keys themselves.
+        params_dir: where the paper's values are read (:func:`paper_tic_table`; default ``params/``).
 
     Returns:
         Columns figure, experiment, signal, paper_label, paper_tic, project_tic, project_n, status.
@@ -89,10 +87,11 @@ def summary_table(
     if not need <= set(project_scores.columns):
         raise KeyError(f"project_scores lacks column(s) {sorted(need - set(project_scores.columns))}")
     mapping = dict(experiments) if isinstance(experiments, Mapping) else {e: e for e in experiments}
-    bad = {e: f for e, f in mapping.items() if f not in EXPERIMENTS}
+    paper = paper_tic_table(params_dir)
+    known = list(dict.fromkeys(paper["figure"]))
+    bad = {e: f for e, f in mapping.items() if f not in known}
     if bad:
-        raise KeyError(f"unknown paper figure(s) {bad}; known: {list(EXPERIMENTS)}")
-    paper = paper_tic_table()
+        raise KeyError(f"unknown paper figure(s) {bad}; known: {known}")
     rows = []
     for exp, fig in mapping.items():
         scores = project_scores[project_scores["experiment"] == exp]

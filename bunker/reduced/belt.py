@@ -4,15 +4,16 @@ Two sources (``params/reduced/default.yaml`` key ``belt_path``):
 
 * ``layout``: the full model's initial element layout (``params/vehicle/track_layout_80.yaml``), i.e.
   the unloaded, pre-stretched track. Cheap; the lower run is flat only between x = -0.22 and 0.20 m.
-* ``settled``: the element poses of the FULL model resting on the rigid floor (fig15's set-up, zero
-  sprocket speed) after ``settle_time_s``, relative to its chassis. It carries the suspension
-  deflection, the track's sag and the loaded contact patch (under load the lower run reaches from the
-  sprocket to the front idler, x = -0.41 to 0.32 m, 10-20 mm below the layout at the rear), which is
-  what the rigid-track model needs to turn like the full model. Computing it costs one short full-model
-  run (~10 s); the result is cached in ``$BUNKER_CACHE_DIR`` (default ``~/.cache/bunker``)
-  ``/reduced/belt_<key>.npz``, the key being the SHA-256 of the vehicle parameter files, the vehicle
-  overrides, the settle time and the package version, or written where the caller says (the workflow
-  keeps it in ``results/reduced/``).
+* ``settled``: the element poses of the FULL model resting on the rigid floor (the set-up of the
+  experiment ``settle_experiment``, fig15, at zero sprocket speed) after ``settle_time_s``, relative
+  to its chassis. It carries the suspension deflection, the track's sag and the loaded contact patch
+  (under load the lower run reaches from the sprocket to the front idler, x = -0.41 to 0.32 m, 10-20 mm
+  below the layout at the rear), which is what the rigid-track model needs to turn like the full
+  model. Computing it costs one short full-model run (~10 s); the result is cached in
+  ``$BUNKER_CACHE_DIR`` (default ``~/.cache/bunker``) ``/reduced/belt_<key>.npz``, the key being the
+  SHA-256 of the vehicle parameter files, the vehicle overrides, the settle time, the package version
+  and the settling experiment's name, or written where the caller says (the workflow keeps it in
+  ``results/reduced/``).
 """
 
 from __future__ import annotations
@@ -21,14 +22,12 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-SETTLE_EXPERIMENT = "fig15"
-"""Experiment whose set-up the settling run uses (rigid linoleum floor, sprockets at rest until 4.6 s)."""
+from bunker.atomic import atomic_path
 
 
 @dataclass(frozen=True)
@@ -83,7 +82,7 @@ def _stamps(files) -> tuple:
 
 
 def cache_key(setup, settle_time: float) -> str:
-    """SHA-256 over what the settled path depends on (vehicle files, vehicle overrides, time, version).
+    """SHA-256 of what the settled path depends on: vehicle files and overrides, time, version, experiment.
 
     Finding the vehicle files parses the parameter files; a caller in a loop (a controller calling
     ``run_reduced`` every few seconds of plan) gets the key from an in-process memo while none of those
@@ -93,7 +92,8 @@ def cache_key(setup, settle_time: float) -> str:
     from bunker.spec import experiment_files
 
     overrides = _vehicle_overrides(setup.overrides)
-    memo = (setup.vehicle.variant, tuple(overrides), float(settle_time))
+    settle_experiment = setup.reduced.settle_experiment
+    memo = (setup.vehicle.variant, tuple(overrides), float(settle_time), settle_experiment)
     hit = _KEYS.get(memo)
     if hit is not None:
         stamps, key = hit
@@ -104,14 +104,14 @@ def cache_key(setup, settle_time: float) -> str:
             pass
     h = hashlib.sha256()
     files = sorted(
-        f for f in experiment_files(SETTLE_EXPERIMENT, setup.vehicle.variant) if "vehicle" in Path(f).parts
+        f for f in experiment_files(settle_experiment, setup.vehicle.variant) if "vehicle" in Path(f).parts
     )
     stamps = _stamps(files)
     for f in files:
         h.update(Path(f).name.encode())
         h.update(Path(f).read_bytes())
     h.update(json.dumps(overrides).encode())
-    h.update(f"{settle_time:.9g}|{bunker.__version__}".encode())
+    h.update(f"{settle_time:.9g}|{bunker.__version__}|{settle_experiment}".encode())
     key = h.hexdigest()[:16]
     _KEYS[memo] = (stamps, key)
     return key
@@ -124,11 +124,12 @@ def settle(setup, settle_time: float) -> BeltPath:
 
     if not (settle_time > 0 and math.isfinite(settle_time)):
         raise ValueError(f"belt path: settle_time_s must be positive, got {settle_time!r}")
-    s = load_setup(SETTLE_EXPERIMENT, setup.vehicle.variant, _vehicle_overrides(setup.overrides))
+    name = setup.reduced.settle_experiment
+    s = load_setup(name, setup.vehicle.variant, _vehicle_overrides(setup.overrides))
     if float(s.experiment.commanded.V[1, 0]) < settle_time:
         raise ValueError(
             f"belt path: settle_time_s = {settle_time} s is longer than the rest phase of "
-            f"{SETTLE_EXPERIMENT} ({s.experiment.commanded.V[1, 0]} s)"
+            f"{name} ({s.experiment.commanded.V[1, 0]} s)"
         )
     res = run(s, None, "commanded", settle_time, record_scene=True)
     sc = res.scene
@@ -163,15 +164,8 @@ def _quat_matrix(q: np.ndarray) -> np.ndarray:
 def save(path: BeltPath, file: Path, key: str = "") -> Path:
     """Write a belt path atomically (npz: p, th, key)."""
     file = Path(file)
-    file.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{file.name}.", suffix=".npz", dir=file.parent)
-    os.close(fd)
-    try:
+    with atomic_path(file) as tmp:
         np.savez(tmp, p=path.p, th=path.th, dz=np.array(path.dz), R_rel=path.R_rel, key=np.array(key))
-        os.replace(tmp, file)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return file
 
 

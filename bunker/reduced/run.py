@@ -17,11 +17,16 @@ import numpy as np
 from bunker.conventions import GRAVITY_W
 from bunker.reduced import model as rm
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
-from bunker.sim.run import Result, SimulationError, _signals, _versions, terrain_extent_check
-from bunker.spec import Setup
-
-SINKAGE_ELEMENT = 12
-"""Element whose grouser sinkage is reported (the full model's grouser 13, signals.csv)."""
+from bunker.sim.run import (
+    Result,
+    SimulationError,
+    _versions,
+    signals_table,
+    sinkage_element,
+    stop_time_of,
+    terrain_extent_check,
+)
+from bunker.spec import Setup, SpecError
 
 
 @dataclass(frozen=True)
@@ -174,14 +179,13 @@ def run(
         cfg = setup.reduced
     if initial_state is not None:
         _check_state(initial_state, setup)
-    t_end = float(stop_time if stop_time is not None else exp.stop_time)
-    if not (t_end > 0 and math.isfinite(t_end)):
-        raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
+    t_end = stop_time_of(setup, stop_time)
+    sensor = sinkage_element(setup)
     h = cfg.step_size
     hmin = cfg.min_step_size
     delay = setup.vehicle.terrain_contact.rate_delay
     if hmin < delay * (1 - 1e-12):
-        raise ValueError(
+        raise SpecError(
             f"{cfg.source}: min_step_size_s = {hmin} is below the rate delay {delay} s of the terrain law "
             "(the reduced model takes the delayed values from the previous step)"
         )
@@ -189,7 +193,7 @@ def run(
     dt_out = exp.output_interval
     stride_h = max(1, int(round(dt_out / h)))
     if abs(stride_h * h - dt_out) > 1e-9 * dt_out:
-        raise ValueError(
+        raise SpecError(
             f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
         )
     stride = stride_h * 2**nlev  # in ticks of hmin
@@ -244,7 +248,7 @@ def run(
     )
     head = (r0, np.ascontiguousarray(R0), nu0, rv.mass, np.ascontiguousarray(rv.inertia))
     head += (np.asarray(GRAVITY_W, float), s_belt, u_belt, spr, P, st_c, st_t, rm.scratch())
-    head += (np.asarray(setup.vehicle.chassis.reference_point, float), SINKAGE_ELEMENT, opt_i, opt_f)
+    head += (np.asarray(setup.vehicle.chassis.reference_point, float), sensor, opt_i, opt_f)
     # load (or compile) the numba core outside the timed solve: a zero-step run of the same types
     t_c = time.perf_counter()
     rm.integrate(hmin, nlev, 0, stride, *head, np.zeros((2, rm.N_OUT)), np.zeros_like(stats), mem.copy())
@@ -261,7 +265,7 @@ def run(
     data = out[:nsamp]
     if not np.all(np.isfinite(data)):
         raise SimulationError(f"experiment {exp.name} (reduced model): non-finite state in the outputs")
-    signals = _signals(data[:, 0], data[:, 1:], sin, dt_out, t_end)
+    signals = signals_table(data[:, 0], data[:, 1:], sin, dt_out, t_end)
     if st0 is not None:
         signals["t"] = np.round(signals["t"].to_numpy() + t_start, 10)
         # continue the unwrapped yaw of the run this one continues

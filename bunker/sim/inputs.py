@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from bunker.errors import BunkerError
 from bunker.spec import ExperimentSpec
 
 
-class InputError(ValueError):
+class InputError(BunkerError, ValueError):
     """An input file or profile is missing, malformed or contains invalid values."""
 
 

@@ -1,26 +1,27 @@
-"""Write a run's outputs atomically: nothing already computed is overwritten by a failed run."""
+"""Write a run's or a rig's outputs as one set (:func:`bunker.atomic.atomic_dir`): nothing already
+computed is overwritten by a failed run, and other files in the output directory are kept."""
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
+import math
+from collections.abc import Callable
 from pathlib import Path
 
+from bunker.atomic import atomic_dir
 from bunker.sim.run import Result
+
+RIG_TABLES = {"drawbar": "slips.csv", "sinkage": "elements.csv"}
+"""File name of a rig's table (:attr:`bunker.sim.rigs.RigResult.table`), by rig."""
 
 
 def write_result(result: Result, out_dir: Path) -> Path:
-    """Write ``signals.csv`` and ``run.json`` into ``out_dir`` (replaced only once both are complete).
+    """Write ``signals.csv``, ``run.json`` (and ``scene.npz`` when the result has a scene) into ``out_dir``.
 
-    Files are written into a temporary directory beside ``out_dir`` and moved into place at the end;
-    other files already in ``out_dir`` are kept.
+    The files replace the old ones only once all of them are complete; other files already in
+    ``out_dir`` are kept.
     """
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    with atomic_dir(out_dir) as tmp:
         result.signals.to_csv(tmp / "signals.csv", index=False, float_format="%.9g")
         (tmp / "run.json").write_text(json.dumps(result.info, indent=2, sort_keys=True) + "\n")
         if result.scene is not None:
@@ -35,9 +36,51 @@ def write_result(result: Result, out_dir: Path) -> Path:
                 for side, arr in result.scene[key].items():
                     flat[f"{key}__{side}"] = arr
             np.savez_compressed(tmp / "scene.npz", **flat)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        for f in sorted(tmp.iterdir()):
-            os.replace(f, out_dir / f.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out_dir
+    return Path(out_dir)
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _finite_or_none(o):
+    """Replace non-finite floats by None (strict JSON)."""
+    if isinstance(o, dict):
+        return {k: _finite_or_none(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_finite_or_none(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def write_rig_result(result, out_dir: Path, plot: Callable[[object, Path], None]) -> Path:
+    """Write a rig's ``summary.json``, ``series.csv``, its table and its figure ``<rig>.png`` as one set.
+
+    Args:
+        result: a :class:`bunker.sim.rigs.RigResult`.
+        out_dir: the output directory; other files in it are kept.
+        plot: draws the figure, called as ``plot(result, path)`` (:data:`bunker.viz.rig_plots.PLOTS`).
+
+    ``summary.json`` is strict JSON: non-finite numbers are written as null.
+    """
+    import numpy as np
+
+    with atomic_dir(out_dir) as tmp:
+        summary = {**result.summary, "info": result.info}
+        plain = json.loads(json.dumps(summary, default=_json_default))
+        text = json.dumps(_finite_or_none(plain), indent=2, allow_nan=False)
+        (tmp / "summary.json").write_text(text + "\n")
+        result.series.to_csv(tmp / "series.csv", index=False, float_format="%.9g")
+        if result.table is not None:
+            result.table.replace([np.inf, -np.inf], np.nan).to_csv(
+                tmp / RIG_TABLES[result.rig], index=False, float_format="%.9g"
+            )
+        plot(result, tmp / f"{result.rig}.png")
+    return Path(out_dir)

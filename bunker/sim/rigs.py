@@ -53,6 +53,7 @@ import numpy as np
 import pandas as pd
 
 from bunker.conventions import G_N, rot_y
+from bunker.errors import BunkerError
 from bunker.spec import Setup, default_params_dir, load_setup
 from bunker.spec._reader import Section, SpecError, apply_override, load_yaml
 
@@ -60,7 +61,7 @@ RIGS = ("drawbar", "sinkage", "turning")
 """Rig names (``params/rigs/<name>.yaml``)."""
 
 
-class RigError(ValueError):
+class RigError(BunkerError, ValueError):
     """A rig argument or parameter is invalid (the message names it, its value and what is allowed)."""
 
 

@@ -13,11 +13,12 @@ import pandas as pd
 
 from bunker.columns import SIGNAL_COLUMNS
 from bunker.conventions import GRAVITY_W
+from bunker.errors import ArgumentError, BunkerError
 from bunker.sim.inputs import FilteredDrive, SprocketInput, filter_drive, select_input
-from bunker.spec import SIDES, Setup
+from bunker.spec import SIDES, Setup, SpecError
 
 
-class SimulationError(RuntimeError):
+class SimulationError(BunkerError, RuntimeError):
     """The solver failed (Newton divergence, step size below the minimum, non-finite state)."""
 
 
@@ -48,25 +49,58 @@ class _Recorder:
     scene: list = field(default_factory=list)
 
 
+MODELS = ("full", "reduced")
+"""The models :func:`run` runs: ``full`` (the Exudyn model, 80 elements per track) and ``reduced``
+(the rigid-track body model, :mod:`bunker.reduced`)."""
+
+
+def stop_time_of(setup: Setup, stop_time: float | None) -> float:
+    """The simulated time of a run [s]: ``stop_time``, or the experiment's when None.
+
+    Raises:
+        ArgumentError: not a positive finite number.
+    """
+    t_end = float(stop_time if stop_time is not None else setup.experiment.stop_time)
+    if not (t_end > 0 and math.isfinite(t_end)):
+        raise ArgumentError(f"stop time must be a positive number of seconds, got {stop_time!r}")
+    return t_end
+
+
+def sinkage_element(setup: Setup) -> int:
+    """The element whose grouser sinkage the signals record (``sinkage_sensor_element``, 0-based).
+
+    Raises:
+        SpecError: the index is not an element of the vehicle's track.
+    """
+    i, n = setup.experiment.sinkage_sensor, setup.vehicle.track.n
+    if not 0 <= i < n:
+        raise SpecError(
+            f"{setup.experiment.source}: sinkage_sensor_element = {i} is not an element of the "
+            f"{n}-element track (0 ... {n - 1})"
+        )
+    return i
+
+
 def prepare(
     setup: Setup,
     data_dir: Path | None,
     input_source: str = "auto",
     stop_time: float | None = None,
     assemble: bool = True,
+    sprocket_input: SprocketInput | None = None,
 ):
     """Inputs and the built model of a setup. Returns (model, sprocket_input, drives, t_end).
 
     With ``assemble=False`` the caller may add items (e.g. a test-rig constraint) and must call
-    ``model.mbs.Assemble()`` before :func:`simulate`.
+    ``model.mbs.Assemble()`` before :func:`simulate`. ``sprocket_input`` replaces the experiment's
+    input (as in :func:`run`).
     """
     from bunker.model.build import DriveFunctions, build_model
 
     exp = setup.experiment
-    t_end = float(stop_time if stop_time is not None else exp.stop_time)
-    if not (t_end > 0 and math.isfinite(t_end)):
-        raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
-    sin = select_input(exp, data_dir, input_source)
+    t_end = stop_time_of(setup, stop_time)
+    sinkage_element(setup)
+    sin = sprocket_input if sprocket_input is not None else select_input(exp, data_dir, input_source)
     wc = setup.vehicle.drive.filter_omega
     drives: dict[str, FilteredDrive] = {
         "right": filter_drive(sin.t, sin.right, wc, t_end + 0.1),
@@ -123,23 +157,59 @@ def run(
     stop_time: float | None = None,
     record_scene: bool = False,
     progress: Callable[[float, float, float], None] | None = None,
+    *,
+    model: str = "full",
+    sprocket_input: SprocketInput | None = None,
+    belt_file: Path | None = None,
+    initial_state: object | None = None,
 ) -> Result:
-    """Simulate an experiment.
+    """Simulate an experiment with the full or the reduced model: the project's one runner.
 
     Args:
         setup: the loaded experiment (:func:`bunker.spec.load_setup`).
         data_dir: directory with the published recordings (None: commanded inputs).
         input_source: "auto" | "recorded" | "commanded".
-        stop_time: override of the experiment's stop time [s].
+        stop_time: override of the experiment's stop time [s] (reduced model with ``initial_state``:
+            the duration from that state's time).
         record_scene: also return element/roller poses at the output interval (for Rerun).
-        progress: called as progress(t_sim, t_end, wall_seconds) about every 2 s of wall time.
+        progress: called as progress(t_sim, t_end, wall_seconds) about every 2 s of wall time (full
+            model; a reduced run is over before the first call would be due).
+        model: one of :data:`MODELS`; ``reduced`` runs :func:`bunker.reduced.run_reduced` with the
+            settings ``setup.reduced``.
+        sprocket_input: reference sprocket speeds instead of the experiment's (e.g. a controller's
+            plan; times from the start of this run).
+        belt_file: reduced model only: its belt path file (see :func:`bunker.reduced.run_reduced`).
+        initial_state: reduced model only: continue from an earlier run's ``result.state``.
 
     Raises:
+        ArgumentError: unknown model, or a reduced-model argument for the full model.
         SimulationError: the solver failed; the message gives the simulated time reached.
     """
+    if model == "reduced":
+        from bunker.reduced.run import run as run_reduced
+
+        return run_reduced(
+            setup,
+            data_dir,
+            input_source,
+            stop_time,
+            belt_file=belt_file,
+            sprocket_input=sprocket_input,
+            initial_state=initial_state,
+            record_scene=record_scene,
+        )
+    if model != "full":
+        raise ArgumentError(f"run: model {model!r} unknown; valid: {', '.join(MODELS)}")
+    reduced_only = [
+        k for k, v in (("belt_file", belt_file), ("initial_state", initial_state)) if v is not None
+    ]
+    if reduced_only:
+        raise ArgumentError(f"run: {', '.join(reduced_only)} apply to model='reduced' only")
     wall0 = time.perf_counter()
-    model, sin, drives, t_end = prepare(setup, data_dir, input_source, stop_time)
-    return simulate(model, setup, sin, t_end, record_scene=record_scene, progress=progress, wall0=wall0)
+    model_, sin, drives, t_end = prepare(
+        setup, data_dir, input_source, stop_time, sprocket_input=sprocket_input
+    )
+    return simulate(model_, setup, sin, t_end, record_scene=record_scene, progress=progress, wall0=wall0)
 
 
 def simulate(
@@ -171,6 +241,7 @@ def simulate(
     rec = _Recorder()
     state = {"next": 0.0, "last_print": time.perf_counter(), "t_post": 0.0}
     side_idx = {s: i for i, s in enumerate(SIDES)}
+    sensor = sinkage_element(setup)
     ovt = exu.OutputVariableType
 
     def sample(t: float) -> None:
@@ -189,7 +260,7 @@ def simulate(
                 )
             )
             spr.append(float((ws - w) @ R[:, 1]))
-        sink = [kernel.grouser_sinkage(side_idx[s], 12) for s in ("left", "right")]
+        sink = [kernel.grouser_sinkage(side_idx[s], sensor) for s in ("left", "right")]
         rec.t.append(t)
         rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink]))
         if record_scene:
@@ -244,7 +315,7 @@ def simulate(
     data = np.array(rec.rows)
     if not np.all(np.isfinite(data)):
         raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
-    signals = _signals(np.array(rec.t), data, sin, dt_out, t_end)
+    signals = signals_table(np.array(rec.t), data, sin, dt_out, t_end)
     mass = _total_mass(model)
     extent = terrain_extent_check(signals, setup.terrain.area)
     info = {
@@ -373,8 +444,25 @@ def _total_mass(model) -> float:
     return float(mass_properties(model)[0])
 
 
-def _signals(t: np.ndarray, d: np.ndarray, sin: SprocketInput, dt_out: float, t_end: float) -> pd.DataFrame:
-    """Signals on the exact output grid (interpolated from the accepted steps nearest to it)."""
+def signals_table(
+    t: np.ndarray, d: np.ndarray, sin: SprocketInput, dt_out: float, t_end: float
+) -> pd.DataFrame:
+    """The ``signals.csv`` table on the exact output grid, interpolated from the recorded samples.
+
+    Both models record the same sample layout (:data:`bunker.reduced.model.N_OUT` minus the time).
+
+    Args:
+        t: sample times [s] (n,), any order, duplicates allowed (the first of equal times is kept).
+        d: samples (n, 25): RP position (world) [m], RP velocity [m/s], RP acceleration [m/s^2],
+            chassis angular velocity (world) [rad/s], the rotation matrix (world from chassis, row
+            major), sprocket speeds relative to the chassis (right, left) [rad/s], grouser sinkage of
+            the sensor element (left, right) [m].
+        sin: the run's sprocket input (its reference speeds become ``sprocket_ref_*``).
+        dt_out: output interval [s]; t_end: the last output time [s].
+
+    Returns:
+        The columns of :data:`bunker.columns.SIGNAL_COLUMNS`.
+    """
     grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
     grid = grid[grid <= t_end + 1e-9]
     # unique, increasing sample times

@@ -8,8 +8,10 @@ from typing import Any
 
 import yaml
 
+from bunker.errors import BunkerError
 
-class SpecError(ValueError):
+
+class SpecError(BunkerError, ValueError):
     """A parameter file is missing, malformed, has an unknown key or an out-of-range value."""
 
 

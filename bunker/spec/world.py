@@ -194,6 +194,9 @@ class ExperimentSpec:
         recorded_file: name of the recorded sprocket-speed file, or None.
         commanded: the commanded profile (always present, the fallback when the file is absent).
         files: every parameter file the experiment reads (for workflow dependencies).
+        sinkage_sensor: 0-based index of the track element whose grouser sinkage is recorded (both
+            tracks; ``signals.csv`` columns ``sinkage_grouser13_left/right`` for the paper's element 13).
+        report: how the report shows the run (figure layout, sinkage plot, the paper's TIC values).
     """
 
     name: str
@@ -208,6 +211,49 @@ class ExperimentSpec:
     output_interval: float
     recorded_file: str | None
     commanded: CommandedInputs
+    sinkage_sensor: int
+    report: ReportSpec
+
+
+PANEL_SETS = ("standard", "step")
+"""Valid ``report.panels`` of an experiment file: ``standard`` = the trajectory seen from above and the
+yaw, vx, vy, speed and yaw-rate panels (paper Figs 15, 16, 18, 20); ``step`` = the path seen from the
+side and the pitch-rate, pitch and longitudinal-acceleration panels (Fig 21). :mod:`bunker.viz.panels`
+defines the panels of each set."""
+
+
+@dataclass(frozen=True)
+class PaperTic:
+    """One TIC value the paper publishes for an experiment.
+
+    Attributes:
+        signal: the ``signals.csv`` column it compares (``long_accel`` is the simulation's ``imu_ax``).
+        label: the quantity as the paper's caption names it.
+        value: the TIC [-] (paper eq. 6).
+    """
+
+    signal: str
+    label: str
+    value: float
+
+
+@dataclass(frozen=True)
+class ReportSpec:
+    """How the report shows an experiment (the ``report`` section of its file; every key optional).
+
+    Attributes:
+        figure: the paper figure the experiment reproduces (shown in the figure's title), or None.
+        panels: the time-series panel set, one of :data:`PANEL_SETS` (default ``standard``).
+        sinkage_plot: whether the run also gets the grouser-sinkage figure (paper Fig 19).
+        description: one line for the table of the paper's TIC values ("" when it has none).
+        paper_tic: the TIC values the paper publishes for this experiment (empty: none), in file order.
+    """
+
+    figure: int | None = None
+    panels: str = "standard"
+    sinkage_plot: bool = False
+    description: str = ""
+    paper_tic: tuple[PaperTic, ...] = ()
 
 
 def build_soil(name: str, data: dict, source: str) -> SoilSpec:
@@ -519,6 +565,8 @@ class ReducedSpec:
         fd_velocity, fd_angular: forward-difference steps of the 6 x 6 iteration matrix [m/s], [rad/s].
         belt_path: "settled" (the full model's loaded track shape at rest) or "layout" (the initial one).
         settle_time: simulated rest time of the settling run [s].
+        settle_experiment: the experiment whose set-up (floor, start pose, rest phase) the settling
+            run uses.
         broyden: rank-one (Broyden) updates of the iteration matrix between Newton iterations.
     """
 
@@ -536,6 +584,7 @@ class ReducedSpec:
     belt_path: str
     settle_time: float
     broyden: bool
+    settle_experiment: str
 
 
 def build_reduced(data: dict, source: str) -> ReducedSpec:
@@ -557,6 +606,7 @@ def build_reduced(data: dict, source: str) -> ReducedSpec:
         belt_path=s.str("belt_path", choices=("settled", "layout")),
         settle_time=s.float("settle_time_s", positive=True, max=4.0),
         broyden=nw.bool("broyden"),
+        settle_experiment=s.str("settle_experiment"),
     )
     ratio = spec.step_size / spec.min_step_size
     levels = round(math.log2(ratio)) if ratio >= 1 else -1
@@ -637,6 +687,7 @@ def build_experiment(data: dict, source: str, firmware: dict, firmware_source: s
             f"{source}: inputs.commanded must give either V_m_s and omega_rad_s, or sprocket_right_rad_s and "
             "sprocket_left_rad_s"
         )
+    report = _report(e, source)
     spec = ExperimentSpec(
         name=e.str("name"),
         description=e.str("description", ""),
@@ -650,8 +701,43 @@ def build_experiment(data: dict, source: str, firmware: dict, firmware_source: s
         output_interval=e.float("output_interval_s", positive=True, max=1.0),
         recorded_file=recorded_file,
         commanded=commanded,
+        sinkage_sensor=e.int("sinkage_sensor_element", min=0),
+        report=report,
     )
     e.done()
     if Path(source).stem != spec.name:
         raise SpecError(f"{source}: name {spec.name!r} does not match the file name {Path(source).stem!r}")
+    return spec
+
+
+def _report(e: Section, source: str) -> ReportSpec:
+    """The optional ``report`` section of an experiment file (:class:`ReportSpec`)."""
+    from bunker.columns import COLUMNS
+
+    if not e.has("report"):
+        return ReportSpec()
+    r = e.section("report")
+    figure = r.raw("figure", None)
+    if figure is not None:
+        figure = r.int("figure", min=1)
+    tics = []
+    if r.has("paper_tic"):
+        table = r.section("paper_tic")
+        for signal in list(table.data):
+            if signal not in COLUMNS:
+                raise SpecError(
+                    f"{source}: report.paper_tic.{signal}: unknown signal; valid: {', '.join(COLUMNS)}"
+                )
+            one = table.section(signal)
+            tics.append(PaperTic(signal, one.str("label"), one.float("value", min=0.0, max=1.0)))
+            one.done()
+        table.done()
+    spec = ReportSpec(
+        figure=figure,
+        panels=r.str("panels", "standard", choices=PANEL_SETS),
+        sinkage_plot=r.bool("sinkage_plot", False),
+        description=r.str("description", ""),
+        paper_tic=tuple(tics),
+    )
+    r.done()
     return spec

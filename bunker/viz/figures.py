@@ -7,7 +7,6 @@ experiment). Figures are built on a private :class:`matplotlib.figure.Figure` un
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -17,20 +16,30 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from bunker.atomic import atomic_path
+from bunker.spec import ExperimentSpec
 from bunker.viz.panels import (
     MEASURED_COLOR,
     SIM_COLOR,
     SINKAGE_PANELS,
+    Experiment,
     Panel,
     check_measured,
     check_signals,
     check_table,
-    figure_number,
     is_step,
     main_panels,
+    report_of,
 )
 
-__all__ = ["DPI", "plot_experiment", "plot_metrics_table", "plot_sinkage"]
+__all__ = [
+    "DPI",
+    "plot_experiment",
+    "plot_metrics_table",
+    "plot_reduced_vs_full",
+    "plot_sinkage",
+    "plot_sweep",
+]
 
 DPI = 110
 """Resolution of every figure [dots per inch]."""
@@ -54,16 +63,18 @@ _PNG_METADATA = {"Software": None}
 
 def _save(fig: Figure, out_png: str | Path, *, tight: bool = False) -> Path:
     out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    try:
+    with atomic_path(out) as tmp:
         fig.savefig(
             tmp, format="png", dpi=DPI, metadata=_PNG_METADATA, bbox_inches="tight" if tight else None
         )
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
     return out
+
+
+def _name(experiment: Experiment) -> str:
+    """The experiment's name for a title ("" for a bare ``report`` section)."""
+    if isinstance(experiment, ExperimentSpec):
+        return experiment.name
+    return experiment if isinstance(experiment, str) else ""
 
 
 def _time(table: pd.DataFrame) -> np.ndarray:
@@ -120,15 +131,15 @@ def _plot_path(
 def plot_experiment(
     signals: pd.DataFrame,
     measured: pd.DataFrame | None,
-    experiment: str,
+    experiment: Experiment,
     out_png: str | Path,
     *,
     tic: Mapping[str, float] | None = None,
 ) -> Path:
     """The paper figure of one experiment: simulation (solid) vs measurement (dashed).
 
-    Figs 15, 16, 18, 20 (and any name without ``fig21``): (a) trajectory of RP in the horizontal plane
-    (o start, x end), (b) yaw, (c) vx, (d) vy, (e) speed, (f) yaw rate. Fig 21: (a) RP path in the
+    ``report.panels: standard`` (Figs 15, 16, 18, 20): (a) trajectory of RP in the horizontal plane
+    (o start, x end), (b) yaw, (c) vx, (d) vy, (e) speed, (f) yaw rate. ``step`` (Fig 21): (a) RP path in the
     vertical x-z plane (the paper shows a 3-D screenshot here), (b) pitch rate, (c) pitch, both nose-up
     positive (``-pitch_rate``, ``-pitch``), (d) longitudinal acceleration (``long_accel``, else
     ``imu_ax``).
@@ -136,20 +147,22 @@ def plot_experiment(
     Args:
         signals: simulated table (``bunker.columns`` names, SI units, ``t`` in s).
         measured: measured table (any subset of the columns with ``t``), or None.
-        experiment: experiment name; ``fig<NN>`` in it picks the layout.
+        experiment: the experiment (name, spec or ``report`` section, :mod:`bunker.viz.panels`); its
+            ``report`` section picks the layout and names the paper figure in the title.
         out_png: output PNG path (directory created if needed).
         tic: optional TIC per panel (keyed by column or panel key) shown in the titles.
 
     Returns:
         ``out_png`` as a Path. Raises ValueError (and writes nothing) on bad tables.
     """
-    signals = check_signals(signals, experiment)
+    report = report_of(experiment)
+    signals = check_signals(signals, report)
     measured = check_measured(measured)
-    panels = main_panels(experiment)
-    fig_no = figure_number(experiment)
-    heading = f"{experiment}" + (f" (paper Fig. {fig_no})" if fig_no else "")
+    panels = main_panels(report)
+    fig_no = report.figure
+    heading = f"{_name(experiment)}" + (f" (paper Fig. {fig_no})" if fig_no else "")
     with mpl_style.context("default"):
-        if is_step(experiment):
+        if is_step(report):
             fig = Figure(figsize=(11.0, 7.5))
             axes = fig.subplots(2, 2).ravel()
             _plot_path(axes[0], signals, measured, "x", "z", "(a) RP path, side view", equal=False)
@@ -166,7 +179,7 @@ def plot_experiment(
 
 def plot_sinkage(
     signals: pd.DataFrame,
-    experiment: str,
+    experiment: str | ExperimentSpec,
     out_png: str | Path,
     measured: pd.DataFrame | None = None,
 ) -> Path:
@@ -174,7 +187,8 @@ def plot_sinkage(
 
     Args:
         signals: simulated table with ``sinkage_grouser13_left`` and ``sinkage_grouser13_right`` [m].
-        experiment: experiment name (shown in the title; the paper shows this for Figs 18 and 20).
+        experiment: experiment name or spec (its name is shown in the title; the paper shows this for
+            Figs 18 and 20, the experiments with ``report.sinkage_plot``).
         out_png: output PNG path.
         measured: optional table with the same columns (the paper has no measured sinkage).
 
@@ -188,7 +202,7 @@ def plot_sinkage(
         axes = fig.subplots(1, 2).ravel()
         for ax, p in zip(axes, SINKAGE_PANELS, strict=True):
             _plot_series(ax, p, signals, measured, None)
-        fig.suptitle(f"{experiment}: grouser sinkage (paper Fig. 19)")
+        fig.suptitle(f"{_name(experiment)}: grouser sinkage (paper Fig. 19)")
         fig.tight_layout()
         return _save(fig, out_png)
 
@@ -266,4 +280,47 @@ def plot_reduced_vs_full(traces, table: pd.DataFrame, out_png: str | Path) -> Pa
             )
         for ax in axes[-1]:
             ax.set_xlabel("t [s]")
+        return _save(fig, out_png)
+
+
+def plot_sweep(
+    table: pd.DataFrame, params: list[str], outputs: list[str], out_png: str | Path, title: str = ""
+) -> Path:
+    """A sweep's outputs against its first parameter, one panel per output.
+
+    Args:
+        table: one row per run with the parameter and output columns
+            (:func:`bunker.steps.metrics.sweep_summary`).
+        params: the swept parameters; the first is the x axis (categorical when not numeric), every
+            combination of the others is one line.
+        outputs: the output columns, one panel each.
+        out_png: output PNG path.
+        title: the figure's title ("" for none).
+
+    Returns:
+        ``out_png`` as a Path.
+    """
+    x_name = params[0]
+    x_num = pd.to_numeric(table[x_name], errors="coerce")
+    numeric = bool(x_num.notna().all())
+    others = params[1:]
+    groups = table.groupby(others, sort=False) if others else [((), table)]
+    with mpl_style.context("default"):
+        fig = Figure(figsize=(4.2 * len(outputs), 3.6))
+        axes = np.atleast_1d(fig.subplots(1, len(outputs)))
+        for ax, out in zip(axes, outputs, strict=True):
+            for key, g in groups:
+                key = key if isinstance(key, tuple) else (key,)
+                label = ", ".join(f"{k}={v}" for k, v in zip(others, key, strict=True)) or None
+                x = pd.to_numeric(g[x_name]) if numeric else g[x_name].astype(str)
+                order = np.argsort(x.to_numpy()) if numeric else np.arange(len(g))
+                ax.plot(np.asarray(x)[order], g[out].to_numpy()[order], marker="o", label=label)
+            ax.set_xlabel(x_name, fontsize=8)
+            ax.set_ylabel(out)
+            ax.grid(True, linewidth=0.4, alpha=0.6)
+            if others:
+                ax.legend(fontsize=7)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
         return _save(fig, out_png)

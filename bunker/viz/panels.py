@@ -1,19 +1,23 @@
 """Which signals each paper figure shows, shared by the Rerun blueprint and the matplotlib figures.
 
-The figure is picked from the experiment name: the first ``fig<NN>`` (or ``figure_<NN>``) in it, case
-insensitive (``"fig21_step"`` -> 21). Names without a figure number get the standard panels of
-Figs 15, 16, 18 and 20.
+What an experiment shows comes from the ``report`` section of its file
+(:class:`bunker.spec.world.ReportSpec`): ``panels`` picks one of :data:`PANEL_SETS` and
+``sinkage_plot`` adds the Fig 19 sinkage panels. The functions here take that section, the
+:class:`~bunker.spec.ExperimentSpec`, or the name of an experiment in ``params/experiments``.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from bunker.columns import COLUMNS
+from bunker.spec import ExperimentSpec
+from bunker.spec.world import PANEL_SETS as _SET_NAMES
+from bunker.spec.world import ReportSpec
 
 SIM_COLOR = (214, 39, 40)
 """Simulation colour (RGB), red as in the paper."""
@@ -93,36 +97,55 @@ SPROCKET_PANELS: tuple[Panel, ...] = (
 )
 """Sprocket speeds relative to the chassis (the published inputs of Figs 15-20)."""
 
-STEP_FIGURE = 21
-SINKAGE_FIGURES = (18, 20)
+PANEL_SETS: dict[str, tuple[Panel, ...]] = {"standard": STANDARD_PANELS, "step": STEP_PANELS}
+"""The time-series panels of each ``report.panels`` value (:data:`bunker.spec.world.PANEL_SETS`)."""
+if tuple(PANEL_SETS) != _SET_NAMES:  # the spec validates the names, this module defines the sets
+    raise ImportError(f"bunker.viz.panels.PANEL_SETS {tuple(PANEL_SETS)} != bunker.spec.world {_SET_NAMES}")
 
-_FIG_RE = re.compile(r"fig(?:ure)?[_\- ]?0*(\d+)", re.IGNORECASE)
-
-
-def figure_number(experiment: str) -> int | None:
-    """Paper figure number named in an experiment name (``"fig15_step_steering"`` -> 15), else None."""
-    m = _FIG_RE.search(str(experiment))
-    return int(m.group(1)) if m else None
+Experiment = str | ExperimentSpec | ReportSpec
+"""What the functions below take: an experiment name (``params/experiments/<name>.yaml``), its spec,
+or its ``report`` section."""
 
 
-def is_step(experiment: str) -> bool:
-    """True for the step-climbing experiment (Fig 21)."""
-    return figure_number(experiment) == STEP_FIGURE
+def report_of(experiment: Experiment, params_dir: Path | None = None) -> ReportSpec:
+    """The ``report`` section of an experiment (given by name, spec or the section itself).
+
+    Raises:
+        SpecError: a name that is not an experiment in ``params_dir`` (default ``params/``).
+    """
+    if isinstance(experiment, ReportSpec):
+        return experiment
+    if isinstance(experiment, ExperimentSpec):
+        return experiment.report
+    from bunker.spec.experiment import load_experiment
+
+    return load_experiment(str(experiment), params_dir).report
 
 
-def has_sinkage(experiment: str) -> bool:
-    """True for the experiments whose grouser sinkage the paper shows (Figs 18 and 20)."""
-    return figure_number(experiment) in SINKAGE_FIGURES
+def figure_number(experiment: Experiment) -> int | None:
+    """The paper figure the experiment reproduces (``report.figure``), or None."""
+    return report_of(experiment).figure
 
 
-def main_panels(experiment: str) -> tuple[Panel, ...]:
-    """Time-series panels of the experiment's paper figure (without the trajectory panel (a))."""
-    return STEP_PANELS if is_step(experiment) else STANDARD_PANELS
+def is_step(experiment: Experiment) -> bool:
+    """True when the experiment shows the step-climbing panels (``report.panels: step``, Fig 21)."""
+    return report_of(experiment).panels == "step"
 
 
-def all_panels(experiment: str) -> tuple[Panel, ...]:
-    """All time-series panels of an experiment: its figure's, Fig 19 sinkage (Figs 18, 20), sprockets."""
-    return main_panels(experiment) + (SINKAGE_PANELS if has_sinkage(experiment) else ()) + SPROCKET_PANELS
+def has_sinkage(experiment: Experiment) -> bool:
+    """True when the experiment has the grouser-sinkage figure (``report.sinkage_plot``, Figs 18, 20)."""
+    return report_of(experiment).sinkage_plot
+
+
+def main_panels(experiment: Experiment) -> tuple[Panel, ...]:
+    """Time-series panels of the experiment's figure (without the trajectory panel (a))."""
+    return PANEL_SETS[report_of(experiment).panels]
+
+
+def all_panels(experiment: Experiment) -> tuple[Panel, ...]:
+    """All time-series panels of an experiment: its figure's, the Fig 19 sinkage ones, the sprockets."""
+    report = report_of(experiment)
+    return main_panels(report) + (SINKAGE_PANELS if has_sinkage(report) else ()) + SPROCKET_PANELS
 
 
 def check_table(name: str, table: object, required: tuple[str, ...]) -> pd.DataFrame:
@@ -140,18 +163,20 @@ def check_table(name: str, table: object, required: tuple[str, ...]) -> pd.DataF
     return table
 
 
-def _signal_columns_required(experiment: str) -> tuple[str, ...]:
+def _signal_columns_required(experiment: Experiment) -> tuple[str, ...]:
     """Columns of the simulated table that the experiment's panels need."""
+    report = report_of(experiment)
     need = ["x", "y"]
-    panels = list(main_panels(experiment)) + (list(SINKAGE_PANELS) if has_sinkage(experiment) else [])
+    panels = list(main_panels(report)) + (list(SINKAGE_PANELS) if has_sinkage(report) else [])
     need += [p.column for p in panels if not p.fallbacks]
     return tuple(dict.fromkeys(need))
 
 
-def check_signals(signals: object, experiment: str) -> pd.DataFrame:
+def check_signals(signals: object, experiment: Experiment) -> pd.DataFrame:
     """Validate a simulated signal table for ``experiment``; raise ValueError naming what is wrong."""
-    table = check_table("signals", signals, _signal_columns_required(experiment))
-    for p in main_panels(experiment):
+    report = report_of(experiment)
+    table = check_table("signals", signals, _signal_columns_required(report))
+    for p in main_panels(report):
         if p.values(table) is None:
             raise ValueError(
                 f"signals: panel {p.key!r} needs column {p.column!r} or one of {list(p.fallbacks)}; "

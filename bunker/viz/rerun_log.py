@@ -18,7 +18,6 @@ Everything time-varying is sent with ``send_columns``. Nothing here is called fr
 from __future__ import annotations
 
 import contextlib
-import os
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,14 +27,18 @@ import pandas as pd
 import rerun as rr
 import rerun.blueprint as rrb
 
+from bunker.atomic import atomic_path
+from bunker.spec.world import ReportSpec
 from bunker.viz.mesh import box_mesh, cylinder_mesh, heightfield_mesh, load_chassis_mesh, vertex_normals
 from bunker.viz.panels import (
     MEASURED_COLOR,
     SIM_COLOR,
+    Experiment,
     Panel,
     all_panels,
     check_measured,
     check_signals,
+    report_of,
 )
 from bunker.viz.scene import SIDES, SceneTrajectory, TerrainSurface
 
@@ -78,19 +81,23 @@ class _Prepared:
     scene: SceneTrajectory | None
     chassis_mesh: tuple[np.ndarray, np.ndarray] | None
     panels: tuple[Panel, ...]
+    report: ReportSpec
 
 
-def _prepare(signals: object, scene: object, measured: object, experiment: str) -> _Prepared:
+def _prepare(
+    signals: object, scene: object, measured: object, experiment: str, layout: Experiment | None = None
+) -> _Prepared:
     if not isinstance(experiment, str) or not experiment:
         raise ValueError(f"experiment: expected a non-empty name, got {experiment!r}")
-    sig = check_signals(signals, experiment)
+    report = report_of(experiment if layout is None else layout)
+    sig = check_signals(signals, report)
     meas = check_measured(measured)
     if scene is not None and not isinstance(scene, SceneTrajectory):
         raise ValueError(f"scene: expected a SceneTrajectory or None, got {type(scene).__name__}")
     mesh = None
     if scene is not None and scene.chassis_mesh_path is not None:
         mesh = load_chassis_mesh(scene.chassis_mesh_path)
-    return _Prepared(experiment, sig, meas, scene, mesh, all_panels(experiment))
+    return _Prepared(experiment, sig, meas, scene, mesh, all_panels(report), report)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -271,14 +278,15 @@ def _log_signals(rec: rr.RecordingStream, prep: _Prepared) -> None:
 
 
 def default_blueprint(
-    experiment: str,
+    experiment: Experiment,
     signals: pd.DataFrame | None = None,
     measured: pd.DataFrame | None = None,
 ) -> rrb.Blueprint:
     """The paper-figure layout: 3-D scene and top-view trajectory (panel a) beside the time series.
 
     Args:
-        experiment: experiment name; ``fig21*`` gets the step panels, ``fig18*``/``fig20*`` sinkage.
+        experiment: the experiment (name, spec or ``report`` section, :mod:`bunker.viz.panels`): its
+            ``report.panels`` and ``report.sinkage_plot`` pick the time-series views.
         signals, measured: optional tables, used to aim the top view at the trajectories.
     """
     panels = all_panels(experiment)
@@ -330,7 +338,7 @@ def _emit(rec: rr.RecordingStream, prep: _Prepared) -> None:
         _log_scene(rec, prep.scene, prep.chassis_mesh)
     _log_trajectories(rec, prep)
     _log_signals(rec, prep)
-    rec.send_blueprint(default_blueprint(prep.experiment, prep.signals, prep.measured), make_default=True)
+    rec.send_blueprint(default_blueprint(prep.report, prep.signals, prep.measured), make_default=True)
 
 
 def log_run(
@@ -339,6 +347,7 @@ def log_run(
     scene: SceneTrajectory | None,
     measured: pd.DataFrame | None,
     experiment: str,
+    layout: Experiment | None = None,
 ) -> None:
     """Log one run to ``rec``: 3-D scene (if given), trajectories, signals and the default blueprint.
 
@@ -347,7 +356,10 @@ def log_run(
         signals: simulated table, columns of :data:`bunker.columns.SIGNAL_COLUMNS` (``t`` in s).
         scene: body poses over time, or None for signals only.
         measured: measured table in the same column dictionary (any subset with ``t``), or None.
-        experiment: experiment name (``fig15_step_steering``...); picks the paper figure's panels.
+        experiment: the recording's name; unless ``layout`` is given, also the experiment
+            (``params/experiments/<name>.yaml``) whose ``report`` section picks the panels.
+        layout: the experiment whose panels are shown (name, spec or ``report`` section), when the
+            recording's name is not an experiment's (e.g. ``fig15_as_published``).
 
     Raises:
         ValueError: a table lacks a needed column, ``t`` is not non-decreasing, or a wrong type.
@@ -357,7 +369,7 @@ def log_run(
     """
     if not isinstance(rec, rr.RecordingStream):
         raise ValueError(f"rec: expected a rerun.RecordingStream, got {type(rec).__name__}")
-    _emit(rec, _prepare(signals, scene, measured, experiment))
+    _emit(rec, _prepare(signals, scene, measured, experiment, layout))
 
 
 def write_rrd(
@@ -367,32 +379,28 @@ def write_rrd(
     scene: SceneTrajectory | None = None,
     measured: pd.DataFrame | None = None,
     recording_id: str | None = None,
+    layout: Experiment | None = None,
 ) -> Path:
     """Write a run to an ``.rrd`` file (atomically: a temporary file beside ``path``, then renamed).
 
     Args:
         path: output file [``.rrd``]; its directory is created if needed.
-        experiment: experiment name (also the recording name).
-        signals, scene, measured: as for :func:`log_run`.
+        experiment: the recording name (and, unless ``layout`` is given, the experiment).
+        signals, scene, measured, layout: as for :func:`log_run`.
         recording_id: Rerun recording id; default :func:`recording_id_for` ``(experiment)``.
 
     Returns:
         The written path. On bad input nothing is written.
     """
     path = Path(path)
-    prep = _prepare(signals, scene, measured, experiment)
+    prep = _prepare(signals, scene, measured, experiment, layout)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or recording_id_for(experiment))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        rec.save(tmp)
-        _emit(rec, prep)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(Exception):
-            rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        try:
+            rec.save(tmp)
+            _emit(rec, prep)
+            rec.flush()
+        finally:
+            with contextlib.suppress(Exception):
+                rec.disconnect()
     return path

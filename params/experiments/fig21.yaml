@@ -10,7 +10,17 @@ start_rp_m: [-1.0601, 0.45838, 0.0]
 yaw_rad: 0.0
 stop_time_s: 12.0
 output_interval_s: 0.02
+sinkage_sensor_element: 12           # 0-based: the 13th element's grouser -> signals.csv sinkage_grouser13_* (paper Fig 19)
 inputs:
   commanded:
     sprocket_right_rad_s: [[0.0, 0.0], [3.0, 0.0], [3.0, 5.72846083117084], [12.0, 5.72846083117084]]
     sprocket_left_rad_s: [[0.0, 0.0], [3.0, 0.0], [3.0, 5.72846083117084], [12.0, 5.72846083117084]]
+report:                               # how the report shows the run (bunker.viz, bunker.metrics)
+  figure: 21                          # the paper figure it reproduces
+  panels: step                        # step: side view, pitch rate, pitch (nose up +), longitudinal accel. (Fig 21)
+  sinkage_plot: false                 # also the grouser-sinkage figure (paper Fig 19)
+  description: "overcoming a 0.153 m step on concrete (IMU only), V = 0.5 m/s"
+  paper_tic:                          # TIC in the caption of the paper's Fig 21, per signals.csv column
+    pitch_rate: {label: "pitch angle rate", value: 0.229}
+    pitch: {label: "pitch angle", value: 0.101}
+    long_accel: {label: "longitudinal acceleration", value: 0.374}

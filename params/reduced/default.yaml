@@ -24,6 +24,7 @@ error_tolerance:                      # local error estimate per step: |v - pred
   angular_rad_s: 0.1
 belt_path: settled                    # settled: the full model's loaded track shape at rest (bunker/reduced/belt.py); layout: the initial one
 settle_time_s: 1.0                    # rest time of that settling run (the full model is at rest after 0.5 s)
+settle_experiment: fig15              # whose set-up the settling run uses (rigid floor, sprockets at rest until 4.6 s)
 newton:
   max_iterations: 12                  # per step; more -> SimulationError naming the time
   iterations_before_refresh: 4        # Newton iterations with one iteration matrix before it is refreshed

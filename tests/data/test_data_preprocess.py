@@ -13,7 +13,6 @@ from rosbags.typesys import Stores, get_typestore
 from synth_recordings import GEAR_RATIO, GPS_DROPOUT, IMU_CSV_OFFSET, LONG_GAP, SHORT_GAP, T0_EPOCH
 
 from bunker.cli import main as cli_main
-from bunker.data import preprocess as pp_module
 from bunker.data.preprocess import (
     PreprocessOptions,
     load_options,
@@ -157,7 +156,7 @@ def test_failures_leave_no_partial_outputs(ros2_sqlite_bag, tmp_path, monkeypatc
         calls.append(dst)
         raise OSError("disk full")
 
-    monkeypatch.setattr(pp_module.os, "replace", failing_replace)
+    monkeypatch.setattr("os.replace", failing_replace)  # the one writer, bunker.atomic
     with pytest.raises(OSError, match="disk full"):
         preprocess([ros2_sqlite_bag], out, PreprocessOptions(tf_child_frame="bunker"))
     assert calls and list(out.iterdir()) == []  # temporary files removed

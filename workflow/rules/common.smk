@@ -1,29 +1,32 @@
-# Parse-time checks, names and target lists; all logic lives in bunker.pipeline.
-from bunker import pipeline
-from bunker.spec import default_params_dir, experiment_files
+# Parse-time checks, names and target lists; all logic lives in bunker.steps.
+from bunker import steps
+from bunker.spec import default_params_dir, experiment_files, load_reduced
 
 
-pipeline.check_config(config)
+steps.check_config(config)
 
 EXPERIMENTS = config["experiments"]
 VARIANTS = config["variants"]
 REFERENCE = config["reference_variant"] or VARIANTS[0]
 STOP_TIME = config["stop_time"]
-MEASURED = {e: pipeline.measured_spec(config, e) for e in EXPERIMENTS}
+MEASURED = {e: steps.measured_spec(config, e) for e in EXPERIMENTS}
 SWEEPS = {s["name"]: s for s in config["sweeps"]}
-SWEEP_TABLES = {name: pipeline.sweep_table(s) for name, s in SWEEPS.items()}
-SINKAGE_EXPERIMENTS = [e for e in EXPERIMENTS if e in ("fig18", "fig20")]
+SWEEP_TABLES = {name: steps.sweep_table(s) for name, s in SWEEPS.items()}
+SINKAGE_EXPERIMENTS = steps.sinkage_experiments(EXPERIMENTS)
 PUBLISHED = "results/published/inputs.json"
 REDUCED = config["reduced"]
 REDUCED_EXPERIMENTS = list(REDUCED["experiments"])
 REDUCED_VARIANT = REDUCED["variant"]
 REDUCED_OVERRIDES = list(config["overrides"]) + list(REDUCED["overrides"])
 REDUCED_PARAMS = str(default_params_dir() / "reduced" / "default.yaml")
+SETTLE_EXPERIMENT = load_reduced().settle_experiment
+REDUCED_DIR = "reduced"  # results/reduced/{experiment}: the reduced model's runs
 
 
 wildcard_constraints:
     experiment="|".join(EXPERIMENTS),
     variant="|".join(VARIANTS),
+    run_dir="|".join([*VARIANTS, REDUCED_DIR]),
     sweep="|".join(SWEEPS) or "no_sweep",
     run="[A-Za-z0-9_.-]+",
 
@@ -31,6 +34,32 @@ wildcard_constraints:
 def param_files(experiment, variant):
     """Every params/ file the run reads (its inputs: editing one reruns it)."""
     return [str(p) for p in experiment_files(experiment, variant)]
+
+
+def run_model(wildcards):
+    """The model of results/{run_dir}/...: reduced in results/reduced, else the full one."""
+    return "reduced" if wildcards.run_dir == REDUCED_DIR else "full"
+
+
+def run_variant(wildcards):
+    """The vehicle variant of results/{run_dir}/...: the directory's, or the reduced runs' variant."""
+    return REDUCED_VARIANT if wildcards.run_dir == REDUCED_DIR else wildcards.run_dir
+
+
+def run_overrides(wildcards):
+    """The overrides of results/{run_dir}/...: the config's, plus the reduced mode's for reduced runs."""
+    return REDUCED_OVERRIDES if wildcards.run_dir == REDUCED_DIR else list(config["overrides"])
+
+
+def run_params(wildcards):
+    """Every params/ file a run reads (the reduced settings too for a reduced run)."""
+    files = param_files(wildcards.experiment, run_variant(wildcards))
+    return files + [REDUCED_PARAMS] if run_model(wildcards) == "reduced" else files
+
+
+def run_belt(wildcards):
+    """The reduced model's belt path for a reduced run, else nothing."""
+    return "results/reduced/belt_path.npz" if run_model(wildcards) == "reduced" else []
 
 
 def measured_input(wildcards):

@@ -1,9 +1,11 @@
-# Reduced mode (rigid-track body model, bunker.reduced) beside the full model: belt path, runs, TIC.
+# Reduced mode (rigid-track body model, bunker.reduced) beside the full model: the belt path and the TIC
+# against the full model (its runs are rule simulate's results/reduced/{experiment}, its recordings rule
+# rerun_recording's).
 
 
 rule reduced_belt_path:
     input:
-        params=lambda wildcards: param_files("fig15", REDUCED_VARIANT) + [REDUCED_PARAMS],
+        params=lambda wildcards: param_files(SETTLE_EXPERIMENT, REDUCED_VARIANT) + [REDUCED_PARAMS],
     output:
         belt="results/reduced/belt_path.npz",
     log:
@@ -19,34 +21,6 @@ rule reduced_belt_path:
         "../envs/bunker.yaml"
     script:
         "../scripts/reduced_belt_path.py"
-
-
-rule simulate_reduced:
-    input:
-        params=lambda wildcards: param_files(wildcards.experiment, REDUCED_VARIANT) + [REDUCED_PARAMS],
-        belt="results/reduced/belt_path.npz",
-        published=PUBLISHED,
-    output:
-        signals="results/reduced/{experiment}/signals.csv",
-        run="results/reduced/{experiment}/run.json",
-        scene="results/reduced/{experiment}/scene.npz",
-    log:
-        "logs/reduced/{experiment}/simulate.log",
-    params:
-        experiment=lambda wildcards: wildcards.experiment,
-        variant=REDUCED_VARIANT,
-        data_dir=lambda wildcards, input: os.path.dirname(input.published),
-        input_source=config["input"],
-        stop_time=STOP_TIME,
-        overrides=REDUCED_OVERRIDES,
-    threads: 1
-    resources:
-        runtime=10,
-        mem_mb=2000,
-    conda:
-        "../envs/bunker.yaml"
-    script:
-        "../scripts/simulate_reduced.py"
 
 
 rule reduced_vs_full:
@@ -67,27 +41,3 @@ rule reduced_vs_full:
         "../envs/bunker.yaml"
     script:
         "../scripts/compare_reduced.py"
-
-
-rule rerun_recording_reduced:
-    input:
-        signals="results/reduced/{experiment}/signals.csv",
-        scene="results/reduced/{experiment}/scene.npz",
-        published=PUBLISHED,
-        measured=measured_input,
-    output:
-        rrd="results/reduced/{experiment}/{experiment}_reduced.rrd",
-    log:
-        "logs/reduced/{experiment}/rerun.log",
-    params:
-        experiment=lambda wildcards: wildcards.experiment,
-        variant=REDUCED_VARIANT,
-        chassis_mesh=lambda wildcards, input: os.path.join(os.path.dirname(input.published), "chassis.stl"),
-        overrides=REDUCED_OVERRIDES,
-        model="reduced",
-    resources:
-        mem_mb=4000,
-    conda:
-        "../envs/bunker.yaml"
-    script:
-        "../scripts/rerun_recording.py"

@@ -1,28 +1,33 @@
-# One simulation per experiment x variant.
+# One simulation per experiment x variant (full model) and per reduced experiment (reduced model):
+# results/{run_dir}/{experiment}/ with run_dir a vehicle variant (full model) or "reduced".
 
 
 rule simulate:
     input:
-        params=lambda wildcards: param_files(wildcards.experiment, wildcards.variant),
+        params=run_params,
+        belt=run_belt,
         published=PUBLISHED,
     output:
-        signals="results/{variant}/{experiment}/signals.csv",
-        run="results/{variant}/{experiment}/run.json",
-        scene="results/{variant}/{experiment}/scene.npz",
+        signals="results/{run_dir}/{experiment}/signals.csv",
+        run="results/{run_dir}/{experiment}/run.json",
+        scene="results/{run_dir}/{experiment}/scene.npz",
     log:
-        "logs/{variant}/{experiment}/simulate.log",
+        "logs/{run_dir}/{experiment}/simulate.log",
     params:
         experiment=lambda wildcards: wildcards.experiment,
-        variant=lambda wildcards: wildcards.variant,
+        variant=run_variant,
+        model=run_model,
         data_dir=lambda wildcards, input: os.path.dirname(input.published),
         input_source=config["input"],
         stop_time=STOP_TIME,
-        overrides=config["overrides"],
+        overrides=run_overrides,
         scene=True,
     threads: 1
     resources:
-        runtime=lambda wildcards: pipeline.runtime_minutes(wildcards.experiment, STOP_TIME),
-        mem_mb=3000,
+        runtime=lambda wildcards: 10
+        if run_model(wildcards) == "reduced"
+        else steps.runtime_minutes(wildcards.experiment, STOP_TIME),
+        mem_mb=lambda wildcards: 2000 if run_model(wildcards) == "reduced" else 3000,
     conda:
         "../envs/bunker.yaml"
     script:

@@ -17,11 +17,11 @@ rule sweep_run:
         input_source=config["input"],
         stop_time=lambda wildcards: SWEEPS[wildcards.sweep]["stop_time"],
         overrides=lambda wildcards: config["overrides"]
-        + pipeline.sweep_overrides(SWEEP_TABLES[wildcards.sweep], wildcards.run),
+        + steps.sweep_overrides(SWEEP_TABLES[wildcards.sweep], wildcards.run),
         scene=False,
     threads: 1
     resources:
-        runtime=lambda wildcards: pipeline.runtime_minutes(
+        runtime=lambda wildcards: steps.runtime_minutes(
             SWEEPS[wildcards.sweep]["experiment"], SWEEPS[wildcards.sweep]["stop_time"]
         ),
         mem_mb=3000,

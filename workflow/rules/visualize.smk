@@ -1,4 +1,4 @@
-# Paper-style figures, grouser sinkage (fig18, fig20) and Rerun recordings.
+# Paper-style figures, grouser sinkage (experiments with report.sinkage_plot) and Rerun recordings.
 
 
 rule figure:
@@ -47,19 +47,20 @@ rule sinkage:
 
 rule rerun_recording:
     input:
-        signals="results/{variant}/{experiment}/signals.csv",
-        scene="results/{variant}/{experiment}/scene.npz",
+        signals="results/{run_dir}/{experiment}/signals.csv",
+        scene="results/{run_dir}/{experiment}/scene.npz",
         published=PUBLISHED,
         measured=measured_input,
     output:
-        rrd="results/{variant}/{experiment}/{experiment}_{variant}.rrd",
+        rrd="results/{run_dir}/{experiment}/{experiment}_{run_dir}.rrd",
     log:
-        "logs/{variant}/{experiment}/rerun.log",
+        "logs/{run_dir}/{experiment}/rerun.log",
     params:
         experiment=lambda wildcards: wildcards.experiment,
-        variant=lambda wildcards: wildcards.variant,
+        variant=run_variant,
         chassis_mesh=lambda wildcards, input: os.path.join(os.path.dirname(input.published), "chassis.stl"),
-        overrides=config["overrides"],
+        overrides=run_overrides,
+        model=run_model,
     resources:
         mem_mb=4000,
     conda:

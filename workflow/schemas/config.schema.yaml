@@ -3,7 +3,7 @@ title: bunker workflow configuration
 description: >-
   Configuration of the reproduction workflow (config/config.yaml). Relative paths are relative to the
   working directory of Snakemake (the repository root, or --directory). Experiment and variant names are
-  checked against params/ when the workflow is parsed (bunker.pipeline.check_config).
+  checked against params/ when the workflow is parsed (bunker.steps.check_config).
 type: object
 additionalProperties: false
 properties:

@@ -1,8 +1,8 @@
-"""Snakemake adapter: TIC of the reduced model against the full model (bunker.pipeline.compare_reduced)."""
+"""Snakemake adapter: TIC of the reduced model against the full model (bunker.steps.compare_reduced)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import compare_reduced
+from bunker.steps import compare_reduced
 
 
 def main(smk) -> None:

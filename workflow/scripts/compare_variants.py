@@ -1,8 +1,8 @@
-"""Snakemake adapter: TIC between vehicle variants (bunker.pipeline.compare_variants)."""
+"""Snakemake adapter: TIC between vehicle variants (bunker.steps.compare_variants)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import compare_variants
+from bunker.steps import compare_variants
 
 
 def main(smk) -> None:

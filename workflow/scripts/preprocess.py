@@ -1,9 +1,9 @@
-"""Snakemake adapter: recordings -> measured.csv, preprocess.json (bunker.pipeline.preprocess_experiment)."""
+"""Snakemake adapter: recordings -> measured.csv, preprocess.json (bunker.steps.preprocess_experiment)."""
 
 import os
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import preprocess_experiment
+from bunker.steps import preprocess_experiment
 
 
 def main(smk) -> None:

@@ -1,9 +1,9 @@
-"""Snakemake adapter: verified copies of the published inputs (bunker.pipeline.provide_published)."""
+"""Snakemake adapter: verified copies of the published inputs (bunker.steps.provide_published)."""
 
 import os
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import provide_published
+from bunker.steps import provide_published
 
 
 def main(smk) -> None:

@@ -1,8 +1,8 @@
-"""Snakemake adapter: the reduced model's belt path (bunker.pipeline.reduced_belt_path)."""
+"""Snakemake adapter: the reduced model's belt path (bunker.steps.reduced_belt_path)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import reduced_belt_path
+from bunker.steps import reduced_belt_path
 
 
 def main(smk) -> None:

@@ -1,8 +1,8 @@
-"""Snakemake adapter: the Rerun recording (.rrd) of one run (bunker.pipeline.record_experiment)."""
+"""Snakemake adapter: the Rerun recording (.rrd) of one run (bunker.steps.record_experiment)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import record_experiment
+from bunker.steps import record_experiment
 
 
 def main(smk) -> None:

@@ -1,8 +1,8 @@
-"""Snakemake adapter: TIC / RMSE / bias of one run (bunker.pipeline.score_experiment)."""
+"""Snakemake adapter: TIC / RMSE / bias of one run (bunker.steps.score_experiment)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import score_experiment
+from bunker.steps import score_experiment
 
 
 def main(smk) -> None:

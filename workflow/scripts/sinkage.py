@@ -1,8 +1,8 @@
-"""Snakemake adapter: the grouser-sinkage figure of one run (bunker.pipeline.visualize_experiment)."""
+"""Snakemake adapter: the grouser-sinkage figure of one run (bunker.steps.visualize_experiment)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import visualize_experiment
+from bunker.steps import visualize_experiment
 
 
 def main(smk) -> None:

@@ -1,8 +1,8 @@
-"""Snakemake adapter: summary beside the paper's TIC, scores and runs tables (bunker.pipeline.summarise)."""
+"""Snakemake adapter: summary beside the paper's TIC, scores and runs tables (bunker.steps.summarise)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import summarise
+from bunker.steps import summarise
 
 
 def main(smk) -> None:

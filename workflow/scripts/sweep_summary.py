@@ -1,8 +1,8 @@
-"""Snakemake adapter: outputs of a sweep's runs against its parameters (bunker.pipeline.sweep_summary)."""
+"""Snakemake adapter: outputs of a sweep's runs against its parameters (bunker.steps.sweep_summary)."""
 
 from contextlib import redirect_stderr, redirect_stdout
 
-from bunker.pipeline import sweep_summary
+from bunker.steps import sweep_summary
 
 
 def main(smk) -> None:

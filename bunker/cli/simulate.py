@@ -1,0 +1,61 @@
+"""``bunker simulate EXPERIMENT --out DIR``: one run of the full or the reduced model."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from bunker.cli._args import add_data_dir, add_output, add_overrides
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Add ``simulate`` to the command's sub-parsers."""
+    p = sub.add_parser("simulate", help="run an experiment and write DIR/signals.csv and DIR/run.json")
+    p.add_argument("experiment", help="experiment name (params/experiments/<name>.yaml)")
+    p.add_argument(
+        "--variant", default=None, help="vehicle variant (default: the experiment's, as_published)"
+    )
+    p.add_argument(
+        "--stop-time", type=float, default=None, help="simulated time [s] (default: the experiment's)"
+    )
+    add_overrides(p, "e.g. solver.step_size_s=5e-4")
+    p.add_argument(
+        "--input",
+        default="auto",
+        choices=("auto", "recorded", "commanded"),
+        help="sprocket input: recorded file when available (auto), or force one",
+    )
+    add_data_dir(p, "default $BUNKER_DATA_DIR or raw_data/published")
+    p.add_argument("--scene", action="store_true", help="also write DIR/scene.npz (element and roller poses)")
+    p.add_argument(
+        "--model",
+        default="full",
+        choices=("full", "reduced"),
+        help="full: the Exudyn model (80 elements per track); reduced: the rigid-track body model for "
+        "control design (bunker.reduced, settings in params/reduced/default.yaml, same soil law)",
+    )
+    add_output(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiment, write its outputs, print one line about it (progress on stderr)."""
+    from pathlib import Path
+
+    from bunker.published import default_data_dir
+    from bunker.steps.simulate import run_summary, simulate_experiment
+
+    info = simulate_experiment(
+        args.experiment,
+        args.variant,
+        args.out,
+        model=args.model,
+        data_dir=Path(args.data_dir) if args.data_dir else default_data_dir(),
+        input_source=args.input,
+        stop_time=args.stop_time,
+        overrides=args.overrides,
+        scene=args.scene,
+        log=None if args.quiet else sys.stderr,
+        summary=False,
+    )
+    print(run_summary(info, args.out))
+    return 0

@@ -1,0 +1,257 @@
+"""Parse-time steps of the workflow: check the config against ``params/``, list sweeps and measurements.
+
+Called by ``workflow/rules/common.smk`` when Snakemake reads the workflow, so that a typo fails before
+anything runs, with a message naming the key and the valid choices.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from bunker.errors import ConfigError
+
+__all__ = [
+    "MEASURED_OPTIONS_FILE",
+    "SWEEP_STATS",
+    "check_config",
+    "measured_spec",
+    "runtime_minutes",
+    "sinkage_experiments",
+    "sweep_overrides",
+    "sweep_table",
+]
+
+SWEEP_STATS = ("final", "mean", "min", "max", "absmax")
+"""Statistics a sweep output may ask for (``<stat>_<column>``, e.g. ``final_yaw``, ``mean_speed``)."""
+
+MEASURED_OPTIONS_FILE = "preprocess.yaml"
+"""Name of the optional preprocessing options file in a measured-data directory."""
+
+_NOT_RECORDINGS = {MEASURED_OPTIONS_FILE, "README.md", "README.txt", "manifest.yaml"}
+
+
+def _known_variants(params_dir: Path) -> list[str]:
+    import yaml
+
+    out = []
+    for p in sorted((params_dir / "vehicle").glob("*.yaml")):
+        doc = yaml.safe_load(p.read_text()) or {}
+        if isinstance(doc, dict) and "variant" in doc:
+            out.append(p.stem)
+    return out
+
+
+def sweep_table(sweep: Mapping[str, Any]) -> pd.DataFrame:
+    """The runs of a sweep: index = run id, one column per override key (values as given).
+
+    Args:
+        sweep: one entry of ``config["sweeps"]`` with ``table`` (TSV path; optional ``id`` column) or
+            ``rows`` (list of ``{section.key: value}``).
+
+    Raises:
+        ConfigError: missing table file, empty table, inconsistent rows or duplicate ids.
+    """
+    name = sweep.get("name", "?")
+    if sweep.get("table"):
+        path = Path(sweep["table"])
+        if not path.is_file():
+            raise ConfigError(f"sweep {name!r}: table {path} not found")
+        df = pd.read_csv(path, sep="\t", dtype=str, comment="#").dropna(how="all")
+        where = str(path)
+    else:
+        rows = list(sweep.get("rows") or [])
+        keys = list(rows[0]) if rows else []
+        if any(set(r) != set(keys) for r in rows):
+            raise ConfigError(
+                f"sweep {name!r}: every row must set the same keys, got {[sorted(r) for r in rows]}"
+            )
+        df = pd.DataFrame([{k: r[k] for k in keys} for r in rows])
+        where = "rows"
+    if df.empty or df.shape[1] == 0:
+        raise ConfigError(f"sweep {name!r}: {where} has no runs")
+    if "id" in df.columns:
+        ids = df.pop("id").astype(str).str.strip()
+    else:
+        ids = pd.Series([f"run{i:03d}" for i in range(len(df))])
+    if ids.duplicated().any() or not ids.str.fullmatch(r"[A-Za-z0-9_.-]+").all():
+        raise ConfigError(f"sweep {name!r}: run ids must be unique names of [A-Za-z0-9_.-], got {list(ids)}")
+    if df.shape[1] == 0:
+        raise ConfigError(f"sweep {name!r}: {where} has no parameter column")
+    df.index = pd.Index(ids, name="id")
+    return df
+
+
+def sweep_overrides(table: pd.DataFrame, run: str) -> list[str]:
+    """The ``section.key=value`` overrides of one run of :func:`sweep_table`."""
+    row = table.loc[run]
+    return [f"{k}={_scalar_text(v)}" for k, v in row.items()]
+
+
+def _scalar_text(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v).strip()
+
+
+def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> list[str]:
+    """Check names and overrides of a (schema-validated) workflow config against ``params/``.
+
+    Every experiment x variant and every sweep run is loaded with :func:`bunker.spec.load_setup`, so a
+    bad override key or value fails here, at parse time, with the spec loader's message.
+
+    Returns:
+        The setups loaded, one line each: ``"<experiment> x <variant>"`` for the runs,
+        ``"reduced <experiment> x <variant>"`` and ``"sweep <name> run <id>"``.
+
+    Raises:
+        ConfigError: listing every problem (unknown experiment, variant, signal or sweep output column,
+            bad overrides, missing sweep tables), each with the valid choices.
+    """
+    from bunker.columns import COLUMNS, SIGNAL_COLUMNS
+    from bunker.spec import SpecError, default_params_dir, list_experiments, load_setup
+
+    pdir = Path(params_dir or default_params_dir())
+    valid_exp = list_experiments(pdir)
+    valid_var = _known_variants(pdir)
+    problems: list[str] = []
+    checked: list[str] = []
+
+    def exp_ok(e: str, where: str) -> bool:
+        if e not in valid_exp:
+            problems.append(f"{where}: unknown experiment {e!r}; valid: {', '.join(valid_exp)}")
+            return False
+        return True
+
+    def var_ok(v: str | None, where: str) -> bool:
+        if v is not None and v not in valid_var:
+            problems.append(f"{where}: unknown vehicle variant {v!r}; valid: {', '.join(valid_var)}")
+            return False
+        return True
+
+    if "reduced" in valid_var:
+        problems.append(
+            f"{pdir / 'vehicle' / 'reduced.yaml'}: a vehicle variant may not be named 'reduced' "
+            "(results/reduced/ holds the reduced model's runs)"
+        )
+    exps = [e for e in config.get("experiments", []) if exp_ok(e, "experiments")]
+    vars_ = [v for v in config.get("variants", []) if var_ok(v, "variants")]
+    ref = config.get("reference_variant")
+    if ref is not None and ref not in config.get("variants", []):
+        problems.append(f"reference_variant: {ref!r} is not one of variants {config.get('variants')}")
+    for e in config.get("measured", {}) or {}:
+        exp_ok(e, "measured")
+    sig = (config.get("metrics") or {}).get("signals")
+    for s in sig or []:
+        if s not in COLUMNS:
+            problems.append(f"metrics.signals: unknown column {s!r}; valid: {', '.join(COLUMNS)}")
+    overrides = list(config.get("overrides", []))
+    if not problems:
+        for e in exps:
+            for v in vars_:
+                try:
+                    load_setup(e, v, overrides, pdir)
+                    checked.append(f"{e} x {v}")
+                except SpecError as exc:
+                    problems.append(f"experiment {e}, variant {v}, overrides {overrides}: {exc}")
+    red = config.get("reduced") or {}
+    for e in red.get("experiments", []) or []:
+        if exp_ok(e, "reduced.experiments") and e not in config.get("experiments", []):
+            problems.append(
+                f"reduced.experiments: {e!r} is not one of experiments {config.get('experiments')} "
+                "(the reduced runs are compared with the full ones)"
+            )
+    rvar = red.get("variant", "as_published")
+    if var_ok(rvar, "reduced.variant") and red.get("experiments") and rvar not in config.get("variants", []):
+        problems.append(f"reduced.variant: {rvar!r} is not one of variants {config.get('variants')}")
+    if not problems:
+        red_ov = overrides + list(red.get("overrides", []) or [])
+        for e in red.get("experiments", []) or []:
+            try:
+                load_setup(e, rvar, red_ov, pdir)
+                checked.append(f"reduced {e} x {rvar}")
+            except SpecError as exc:
+                problems.append(f"reduced, experiment {e}, overrides {red_ov}: {exc}")
+    names = [s.get("name") for s in config.get("sweeps", [])]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        problems.append(f"sweeps: duplicate sweep name(s) {dup}")
+    for sw in config.get("sweeps", []):
+        where = f"sweep {sw.get('name')!r}"
+        if not (exp_ok(sw.get("experiment"), where) and var_ok(sw.get("variant"), where)):
+            continue
+        for out in sw.get("outputs", []):
+            stat, _, col = out.partition("_")
+            if stat not in SWEEP_STATS or col not in SIGNAL_COLUMNS:
+                problems.append(
+                    f"{where}: output {out!r} must be <stat>_<column> with stat in {SWEEP_STATS} and "
+                    f"column one of {', '.join(SIGNAL_COLUMNS[1:])}"
+                )
+        try:
+            table = sweep_table(sw)
+        except ConfigError as exc:
+            problems.append(str(exc))
+            continue
+        for run in table.index:
+            ov = overrides + sweep_overrides(table, run)
+            try:
+                load_setup(sw["experiment"], sw.get("variant"), ov, pdir)
+                checked.append(f"sweep {sw['name']} run {run}")
+            except SpecError as exc:
+                problems.append(f"{where}, run {run}: {exc}")
+    if problems:
+        raise ConfigError("invalid workflow configuration:\n  - " + "\n  - ".join(problems))
+    return checked
+
+
+def measured_spec(config: Mapping[str, Any], experiment: str) -> dict[str, Any] | None:
+    """The measurement recordings of an experiment, or None when it has none.
+
+    Sources are those declared in ``config["measured"][experiment]``, else every file or ROS 2 bag
+    directory in ``<data.measured_dir>/<experiment>/`` (hidden files, ``*.yaml``, ``*.md`` and
+    ``*.units.yaml`` sidecars excluded); options are the declared ones, else that directory's
+    ``preprocess.yaml`` if present.
+
+    Returns:
+        ``{"sources": [str, ...], "options": str | dict | None}`` or None.
+    """
+    declared = (config.get("measured") or {}).get(experiment)
+    if declared:
+        return {"sources": [str(s) for s in declared["sources"]], "options": declared.get("options")}
+    root = Path((config.get("data") or {}).get("measured_dir", "raw_data/measured")) / experiment
+    if not root.is_dir():
+        return None
+    sources = sorted(
+        str(p)
+        for p in root.iterdir()
+        if not p.name.startswith(".")
+        and p.name not in _NOT_RECORDINGS
+        and p.suffix.lower() not in (".yaml", ".yml", ".md", ".json")
+    )
+    if not sources:
+        return None
+    opts = root / MEASURED_OPTIONS_FILE
+    return {"sources": sources, "options": str(opts) if opts.is_file() else None}
+
+
+def runtime_minutes(experiment: str, stop_time: float | None, seconds_per_second: float = 30.0) -> int:
+    """Wall-time budget of one run [min] for cluster schedulers: ``seconds_per_second`` x simulated time.
+
+    With the default (30 s of wall time per simulated second, 3-6 times the typical cost) plus 5 min
+    for start-up, rounded up.
+    """
+    from bunker.spec import load_setup
+
+    t = stop_time if stop_time is not None else load_setup(experiment).experiment.stop_time
+    return int(math.ceil(5.0 + seconds_per_second * float(t) / 60.0))
+
+
+def sinkage_experiments(experiments: list[str], params_dir: Path | None = None) -> list[str]:
+    """The experiments (of ``experiments``) with a grouser-sinkage figure (``report.sinkage_plot``)."""
+    from bunker.spec.experiment import load_experiment
+
+    return [e for e in experiments if load_experiment(e, params_dir).report.sinkage_plot]

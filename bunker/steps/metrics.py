@@ -1,0 +1,366 @@
+"""Metric steps of the workflow: scores per run, the summary beside the paper, variants, sweeps, the
+reduced model against the full one. Tables are written with :func:`bunker.atomic.atomic_write_text`."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from bunker.steps.config import SWEEP_STATS, sweep_table
+
+__all__ = [
+    "DEFAULT_SIGNALS",
+    "REDUCED_SIGNALS",
+    "compare_reduced",
+    "compare_variants",
+    "paper_signals",
+    "read_table",
+    "score_experiment",
+    "summarise",
+    "sweep_summary",
+    "with_derived",
+    "write_csv",
+]
+
+DEFAULT_SIGNALS = ("yaw", "vx", "vy", "speed", "yaw_rate")
+"""Signals scored for an experiment without published TIC values."""
+
+REDUCED_SIGNALS = ("yaw", "yaw_rate", "vx", "vy", "speed", "v_forward", "z", "pitch", "roll")
+"""Signals compared between the reduced and the full model (issue 5: yaw, yaw rate, vx, vy, speed)."""
+
+
+def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
+    """Write a table atomically (``%.6g``, no index)."""
+    from bunker.atomic import atomic_write_text
+
+    return atomic_write_text(Path(path), df.to_csv(index=False, float_format="%.6g"))
+
+
+def read_table(path: str | Path | None) -> pd.DataFrame | None:
+    """A CSV table, or None for None."""
+    return None if path is None else pd.read_csv(path)
+
+
+def with_derived(sim: pd.DataFrame) -> pd.DataFrame:
+    """Simulated table plus the derived columns the paper compares (``long_accel`` = ``imu_ax``)."""
+    sim = sim.copy()
+    if "long_accel" not in sim and "imu_ax" in sim:
+        sim["long_accel"] = sim["imu_ax"]
+    return sim
+
+
+def paper_signals(experiment: str, params_dir: Path | None = None) -> list[str]:
+    """Signals with a TIC from the paper for ``experiment`` (its ``report.paper_tic``), else
+    :data:`DEFAULT_SIGNALS`.
+
+    Raises:
+        SpecError: ``experiment`` is not an experiment of ``params_dir`` (default ``params/``).
+    """
+    from bunker.spec.experiment import load_experiment
+
+    sig = [t.signal for t in load_experiment(experiment, params_dir).report.paper_tic]
+    return sig or list(DEFAULT_SIGNALS)
+
+
+def score_experiment(
+    signals_csv: str | Path,
+    out_csv: str | Path,
+    experiment: str,
+    variant: str = "",
+    measured_csv: str | Path | None = None,
+    signals: Sequence[str] | None = None,
+    dt: float = 0.02,
+) -> pd.DataFrame:
+    """TIC, RMSE and bias per signal of one run against its measurement (``scores.csv``).
+
+    Without a measurement (``measured_csv`` None) every row says "no measurement"; when the two do not
+    overlap in time every row says "no common time". ``long_accel`` of the simulation is ``imu_ax``.
+
+    Args:
+        signals_csv: the run's ``signals.csv``.
+        out_csv: output table.
+        experiment, variant: written into each row.
+        measured_csv: ``measured.csv`` of :func:`preprocess_experiment`, or None.
+        signals: signals to score; None = :func:`paper_signals` of the experiment.
+        dt: common time base [s].
+
+    Returns:
+        Columns experiment, variant, signal, unit, tic, rmse, bias, n, status.
+    """
+    from bunker.metrics import score_table
+
+    sim = with_derived(pd.read_csv(signals_csv))
+    cols = list(signals) if signals else paper_signals(experiment)
+    meas = read_table(measured_csv)
+    if meas is None:
+        meas = pd.DataFrame({"t": pd.Series(dtype=float)})
+    try:
+        table = score_table(sim, meas, cols, experiment, dt)
+    except ValueError as exc:
+        if "no common time" not in str(exc) and "no grid point" not in str(exc):
+            raise
+        table = score_table(sim, pd.DataFrame({"t": pd.Series(dtype=float)}), cols, experiment, dt)
+        table["status"] = "no common time"
+    table.insert(1, "variant", variant)
+    write_csv(table, Path(out_csv))
+    return table
+
+
+def summarise(
+    score_csvs: Iterable[str | Path],
+    run_jsons: Iterable[str | Path],
+    out_scores_csv: str | Path,
+    out_summary_csv: str | Path,
+    out_runs_csv: str | Path,
+    out_png: str | Path,
+    measured: Mapping[str, bool] | None = None,
+) -> pd.DataFrame:
+    """Collect the runs' scores into the summary beside the paper's TIC, and list the runs' inputs.
+
+    Writes ``out_scores_csv`` (every score row of every run), ``out_summary_csv``
+    (:func:`bunker.metrics.summary_table` per variant: one row per published TIC with the project's TIC
+    or "no measurement"), ``out_runs_csv`` (per run: input source, whether a measurement was scored,
+    simulated and wall time) and ``out_png`` (the summary as a table figure).
+
+    Args:
+        score_csvs: ``scores.csv`` of :func:`score_experiment`.
+        run_jsons: ``run.json`` of the same runs (any order).
+        measured: experiment -> whether a measurement exists (for the runs table).
+
+    Returns:
+        The summary table (columns variant, figure, experiment, signal, paper_label, paper_tic,
+        project_tic, project_n, status).
+    """
+    from bunker.metrics import paper_experiments, summary_table
+    from bunker.viz.figures import plot_metrics_table
+
+    scores = pd.concat([pd.read_csv(p) for p in score_csvs], ignore_index=True)
+    scores["variant"] = scores["variant"].fillna("").astype(str)
+    write_csv(scores, Path(out_scores_csv))
+    parts = []
+    with_paper = paper_experiments()
+    for variant, group in scores.groupby("variant", sort=False):
+        exps = [e for e in dict.fromkeys(group["experiment"]) if e in with_paper]
+        if not exps:
+            continue
+        part = summary_table(group, exps)
+        part.insert(0, "variant", variant)
+        parts.append(part)
+    cols = ["variant", "figure", "experiment", "signal", "paper_label", "paper_tic", "project_tic"]
+    summary = (
+        pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=[*cols, "project_n", "status"])
+    )
+    write_csv(summary, Path(out_summary_csv))
+
+    runs = []
+    for p in run_jsons:
+        info = json.loads(Path(p).read_text())
+        exp = info.get("experiment", "")
+        runs.append(
+            {
+                "experiment": exp,
+                "variant": info.get("variant", ""),
+                "input_source": info.get("input_source", ""),
+                "input_description": info.get("input_description", ""),
+                "measurement": "yes" if (measured or {}).get(exp) else "no measurement",
+                "stop_time_s": info.get("stop_time_s"),
+                "wall_time_s": info.get("wall_time_s"),
+                "real_time_factor": info.get("real_time_factor"),
+                "overrides": " ".join(info.get("overrides", [])),
+            }
+        )
+    write_csv(pd.DataFrame(runs), Path(out_runs_csv))
+
+    if summary.empty:
+        shown = pd.DataFrame({"status": ["no experiment with a published TIC"]})
+    else:
+        shown = _summary_display(summary)
+    plot_metrics_table(shown, out_png, title="TIC: paper vs project (per variant)")
+    return summary
+
+
+def _summary_display(summary: pd.DataFrame) -> pd.DataFrame:
+    """One row per published TIC in paper order (label: signal): figure, paper TIC, one column per variant."""
+    rows: dict[tuple[str, str], dict[str, Any]] = {}
+    for r in summary.itertuples(index=False):
+        row = rows.setdefault((r.figure, r.signal), {"figure": r.figure, "paper TIC": r.paper_tic})
+        row[str(r.variant)] = _fmt_tic(r.project_tic)
+    return pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
+
+
+def _fmt_tic(v: Any) -> str:
+    try:
+        return f"{float(v):.3f}"
+    except (TypeError, ValueError):
+        return str(v)
+
+
+def compare_variants(
+    runs: Iterable[tuple[str, str, str | Path]],
+    reference: str,
+    out_csv: str | Path,
+    out_png: str | Path | None = None,
+    signals: Sequence[str] | None = None,
+    dt: float = 0.02,
+) -> pd.DataFrame:
+    """TIC (and RMSE, bias) between each variant and the reference variant, per experiment and signal.
+
+    Args:
+        runs: ``(experiment, variant, signals_csv)`` of every run.
+        reference: the variant the others are compared with (the "measured" side of eq. 6).
+        out_csv: output table; out_png: optional table figure of the TIC.
+        signals: signals compared; None = :func:`paper_signals` per experiment.
+
+    Returns:
+        Columns experiment, variant, reference, signal, tic, rmse, bias, n, status; ``status`` explains
+        NaN rows (e.g. both series identically zero). Empty when there is only one variant.
+    """
+    from bunker.metrics import variant_tic
+
+    tables: dict[tuple[str, str], pd.DataFrame] = {}
+    for exp, var, path in runs:
+        tables[(exp, var)] = with_derived(pd.read_csv(path))
+    rows = []
+    for (exp, var), df in tables.items():
+        if var == reference or (exp, reference) not in tables:
+            continue
+        ref = tables[(exp, reference)]
+        for c in list(signals) if signals else paper_signals(exp):
+            row = {"experiment": exp, "variant": var, "reference": reference, "signal": c}
+            try:
+                r = variant_tic(df, ref, [c], dt).iloc[0]
+                row.update(tic=r["tic"], rmse=r["rmse"], bias=r["bias"], n=int(r["n"]), status="ok")
+            except (KeyError, ValueError) as exc:
+                row.update(tic=np.nan, rmse=np.nan, bias=np.nan, n=0, status=str(exc))
+            rows.append(row)
+    cols = ["experiment", "variant", "reference", "signal", "tic", "rmse", "bias", "n", "status"]
+    out = pd.DataFrame(rows, columns=cols)
+    write_csv(out, Path(out_csv))
+    if out_png is not None:
+        from bunker.viz.figures import plot_metrics_table
+
+        if out.empty:
+            shown = pd.DataFrame({"status": [f"one variant only ({reference}): nothing to compare"]})
+        else:
+            rows: dict[tuple[str, str], dict[str, Any]] = {}
+            for r in out.itertuples(index=False):
+                rows.setdefault((r.experiment, r.signal), {"experiment": r.experiment})[r.variant] = r.tic
+            shown = pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
+        plot_metrics_table(shown, out_png, title=f"TIC between variants and {reference}")
+    return out
+
+
+def _stat(values: np.ndarray, stat: str) -> float:
+    v = values[np.isfinite(values)]
+    if v.size == 0:
+        return float("nan")
+    return float(
+        {"final": v[-1], "mean": v.mean(), "min": v.min(), "max": v.max(), "absmax": np.abs(v).max()}[stat]
+    )
+
+
+def sweep_summary(
+    sweep: Mapping[str, Any],
+    signals_csvs: Sequence[str | Path],
+    out_csv: str | Path,
+    out_png: str | Path,
+) -> pd.DataFrame:
+    """Chosen outputs of every sweep run against the swept parameters (table and plot).
+
+    Args:
+        sweep: the sweep's config entry (``name``, ``experiment``, ``table`` or ``rows``, ``outputs``:
+            ``<stat>_<column>`` names with stat in :data:`SWEEP_STATS`, e.g. ``final_yaw``).
+        signals_csvs: ``signals.csv`` of the runs, in the order of :func:`sweep_table`.
+        out_csv: one row per run: id, the parameters, the outputs.
+        out_png: one panel per output against the first swept parameter (one line per combination of
+            the other parameters); a categorical axis when that parameter is not numeric.
+
+    Returns:
+        The written table.
+    """
+    from bunker.viz.figures import plot_sweep
+
+    table = sweep_table(sweep)
+    outputs = list(sweep["outputs"])
+    if len(signals_csvs) != len(table):
+        raise ValueError(
+            f"sweep {sweep.get('name')!r}: {len(table)} runs but {len(signals_csvs)} signal tables"
+        )
+    title = f"sweep {sweep.get('name', '')}: {sweep.get('experiment', '')}"
+    rows = []
+    for run, path in zip(table.index, signals_csvs, strict=True):
+        sig = pd.read_csv(path)
+        row: dict[str, Any] = {"id": run, **table.loc[run].to_dict()}
+        for out in outputs:
+            stat, _, col = out.partition("_")
+            if stat not in SWEEP_STATS or col not in sig:
+                raise KeyError(
+                    f"sweep output {out!r}: need <stat>_<column>, stat in {SWEEP_STATS}, a signals.csv column"
+                )
+            row[out] = _stat(sig[col].to_numpy(dtype=float), stat)
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    write_csv(df, Path(out_csv))
+    plot_sweep(df, list(table.columns), list(outputs), out_png, title)
+    return df
+
+
+def compare_reduced(
+    runs: Iterable[tuple[str, str | Path, str | Path, str | Path, str | Path]],
+    out_csv: str | Path,
+    out_png: str | Path | None = None,
+    signals: Sequence[str] = REDUCED_SIGNALS,
+    dt: float = 0.02,
+) -> pd.DataFrame:
+    """TIC of the reduced model against the full model, per experiment and signal, with both speeds.
+
+    Args:
+        runs: ``(experiment, full signals.csv, full run.json, reduced signals.csv, reduced run.json)``.
+        out_csv: the table; out_png: yaw rate and forward speed of both models over time, per experiment.
+
+    Returns:
+        Columns experiment, signal, tic, rmse, bias, n, status, rtf_full, rtf_reduced, speed_up.
+    """
+    from bunker.metrics import variant_tic
+
+    rows = []
+    traces = []
+    for exp, full_csv, full_json, red_csv, red_json in runs:
+        full = with_derived(pd.read_csv(full_csv))
+        red = with_derived(pd.read_csv(red_csv))
+        rtf_f = float(json.loads(Path(full_json).read_text())["real_time_factor"])
+        rtf_r = float(json.loads(Path(red_json).read_text())["real_time_factor"])
+        traces.append((exp, full, red))
+        for c in signals:
+            row = {"experiment": exp, "signal": c}
+            try:
+                r = variant_tic(red, full, [c], dt).iloc[0]
+                row.update(tic=r["tic"], rmse=r["rmse"], bias=r["bias"], n=int(r["n"]), status="ok")
+            except (KeyError, ValueError) as exc:
+                row.update(tic=np.nan, rmse=np.nan, bias=np.nan, n=0, status=str(exc))
+            row.update(rtf_full=rtf_f, rtf_reduced=rtf_r, speed_up=rtf_f / rtf_r if rtf_r > 0 else np.nan)
+            rows.append(row)
+    cols = [
+        "experiment",
+        "signal",
+        "tic",
+        "rmse",
+        "bias",
+        "n",
+        "status",
+        "rtf_full",
+        "rtf_reduced",
+        "speed_up",
+    ]
+    out = pd.DataFrame(rows, columns=cols)
+    write_csv(out, Path(out_csv))
+    if out_png is not None:
+        from bunker.viz.figures import plot_reduced_vs_full
+
+        plot_reduced_vs_full(traces, out, Path(out_png))
+    return out
