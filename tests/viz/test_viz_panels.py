@@ -1,20 +1,38 @@
-"""Panel selection per paper figure and sign conventions."""
+"""Panel selection from the experiments' report sections, and sign conventions."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 
-from bunker.viz.panels import STEP_PANELS, all_panels, figure_number, has_sinkage, is_step, main_panels
+from bunker.spec import SpecError, load_setup
+from bunker.spec.world import PANEL_SETS as SPEC_PANEL_SETS
+from bunker.spec.world import ReportSpec
+from bunker.viz.panels import (
+    PANEL_SETS,
+    STEP_PANELS,
+    all_panels,
+    figure_number,
+    has_sinkage,
+    is_step,
+    main_panels,
+    report_of,
+)
 
 
-def test_figure_number_from_experiment_name():
-    assert figure_number("fig15") == 15
-    assert figure_number("Figure_21_step") == 21
-    assert figure_number("fig-018 pivot") == 18
-    assert figure_number("drawbar_rig") is None
+def test_layout_comes_from_the_report_section():
+    assert figure_number("fig15") == 15 and figure_number("fig21") == 21
     assert is_step("fig21") and not is_step("fig15")
     assert has_sinkage("fig18") and has_sinkage("fig20") and not has_sinkage("fig16")
+    # the name plays no part: an override of the section changes the layout
+    spec = load_setup("fig15", overrides=["experiment.report.panels=step"]).experiment
+    assert is_step(spec) and report_of(spec) is spec.report
+    bare = ReportSpec()
+    assert figure_number(bare) is None and not is_step(bare) and not has_sinkage(bare)
+    assert tuple(PANEL_SETS) == SPEC_PANEL_SETS
+    with pytest.raises(SpecError, match="unknown experiment 'fig21_step'"):
+        is_step("fig21_step")
 
 
 def test_panel_sets():

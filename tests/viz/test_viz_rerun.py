@@ -29,14 +29,16 @@ def _summary(path: Path) -> dict[str, list[tuple[int, bool, str]]]:
 def test_write_rrd_full_scene(tmp_path, tiny_stl):
     scene = make_scene(n_t=50, n_el=80, mesh=tiny_stl)
     signals, measured = make_signals(50), make_measured(45)
-    out = write_rrd(tmp_path / "sub" / "fig15.rrd", "fig15_step_steering", signals, scene, measured)
+    out = write_rrd(
+        tmp_path / "sub" / "fig15.rrd", "fig15_as_published", signals, scene, measured, layout="fig15"
+    )
     assert out.is_file() and out.stat().st_size > 10_000
     assert sorted(p.name for p in out.parent.iterdir()) == ["fig15.rrd"]  # no temp files left
 
     reader = RrdReader(out)
     (entry,) = reader.recordings()
     assert entry.application_id == APPLICATION_ID
-    assert entry.recording_id == recording_id_for("fig15_step_steering")
+    assert entry.recording_id == recording_id_for("fig15_as_published")
     assert len(reader.blueprints()) == 1
 
     ents = _summary(out)
@@ -64,7 +66,7 @@ def test_write_rrd_full_scene(tmp_path, tiny_stl):
 
 def test_step_experiment_derived_series(tmp_path):
     signals = make_signals(30)
-    out = write_rrd(tmp_path / "fig21.rrd", "fig21_step", signals, None, make_measured(30))
+    out = write_rrd(tmp_path / "fig21.rrd", "fig21", signals, None, make_measured(30))
     ents = _summary(out)
     for key in ("pitch_nose_up", "pitch_rate_nose_up"):
         assert f"/signals/{key}/sim" in ents and f"/signals/{key}/measured" in ents
@@ -87,7 +89,7 @@ def test_recording_id_is_deterministic(tmp_path):
 def test_log_run_uses_only_the_given_stream():
     rec = rr.RecordingStream(APPLICATION_ID, recording_id="mem")
     mem = rec.memory_recording()
-    log_run(rec, make_signals(10), make_scene(n_t=10, n_el=5), None, "fig18_pivot")
+    log_run(rec, make_signals(10), make_scene(n_t=10, n_el=5), None, "fig18_pivot", layout="fig18")
     rec.flush()
     assert rr.get_global_data_recording() is None
     assert len(mem.drain_as_bytes()) > 1000
@@ -97,7 +99,7 @@ def test_log_run_uses_only_the_given_stream():
 
 def test_blueprint_layouts():
     assert default_blueprint("fig15", make_signals(10)) is not None
-    assert default_blueprint("fig21_step") is not None
+    assert default_blueprint("fig21") is not None
 
 
 _BAD = [
@@ -137,7 +139,7 @@ def test_timing_full_run(tmp_path):
     scene = make_scene(n_t=n_t, n_el=80, terrain=flat)
     signals = make_signals(n_t)
     t1 = time.perf_counter()
-    out = write_rrd(tmp_path / "full.rrd", "fig15_step_steering", signals, scene, make_measured(1800))
+    out = write_rrd(tmp_path / "full.rrd", "fig15", signals, scene, make_measured(1800))
     t2 = time.perf_counter()
     print(
         f"\n[timing] scene build {t1 - t0:.2f} s; write_rrd {t2 - t1:.2f} s for T={n_t}, 2x80 elements, "
