@@ -15,7 +15,7 @@ import pytest
 import yaml
 from wfhelpers import REPO, copy_repo_config, job_counts, published_dir, snakemake, write_vicon_csv
 
-from bunker.pipeline import ConfigError, check_config
+from bunker.steps import ConfigError, check_config, sinkage_experiments
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 TINY = Path(__file__).with_name("config_tiny.yaml")
@@ -135,17 +135,19 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr
     counts = job_counts(res.stdout + res.stderr)
     n_runs = len(cfg["experiments"]) * len(cfg["variants"])
-    sinkage = [e for e in cfg["experiments"] if e in ("fig18", "fig20")]
+    sinkage = sinkage_experiments(cfg["experiments"])
+    assert sinkage == ["fig18", "fig20"]  # report.sinkage_plot in their files
+    n_reduced = len(cfg["reduced"]["experiments"])
     n_sweep_runs = sum(
         len(s.get("rows") or pd.read_csv(tmp_path / s["table"], sep="\t")) for s in cfg["sweeps"]
     )
     expected = {
         "published_inputs": 1,
-        "simulate": n_runs,
+        "simulate": n_runs + n_reduced,  # one rule for both models
         "score": n_runs,
         "figure": n_runs,
         "sinkage": len(sinkage) * len(cfg["variants"]),
-        "rerun_recording": n_runs,
+        "rerun_recording": n_runs + n_reduced,
         "summary": 1,
         "sweep_run": n_sweep_runs,
         "sweep_summary": len(cfg["sweeps"]),
@@ -154,17 +156,14 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
     }
     if len(cfg["variants"]) > 1:
         expected["variant_tic"] = 1
-    n_reduced = len(cfg["reduced"]["experiments"])
     if n_reduced:
-        expected.update(
-            reduced_belt_path=1,
-            simulate_reduced=n_reduced,
-            reduced_vs_full=1,
-            rerun_recording_reduced=n_reduced,
-        )
+        expected.update(reduced_belt_path=1, reduced_vs_full=1)
     assert counts == expected
     assert n_reduced == 4  # fig21 needs the full model (vertical step edge)
-    assert counts["simulate"] == 5 * len(cfg["variants"]) and counts["sweep_run"] == 6
+    assert counts["simulate"] == 5 * len(cfg["variants"]) + 4 and counts["sweep_run"] == 6
+    for exp in cfg["reduced"]["experiments"]:  # the reduced runs keep their paths
+        assert f"results/reduced/{exp}/signals.csv" in res.stdout + res.stderr
+        assert f"results/reduced/{exp}/{exp}_reduced.rrd" in res.stdout + res.stderr
     assert not (tmp_path / "results").exists()
 
 
@@ -191,7 +190,8 @@ def test_slurm_profile_dry_run(tmp_path):
     res = snakemake(tmp_path, "--profile", str(REPO / "profiles" / "slurm"), "-n")
     assert res.returncode == 0, res.stdout + res.stderr
     out = res.stdout + res.stderr
-    assert job_counts(out)["simulate"] == len(cfg["experiments"]) * len(cfg["variants"])
+    n_runs = len(cfg["experiments"]) * len(cfg["variants"]) + len(cfg["reduced"]["experiments"])
+    assert job_counts(out)["simulate"] == n_runs
     assert re.search(r"slurm_partition=main.*runtime=\d+", out)
 
 
@@ -223,13 +223,10 @@ def tiny_run(tmp_path_factory):
 def test_tiny_run_jobs(tiny_run):
     _, out = tiny_run
     counts = job_counts(out)
-    assert counts["simulate"] == 2 and counts["sweep_run"] == 2 and counts["preprocess"] == 1
-    assert (
-        counts["reduced_belt_path"] == 1
-        and counts["simulate_reduced"] == 1
-        and counts["reduced_vs_full"] == 1
-        and counts["rerun_recording_reduced"] == 1
-    )
+    # 2 full-model runs + 1 reduced run, one rule; the same for the recordings
+    assert counts["simulate"] == 3 and counts["sweep_run"] == 2 and counts["preprocess"] == 1
+    assert counts["reduced_belt_path"] == 1 and counts["reduced_vs_full"] == 1
+    assert counts["rerun_recording"] == 3
     assert "variant_tic" not in counts and "sinkage" not in counts
 
 
@@ -245,12 +242,17 @@ def test_tiny_run_simulations(tiny_run):
         info = json.loads((run_dir / "run.json").read_text())
         assert info["input_source"] == source and info["stop_time_s"] == 0.3
         assert (run_dir / "scene.npz").is_file()
-        assert (work / "logs" / "as_published" / exp / "simulate.log").read_text().strip()
+        log = (work / "logs" / "as_published" / exp / "simulate.log").read_text()
+        assert f"{exp}: 0.3 s simulated in" in log and "variant as_published" in log
     red = work / "results" / "reduced" / "fig15"
     sig = pd.read_csv(red / "signals.csv")
     assert tuple(sig.columns) == SIGNAL_COLUMNS and sig["t"].iloc[-1] == pytest.approx(0.3)
     info = json.loads((red / "run.json").read_text())
     assert info["model"] == "reduced" and info["input_source"] == "recorded"
+    assert (
+        "fig15 (reduced): 0.3 s simulated in"
+        in (work / "logs" / "reduced" / "fig15" / "simulate.log").read_text()
+    )
     assert info["belt_path"].endswith("results/reduced/belt_path.npz")
     table = pd.read_csv(work / "results" / "metrics" / "reduced_vs_full.csv")
     assert set(table["experiment"]) == {"fig15"} and {"yaw", "yaw_rate", "vx", "vy", "speed"} <= set(
