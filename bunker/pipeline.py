@@ -1,55 +1,13 @@
-"""Old import path of the workflow's steps: the names of :mod:`bunker.steps`, no logic of its own."""
+"""Old import path of the workflow's steps: every name of :mod:`bunker.steps`, no logic of its own."""
 
-from bunker.steps import (
-    DEFAULT_SIGNALS,
-    MEASURED_OPTIONS_FILE,
-    REDUCED_SIGNALS,
-    SWEEP_STATS,
-    ConfigError,
-    check_config,
-    compare_reduced,
-    compare_variants,
-    measured_spec,
-    paper_signals,
-    preprocess_experiment,
-    provide_published,
-    record_experiment,
-    reduced_belt_path,
-    run_summary,
-    runtime_minutes,
-    score_experiment,
-    simulate_experiment,
-    sinkage_experiments,
-    summarise,
-    sweep_overrides,
-    sweep_summary,
-    sweep_table,
-    visualize_experiment,
-)
+from typing import Any
 
-__all__ = [
-    "DEFAULT_SIGNALS",
-    "MEASURED_OPTIONS_FILE",
-    "REDUCED_SIGNALS",
-    "SWEEP_STATS",
-    "ConfigError",
-    "check_config",
-    "compare_reduced",
-    "compare_variants",
-    "measured_spec",
-    "paper_signals",
-    "preprocess_experiment",
-    "provide_published",
-    "record_experiment",
-    "reduced_belt_path",
-    "run_summary",
-    "runtime_minutes",
-    "score_experiment",
-    "simulate_experiment",
-    "sinkage_experiments",
-    "summarise",
-    "sweep_overrides",
-    "sweep_summary",
-    "sweep_table",
-    "visualize_experiment",
-]
+import bunker.steps as _steps
+
+__all__ = list(_steps.__all__)
+
+
+def __getattr__(name: str) -> Any:  # PEP 562: bunker.pipeline.X is bunker.steps.X
+    if name in _steps.__all__:
+        return getattr(_steps, name)
+    raise AttributeError(f"module 'bunker.pipeline' has no attribute {name!r}; see bunker.steps")

@@ -129,3 +129,45 @@ def test_failed_run_keeps_previous_outputs(tmp_path, capsys):
     )
     assert "solver" in capsys.readouterr().err
     assert (out / "signals.csv").read_text() == "previous\n"
+
+
+def test_one_runner_for_both_models():
+    """run(setup, model=...) is the one entry: the reduced model gives what run_reduced gives."""
+    from bunker.errors import ArgumentError
+    from bunker.reduced import run_reduced
+
+    setup = load_setup("fig15", overrides=["reduced.belt_path=layout"])
+    one = run(setup, None, "commanded", stop_time=0.4, model="reduced")
+    other = run_reduced(setup, None, "commanded", 0.4)
+    assert one.info["model"] == "reduced" and one.signals.equals(other.signals)
+    # and continues from a state like run_reduced does
+    more = run(setup, None, "commanded", stop_time=0.2, model="reduced", initial_state=one.state)
+    assert more.signals.t.iloc[0] == pytest.approx(0.4) and more.signals.t.iloc[-1] == pytest.approx(0.6)
+    with pytest.raises(ArgumentError, match="model 'rigid' unknown; valid: full, reduced"):
+        run(setup, model="rigid")
+    with pytest.raises(ArgumentError, match="belt_file apply to model='reduced' only"):
+        run(setup, belt_file="belt.npz")
+    with pytest.raises(ArgumentError, match="stop time must be a positive number"):
+        run(setup, stop_time=-1.0, model="reduced")
+
+
+@pytest.mark.parametrize("model", ["full", "reduced"])
+def test_sinkage_sensor_is_checked_against_the_track(model):
+    from bunker.spec import SpecError
+
+    setup = load_setup("fig15", overrides=["experiment.sinkage_sensor_element=80"])
+    with pytest.raises(
+        SpecError, match=r"fig15.yaml: sinkage_sensor_element = 80 is not an element of the 80"
+    ):
+        run(setup, None, "commanded", stop_time=0.1, model=model)
+
+
+def test_sinkage_sensor_picks_the_element():
+    """The sinkage columns come from the element the experiment file names; nothing else changes."""
+    base = ["reduced.belt_path=layout"]  # fig18: sandy loam, the loaded elements sink about 9 mm
+    a = run(load_setup("fig18", overrides=base), None, "commanded", stop_time=0.4, model="reduced").signals
+    other = [*base, "experiment.sinkage_sensor_element=40"]  # on the upper run: never in contact
+    b = run(load_setup("fig18", overrides=other), None, "commanded", stop_time=0.4, model="reduced").signals
+    sink = ["sinkage_grouser13_left", "sinkage_grouser13_right"]
+    assert (a[sink].iloc[-1] > 5e-3).all() and (b[sink] == 0).all().all()
+    assert a.drop(columns=sink).equals(b.drop(columns=sink))
