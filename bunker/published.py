@@ -9,9 +9,10 @@ recorded in ``raw_data/manifest.yaml``.
 from __future__ import annotations
 
 import os
-import tempfile
 import urllib.request
 from pathlib import Path
+
+from bunker.atomic import atomic_path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 MANIFEST = REPO_ROOT / "raw_data" / "manifest.yaml"
@@ -65,10 +66,7 @@ def fetch(
                 continue
             except ValueError:
                 pass
-        fd, tmpname = tempfile.mkstemp(prefix=f".{name}.", dir=dest)
-        os.close(fd)
-        tmp = Path(tmpname)
-        try:
+        with atomic_path(target) as tmp:
             if source_dir is not None:
                 src = Path(source_dir) / name
                 if not src.is_file():
@@ -87,9 +85,5 @@ def fetch(
                 verify_file(tmp, e.sha256)
             except ValueError as exc:
                 raise ValueError(f"{origin}: {str(exc).split(': ', 1)[1]}") from None
-            os.replace(tmp, target)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
         out.append(target)
     return out
