@@ -20,6 +20,16 @@ def _figure(ncols: int, width: float = 11.0, height: float = 4.2):
     return fig, axes
 
 
+def _label(ax, xlabel: str, ylabel: str, title: str | None = None, legend: dict | None = None) -> None:
+    """Axis labels, optional title, the grid and the legend (``legend``: its keywords, default size 8)."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(**(legend or {"fontsize": 8}))
+
+
 def _save(fig, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, format="png", metadata={"Software": None})
@@ -59,21 +69,17 @@ def plot_drawbar(result, path: Path) -> None:
         label="model DP/W",
         **_MODEL,
     )
-    a.set_xlabel("slip i [-]")
-    a.set_ylabel("drawbar pull / weight [-]")
-    a.set_title(f"drawbar pull, {sm['terrain']}, grousers {'on' if sm['grousers'] else 'off'}")
-    a.grid(alpha=0.3)
-    a.legend(fontsize=8)
+    grousers = "on" if sm["grousers"] else "off"
+    _label(
+        a, "slip i [-]", "drawbar pull / weight [-]", f"drawbar pull, {sm['terrain']}, grousers {grousers}"
+    )
     ser = result.series
     t0, t1 = sm["window_s"]
     for i, g in ser.groupby("slip"):
         b.plot(g.t, g.dp_over_w, linewidth=0.8, label=f"i = {i:g}")
     b.axvspan(t0, t1, color="0.9", zorder=0, label="window")
     b.set_ylim(-0.2, max(0.5, float(np.nanmax(tab.dp_over_w)) * 1.5))
-    b.set_xlabel("t [s]")
-    b.set_ylabel("DP / W [-]")
-    b.grid(alpha=0.3)
-    b.legend(fontsize=7, ncol=2)
+    _label(b, "t [s]", "DP / W [-]", legend={"fontsize": 7, "ncol": 2})
     _save(fig, path)
 
 
@@ -98,19 +104,18 @@ def plot_sinkage(result, path: Path) -> None:
     a.axhline(
         1e3 * sm["bekker_sinkage_m"], label=f"Bekker z0 at p = {sm['mean_pressure_pa']:.0f} Pa", **_THEORY
     )
-    a.set_xlabel("element position, chassis x [m]")
-    a.set_ylabel("soil sinkage [mm]")
-    a.set_title(f"sinkage at rest, {sm['terrain']}, grousers {'on' if sm['grousers'] else 'off'}")
-    a.grid(alpha=0.3)
-    a.legend(fontsize=8)
+    grousers = "on" if sm["grousers"] else "off"
+    _label(
+        a,
+        "element position, chassis x [m]",
+        "soil sinkage [mm]",
+        f"sinkage at rest, {sm['terrain']}, grousers {grousers}",
+    )
     ser = result.series
     b.plot(ser.t, 1e3 * ser.mean_sinkage_m, label="model, track average", **_MODEL)
     b.axhline(1e3 * sm["bekker_sinkage_m"], label="Bekker z0", **_THEORY)
     b.axvspan(*sm["window_s"], color="0.9", zorder=0, label="window")
-    b.set_xlabel("t [s]")
-    b.set_ylabel("sinkage [mm]")
-    b.grid(alpha=0.3)
-    b.legend(fontsize=8)
+    _label(b, "t [s]", "sinkage [mm]")
     _save(fig, path)
 
 
@@ -151,10 +156,7 @@ def plot_turning(result, path: Path) -> None:
         sm["yaw_rate"], color=_MODEL["color"], linestyle=":", label=f"window mean {sm['yaw_rate']:.3f} rad/s"
     )
     b.axvspan(t0, t1, color="0.9", zorder=0, label="window")
-    b.set_xlabel("t [s]")
-    b.set_ylabel("yaw rate [rad/s]")
-    b.grid(alpha=0.3)
-    b.legend(fontsize=8)
+    _label(b, "t [s]", "yaw rate [rad/s]")
     _save(fig, path)
 
 
