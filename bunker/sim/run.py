@@ -206,10 +206,10 @@ def run(
     if reduced_only:
         raise ArgumentError(f"run: {', '.join(reduced_only)} apply to model='reduced' only")
     wall0 = time.perf_counter()
-    model_, sin, drives, t_end = prepare(
+    built, sin, drives, t_end = prepare(
         setup, data_dir, input_source, stop_time, sprocket_input=sprocket_input
     )
-    return simulate(model_, setup, sin, t_end, record_scene=record_scene, progress=progress, wall0=wall0)
+    return simulate(built, setup, sin, t_end, record_scene=record_scene, progress=progress, wall0=wall0)
 
 
 def simulate(
