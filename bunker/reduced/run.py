@@ -21,6 +21,7 @@ from bunker.sim.run import (
     Result,
     SimulationError,
     _versions,
+    footprint_half_length,
     signals_table,
     sinkage_element,
     stop_time_of,
@@ -283,7 +284,7 @@ def run(
         setup_key=_setup_key(setup),
         yaw=float(signals["yaw"].iloc[-1]),
     )
-    extent = terrain_extent_check(signals, setup.terrain.area)
+    extent = terrain_extent_check(signals, setup.terrain.area, footprint_half_length(setup.vehicle))
     info = {
         "experiment": exp.name,
         "model": "reduced",

@@ -317,7 +317,7 @@ def simulate(
         raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
     signals = signals_table(np.array(rec.t), data, sin, dt_out, t_end)
     mass = _total_mass(model)
-    extent = terrain_extent_check(signals, setup.terrain.area)
+    extent = terrain_extent_check(signals, setup.terrain.area, footprint_half_length(setup.vehicle))
     info = {
         "experiment": exp.name,
         "variant": setup.vehicle.variant,
@@ -408,18 +408,35 @@ def time_split(timer, kernel: dict, t_post: float, wall_solve: float) -> dict:
     return out
 
 
-VEHICLE_HALF_LENGTH_M = 0.56
-"""Half of the Bunker Pro's length (1.064 m, paper Table A.2) plus the track ends [m]."""
+def footprint_half_length(vehicle) -> float:
+    """Largest horizontal distance from RP to the tracks in the initial layout [m].
+
+    The track elements' ends (``track.layout_xz`` and one ``element_length`` either way along each
+    element's ``layout_pitch``) against the reference point's chassis x: 0.529 m for the Bunker Pro,
+    whose length is 1.064 m (paper Table A.2).
+    """
+    tr = vehicle.track
+    x = tr.layout_xz[:, 0]
+    along = tr.element_length * np.cos(tr.layout_pitch)
+    ends = np.concatenate([x - along, x, x + along])
+    return float(np.max(np.abs(ends - vehicle.chassis.reference_point[0])))
 
 
-def terrain_extent_check(signals: pd.DataFrame, area: tuple[float, float, float, float]) -> float:
+def terrain_extent_check(
+    signals: pd.DataFrame, area: tuple[float, float, float, float], half_length: float
+) -> float:
     """Smallest distance from the vehicle footprint (RP path +- half length) to the terrain area's edge [m].
 
     Negative when the vehicle left the soil area (MODEL.md §11: the Fig 21 area ends at x = 4 m).
+
+    Args:
+        signals: the run's signals (RP ``x``, ``y`` [m]).
+        area: the terrain area (x0, x1, y0, y1) [m].
+        half_length: the footprint's reach from RP [m] (:func:`footprint_half_length` of the vehicle).
     """
     x0, x1, y0, y1 = area
     d = np.minimum.reduce([signals.x - x0, x1 - signals.x, signals.y - y0, y1 - signals.y])
-    return float(np.min(d) - VEHICLE_HALF_LENGTH_M)
+    return float(np.min(d) - half_length)
 
 
 def _versions() -> dict:

@@ -99,10 +99,13 @@ def test_bad_recorded_files(tmp_path):
 def test_terrain_extent_check():
     import pandas as pd
 
-    from bunker.sim.run import VEHICLE_HALF_LENGTH_M, terrain_extent_check
+    from bunker.sim.run import footprint_half_length, terrain_extent_check
+    from bunker.spec import load_vehicle
 
+    reach = footprint_half_length(load_vehicle())
+    assert 0.5 < reach < 1.064 / 2  # within the paper's length of 1.064 m (Table A.2)
     df = pd.DataFrame({"x": [-1.06, 0.0, 3.0], "y": [0.0, 0.1, -0.2]})
     area = (-4.0, 4.0, -4.0, 4.0)
-    assert terrain_extent_check(df, area) == pytest.approx(1.0 - VEHICLE_HALF_LENGTH_M)
+    assert terrain_extent_check(df, area, reach) == pytest.approx(1.0 - reach)
     df.loc[2, "x"] = 3.9
-    assert terrain_extent_check(df, area) < 0  # the front of the track is beyond x = 4 m
+    assert terrain_extent_check(df, area, reach) < 0  # the front of the track is beyond x = 4 m
