@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+from bunker.errors import BunkerError
 from bunker.spec import default_params_dir
 from bunker.spec._reader import Section, SpecError, apply_override, load_yaml
 
@@ -18,7 +19,7 @@ RIGS = ("drawbar", "sinkage", "turning")
 """Rig names (``params/rigs/<name>.yaml``)."""
 
 
-class RigError(ValueError):
+class RigError(BunkerError, ValueError):
     """A rig argument or parameter is invalid (the message names it, its value and what is allowed)."""
 
 
