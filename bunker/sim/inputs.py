@@ -150,13 +150,85 @@ def _eval_bp(tg: np.ndarray, bp: np.ndarray) -> np.ndarray:
     return out
 
 
-def select_input(exp: ExperimentSpec, data_dir: Path | None, source: str = "auto") -> SprocketInput:
+MAX_RECORDED_STEP = 0.5
+"""Largest plausible median sample interval of a recorded sprocket-speed table [s] (the published ones
+are sampled at 50 Hz; a median step above this means a time axis in ms, us, ...)."""
+
+
+def check_recorded_coverage(
+    sin: SprocketInput, t_end: float, *, allow_short_input: bool = False, where: str | None = None
+) -> SprocketInput:
+    """Check that a recorded input covers the simulated window [0, t_end] and has a plausible time axis.
+
+    The recording must start at t <= one sample interval and end at t >= t_end - one sample interval
+    (the tolerance is the table's median sample interval, 20 ms for the published 50 Hz files). With
+    ``allow_short_input`` a recording that ends early is accepted and held at its last value; the
+    returned input's description says so. A start after t = 0 and a time axis in the wrong unit are
+    errors either way.
+
+    Args:
+        sin: a recorded input (from :func:`read_recorded_speeds`).
+        t_end: end of the simulated window [s].
+        allow_short_input: hold the last recorded value after the recording's end instead of raising.
+        where: the file as named in error messages; None: ``sin.description``.
+
+    Returns:
+        ``sin`` with the covered span (and any hold) stated in its description.
+
+    Raises:
+        InputError: implausible time axis (median sample interval above :data:`MAX_RECORDED_STEP`, a
+            start after the first sample interval) or, without ``allow_short_input``, an end before
+            ``t_end``; the message names the file and the covered span.
+    """
+    t = sin.t
+    where = where or sin.description
+    step = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    span = f"recording covers t = {t[0]:.6g} .. {t[-1]:.6g} s ({t.size} samples, median step {step:.6g} s)"
+    if step > MAX_RECORDED_STEP:
+        raise InputError(
+            f"{where}: variable 't': {span}; a median step above {MAX_RECORDED_STEP} s is "
+            f"implausible for a sprocket-speed recording: is the time axis in ms (or another unit than s)?"
+        )
+    if t[0] > step:
+        raise InputError(
+            f"{where}: variable 't': {span}, but the simulation starts at t = 0 s; the time axis "
+            f"is offset by {t[0]:.6g} s (it must start at 0 s, the simulation's time origin)"
+        )
+    desc = f"{sin.description}, t = {t[0]:.6g} .. {t[-1]:.6g} s ({t.size} samples)"
+    if t[-1] < t_end - step:
+        if not allow_short_input:
+            raise InputError(
+                f"{where}: {span}, shorter than the simulated window 0 .. {t_end:.6g} s; "
+                f"shorten the run (stop time <= {t[-1]:.6g} s) or allow holding the last value "
+                f"(allow_short_input)"
+            )
+        desc += f", held at its last value from {t[-1]:.6g} s to the stop time {t_end:.6g} s"
+    return SprocketInput(sin.source, desc, sin.t, sin.right, sin.left)
+
+
+def select_input(
+    exp: ExperimentSpec,
+    data_dir: Path | None,
+    source: str = "auto",
+    *,
+    t_end: float | None = None,
+    allow_short_input: bool = False,
+) -> SprocketInput:
     """The experiment's input: recorded if its file is in ``data_dir`` (or forced), else commanded.
+
+    A recorded input must cover the simulated window (see :func:`check_recorded_coverage`).
 
     Args:
         exp: experiment spec.
         data_dir: directory of the published files (None: no recordings available).
         source: "auto" (recorded when available), "recorded" (error if missing) or "commanded".
+        t_end: end of the simulated window [s]; None: the experiment's stop time.
+        allow_short_input: accept a recording that ends before ``t_end`` and hold its last value.
+
+    Raises:
+        InputError: unknown ``source``, no recorded file where one is required, a malformed recording or
+            one that does not cover [0, t_end] (naming the file and the covered span).
+        FileNotFoundError: ``source="recorded"`` and the file is missing.
     """
     if source not in ("auto", "recorded", "commanded"):
         raise InputError(f"input source {source!r} unknown; valid: auto, recorded, commanded")
@@ -171,7 +243,9 @@ def select_input(exp: ExperimentSpec, data_dir: Path | None, source: str = "auto
                 f"{path}: recorded input of {exp.name!r} not found (data directory {data_dir})"
             )
         return commanded_speeds(exp)
-    return read_recorded_speeds(path)
+    window = float(exp.stop_time if t_end is None else t_end)
+    sin = read_recorded_speeds(path)
+    return check_recorded_coverage(sin, window, allow_short_input=allow_short_input, where=str(path))
 
 
 @dataclass(frozen=True)

@@ -66,7 +66,7 @@ def prepare(
     t_end = float(stop_time if stop_time is not None else exp.stop_time)
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"stop time must be a positive number of seconds, got {stop_time!r}")
-    sin = select_input(exp, data_dir, input_source)
+    sin = select_input(exp, data_dir, input_source, t_end=t_end)
     wc = setup.vehicle.drive.filter_omega
     drives: dict[str, FilteredDrive] = {
         "right": filter_drive(sin.t, sin.right, wc, t_end + 0.1),
