@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bunker.data import rosbag
+from bunker.data.recording import binary_content, printable
 from bunker.data.vicon_csv import SECTIONS
 
 FORMATS = ("rosbag1", "rosbag2_sqlite3", "rosbag2_mcap", "vicon_csv", "nmea", "imu_csv")
@@ -49,7 +50,8 @@ def detect_source(path: Path | str) -> DetectedSource:
 
     Raises:
         FileNotFoundError: the path does not exist.
-        ValueError: the format is not recognised (the message says what was expected).
+        ValueError: a binary (non-text) file other than a bag, or the format is not recognised (the
+            message says what was expected and quotes printable text only).
     """
     path = Path(path)
     if not path.exists():
@@ -61,6 +63,12 @@ def detect_source(path: Path | str) -> DetectedSource:
             sorted({rosbag.SUPPORTED_TYPES[m] for m in topics.values() if m in rosbag.SUPPORTED_TYPES})
         )
         return DetectedSource(path=path, format=fmt, kinds=kinds, topics=topics)
+    binary = binary_content(path)
+    if binary is not None:
+        raise ValueError(
+            f"{path}: not a text file ({binary}); expected a ROS bag (.bag, ROS 2 bag directory), a Vicon "
+            "or IMU CSV (.csv) or an NMEA log"
+        )
     head = _head(path)
     if not any(line.strip() for line in head):
         raise ValueError(f"{path}: empty file")
@@ -72,7 +80,7 @@ def detect_source(path: Path | str) -> DetectedSource:
         if names & _TIME_NAMES:
             return DetectedSource(path=path, format="imu_csv", kinds=("imu",))
         raise ValueError(
-            f"{path}: CSV not recognised: first line {head[0].strip()[:80]!r} is neither a Vicon section "
+            f"{path}: CSV not recognised: first line {printable(head[0].strip())} is neither a Vicon section "
             f"{SECTIONS} nor a header with a time column {sorted(_TIME_NAMES)}"
         )
     if any(_NMEA_LINE.search(line) for line in head):

@@ -32,7 +32,7 @@ import pandas as pd
 import yaml
 
 from bunker.conventions import G_N
-from bunker.data.recording import CLOCK_EPOCH, Recording, make_recording
+from bunker.data.recording import CLOCK_EPOCH, Recording, binary_content, make_recording
 
 FRAMES = ("FLU", "FRD")
 
@@ -66,6 +66,15 @@ _UNITS: dict[str, dict[str, float]] = {
     "rate": {"deg/s": np.pi / 180.0, "dps": np.pi / 180.0, "rad/s": 1.0},
     "angle": {"deg": np.pi / 180.0, "rad": 1.0},
 }
+_LIKELY_ACCEL_UNITS = {"m/s^2": 1.0, "g": G_N, "mg": G_N * 1e-3}
+"""Units an accelerometer column may really be in, for the hint of :func:`check_gravity` [m/s^2 per unit]."""
+
+GRAVITY_TOLERANCE = 0.3
+"""Allowed relative deviation of the at-rest specific-force magnitude from g [-]."""
+
+REST_RATE = 0.05
+"""Angular-rate magnitude below which an IMU sample counts as at rest [rad/s]."""
+
 _HEADER_UNIT = re.compile(r"^\s*(?P<name>[^\[\(]+?)\s*[\[\(](?P<unit>[^\]\)]*)[\]\)]\s*$")
 
 
@@ -82,12 +91,67 @@ def sidecar_path(path: Path) -> Path:
     return path.with_name(path.stem + ".units.yaml")
 
 
-def read_imu_csv(path: Path | str, *, frame: str | None = None) -> Recording:
+def check_gravity(out: pd.DataFrame, path: Path, units: dict[str, str]) -> float | None:
+    """Check the at-rest specific-force magnitude against gravity, naming the likely unit error.
+
+    At rest (|gyro| < :data:`REST_RATE` where rates are logged, else every sample) the median of
+    ``|(imu_ax, imu_ay, imu_az)|`` must be within :data:`GRAVITY_TOLERANCE` of g; a ground vehicle's
+    accelerations are small beside g, so a far-off magnitude means a wrong declared unit.
+
+    Args:
+        out: converted columns (SI), with imu_ax, imu_ay, imu_az for the check to apply.
+        path: the CSV file (for messages).
+        units: declared unit of each accelerometer column, by output name (for messages).
+
+    Returns:
+        The at-rest median magnitude [m/s^2], or None when the file has not all three accelerations.
+
+    Raises:
+        ValueError: the magnitude is off; the message names the file, the declared unit, the magnitude
+            and the unit the values look like.
+    """
+    acc = ["imu_ax", "imu_ay", "imu_az"]
+    if not all(c in out for c in acc) or out.empty:
+        return None
+    mag = np.linalg.norm(out[acc].to_numpy(float), axis=1)
+    rates = [c for c in ("imu_gx", "imu_gy", "imu_gz") if c in out]
+    rest = np.isfinite(mag)
+    if len(rates) == 3:
+        still = rest & (np.linalg.norm(out[rates].to_numpy(float), axis=1) < REST_RATE)
+        if still.any():
+            rest = still
+    if not rest.any():
+        return None
+    m = float(np.median(mag[rest]))
+    if abs(m / G_N - 1.0) <= GRAVITY_TOLERANCE:
+        return m
+    declared = sorted(set(units.values()))
+    raw = m / _UNITS["accel"][declared[0]] if len(declared) == 1 else None
+    hint = ""
+    if raw is not None:
+        fits = [u for u, f in _LIKELY_ACCEL_UNITS.items() if abs(raw * f / G_N - 1.0) <= GRAVITY_TOLERANCE]
+        if fits:
+            hint = f"; the values look like {fits[0]}, not {declared[0]}: fix the declared unit"
+        else:
+            hint = f"; the values are {m / G_N:.3g} g with the declared unit, no usual unit fits"
+    raise ValueError(
+        f"{path}: accelerations ax, ay, az (declared unit {', '.join(declared)}): median "
+        f"specific-force magnitude at rest {m:.4g} m/s^2, expected gravity {G_N:.4g} m/s^2 "
+        f"(+-{GRAVITY_TOLERANCE:.0%}){hint}"
+    )
+
+
+def read_imu_csv(path: Path | str, *, frame: str | None = None, repair_time: bool = False) -> Recording:
     """Read an IMU CSV log and convert it to SI units and the FLU body frame.
+
+    The time column must be strictly increasing (a clock jumping back is an error naming the line;
+    ``repair_time`` sorts instead and reports it, see :func:`bunker.data.recording.check_time_order`),
+    and the at-rest specific force must be about 1 g (:func:`check_gravity`).
 
     Args:
         path: the CSV file.
         frame: axes of the log, ``FLU`` or ``FRD``; None takes the sidecar's ``frame`` or FLU.
+        repair_time: sort a non-monotonic time column and drop repeated times instead of raising.
 
     Returns:
         Columns t [s] and those of imu_ax..imu_gz, roll, pitch, yaw present in the file.
@@ -95,12 +159,16 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None) -> Recording:
     Raises:
         FileNotFoundError: the file does not exist.
         ValueError: no time column, a recognised column without a declared unit, a unit not allowed for
-            its quantity, conflicting declarations, a non-numeric value or an unknown frame; the message
-            names the file, column and value.
+            its quantity, conflicting declarations, a non-numeric value, an unknown frame, a time column
+            that is not strictly increasing or an at-rest acceleration far from 1 g; the message names
+            the file, column (or line) and value.
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"IMU CSV not found: {path}")
+    binary = binary_content(path)
+    if binary is not None:
+        raise ValueError(f"{path}: not a text CSV file ({binary})")
     raw = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
     if raw.empty and len(raw.columns) == 0:
         raise ValueError(f"{path}: empty file")
@@ -157,6 +225,7 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None) -> Recording:
         raise ValueError(f"{path}: no IMU column (ax.., gx.., roll/pitch/yaw) among {names}")
 
     out = pd.DataFrame()
+    acc_units: dict[str, str] = {}
     for target, i in mapping.items():
         name = names[i]
         declared = {u for u in (header_units[i], row_units[i], side_units.get(name)) if u}
@@ -182,6 +251,8 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None) -> Recording:
                 f"{path}: column {name!r}: value {data.iloc[row, i]!r} is not a number (data row {row + 1})"
             )
         out[target] = values.to_numpy(dtype=float) * allowed[unit]
+        if _QUANTITY[target] == "accel":
+            acc_units[target] = unit
 
     if frame == "FRD":
         for c in ("imu_ay", "imu_az", "imu_gy", "imu_gz", "pitch", "yaw"):
@@ -189,6 +260,7 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None) -> Recording:
                 out[c] = -out[c]
     if out["t"].isna().any():
         raise ValueError(f"{path}: empty time cells in column {names[mapping['t']]!r}")
+    check_gravity(out, path, acc_units)
     t0 = float(out["t"].iloc[0]) if len(out) else 0.0
     epoch = t0 > 1e8
     cols = ["t"] + [c for c in _ALIASES if c != "t" and c in out]
@@ -201,4 +273,7 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None) -> Recording:
         clock="csv_time",
         clock_domain=CLOCK_EPOCH if epoch else f"relative:{path}",
         notes=[f"axes {frame}" + (" converted to FLU" if frame == "FRD" else ""), "units converted to SI"],
+        time_column=names[mapping["t"]],
+        lines=data.index.to_numpy() + 2,
+        repair_time=repair_time,
     )

@@ -33,7 +33,7 @@ import pandas as pd
 import pymap3d
 import pynmea2
 
-from bunker.data.recording import CLOCK_EPOCH, Recording, make_recording
+from bunker.data.recording import CLOCK_EPOCH, Recording, make_recording, printable
 
 KNOT = 1852.0 / 3600.0
 """One knot [m/s]."""
@@ -81,6 +81,7 @@ def read_nmea(
     origin: tuple[float, float, float] | None = None,
     accept_quality: tuple[int, ...] = (4, 5),
     strict: bool = False,
+    repair_time: bool = False,
 ) -> Recording:
     """Read GGA fixes (and RMC speed/course/date) of an NMEA log.
 
@@ -90,6 +91,8 @@ def read_nmea(
             first kept fix.
         accept_quality: GGA fix qualities to keep; 0 (no fix) is never kept [-].
         strict: raise on the first rejected line instead of counting it.
+        repair_time: sort fixes whose times go back or repeat (other than at midnight) and drop the
+            repeats instead of raising (reported in ``info.time_repair``).
 
     Returns:
         Columns t [s], x, y, z [m, ENU], fix_quality [-], rtk_float [bool], and speed_over_ground [m/s],
@@ -98,7 +101,8 @@ def read_nmea(
     Raises:
         FileNotFoundError: the file does not exist.
         ValueError: a rejected line with ``strict=True`` (naming file, line and reason), a file without
-            any valid GGA sentence, or no fix of an accepted quality.
+            any valid GGA sentence, no fix of an accepted quality (with the counts per quality), or fix
+            times that go back (naming the line).
     """
     path = Path(path)
     if not path.is_file():
@@ -106,6 +110,7 @@ def read_nmea(
     if 0 in accept_quality:
         raise ValueError(f"accept_quality must not contain 0 (no fix), got {accept_quality}")
     gga: list[tuple[float, float, float, float, int, bool]] = []
+    gga_lines: list[int] = []
     rmc: dict[float, tuple[float, float]] = {}
     dates: list[tuple[float, dt.date]] = []
     rejected: list[tuple[int, str]] = []
@@ -134,7 +139,7 @@ def read_nmea(
             if reason is not None:
                 if strict:
                     raise ValueError(
-                        f"{path}: line {lineno}: rejected NMEA sentence: {reason}: {line[:80]!r}"
+                        f"{path}: line {lineno}: rejected NMEA sentence: {reason}: {printable(line)}"
                     )
                 rejected.append((lineno, reason))
                 continue
@@ -156,6 +161,7 @@ def read_nmea(
                     no_geoid += 1
                     sep = 0.0
                 gga.append((sod, lat, lon, alt + sep, q, q == 5))
+                gga_lines.append(lineno)
             elif isinstance(msg, pynmea2.types.talker.RMC):
                 ts, date = getattr(msg, "timestamp", None), getattr(msg, "datestamp", None)
                 if not isinstance(ts, dt.time):
@@ -166,16 +172,21 @@ def read_nmea(
                     course = _float(msg.true_course)
                     rmc[_sod(ts)] = (_float(msg.spd_over_grnd) * KNOT, math.pi / 2 - math.radians(course))
 
+    if not gga and dropped:
+        counts = ", ".join(f"{n} of quality {q}" for q, n in sorted(dropped.items()))
+        other = (
+            f"; besides, {len(rejected)} lines rejected (first: line {rejected[0][0]})" if rejected else ""
+        )
+        raise ValueError(
+            f"{path}: no GGA fix of accepted quality {accept_quality} (option nmea_accept_quality): every "
+            f"fix was rejected for its fix quality ({counts}; 0 = no fix){other}"
+        )
     if rejected and not gga:
         raise ValueError(
             f"{path}: no valid GGA sentence ({len(rejected)} rejected lines, first: line {rejected[0][0]}: "
             f"{rejected[0][1]})"
         )
     if not gga:
-        if dropped:
-            raise ValueError(
-                f"{path}: no GGA fix of accepted quality {accept_quality}; dropped qualities {dropped}"
-            )
         raise ValueError(f"{path}: no valid GGA sentence")
 
     a = np.asarray(gga, dtype=float)
@@ -229,4 +240,7 @@ def read_nmea(
         clock_domain=domain,
         n_rejected=len(rejected) + sum(dropped.values()),
         notes=notes,
+        time_column="GGA time",
+        lines=np.asarray(gga_lines),
+        repair_time=repair_time,
     )

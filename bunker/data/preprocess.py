@@ -122,6 +122,9 @@ class PreprocessOptions:
         initial_pose: simulation initial pose (x [m], y [m]) or (x [m], y [m], yaw [rad]) to align the
             measured frame to; None leaves the frame as measured.
         initial_window_s: averaging window for the measured initial pose [s].
+        repair_time: sort streams whose times are not strictly increasing (a clock jumping back,
+            repeated Vicon frames) and drop repeated times, reporting counts and the first jumps as
+            ``time_repair`` of the stream in ``preprocess.json``; False (default) makes them an error.
     """
 
     rate_hz: float = 50.0
@@ -157,6 +160,7 @@ class PreprocessOptions:
     trim_before_zero: bool = True
     initial_pose: tuple[float, ...] | None = None
     initial_window_s: float = 0.2
+    repair_time: bool = False
 
     def __post_init__(self) -> None:
         def bad(name: str, allowed: str) -> ValueError:
@@ -201,6 +205,7 @@ class PreprocessOptions:
             motor_index_right=self.motor_index_right,
             motor_index_left=self.motor_index_left,
             gnss_origin=self.gnss_origin,
+            repair_time=self.repair_time,
         )
 
 
@@ -239,6 +244,7 @@ _OPTION_TYPES: dict[str, tuple[type, bool, int | None]] = {
     "trim_before_zero": (bool, False, None),
     "initial_pose": (float, True, -1),
     "initial_window_s": (float, False, None),
+    "repair_time": (bool, False, None),
 }
 assert set(_OPTION_TYPES) == {f.name for f in fields(PreprocessOptions)}
 
@@ -332,14 +338,21 @@ def read_source(
         contents = read_bag(path, opt.bag_options())
         return list(contents.recordings), list(contents.skipped)
     if det.format == "vicon_csv":
-        return [read_vicon_csv(path, object_name=opt.vicon_object, rotation=opt.vicon_rotation)], []
+        rec = read_vicon_csv(
+            path, object_name=opt.vicon_object, rotation=opt.vicon_rotation, repair_time=opt.repair_time
+        )
+        return [rec], []
     if det.format == "nmea":
         rec = read_nmea(
-            path, origin=opt.gnss_origin, accept_quality=opt.nmea_accept_quality, strict=opt.nmea_strict
+            path,
+            origin=opt.gnss_origin,
+            accept_quality=opt.nmea_accept_quality,
+            strict=opt.nmea_strict,
+            repair_time=opt.repair_time,
         )
         return [rec], []
     if det.format == "imu_csv":
-        return [read_imu_csv(path, frame=opt.imu_frame)], []
+        return [read_imu_csv(path, frame=opt.imu_frame, repair_time=opt.repair_time)], []
     raise AssertionError(det.format)
 
 

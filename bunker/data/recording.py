@@ -78,6 +78,9 @@ class SourceInfo:
         t_end: last sample time [s, source clock].
         gaps: intervals longer than twice the nominal spacing without valid samples.
         notes: human-readable remarks (conventions applied, dropped records, ...).
+        time_repair: None, or what the opt-in repair of a non-monotonic time column did (see
+            :func:`check_time_order`): counts of backward jumps, repeated times and dropped rows, and
+            the first jumps (source line or sample, times before and after [s, source clock]).
     """
 
     path: str
@@ -94,6 +97,7 @@ class SourceInfo:
     t_end: float
     gaps: tuple[Gap, ...] = ()
     notes: tuple[str, ...] = ()
+    time_repair: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable description (times in s on the source clock)."""
@@ -112,6 +116,7 @@ class SourceInfo:
             "t_end": self.t_end,
             "gaps": [{"start": g.start, "end": g.end, "duration": g.duration} for g in self.gaps],
             "notes": list(self.notes),
+            "time_repair": self.time_repair,
         }
 
 
@@ -131,6 +136,39 @@ class Recording:
     def columns(self) -> tuple[str, ...]:
         """Data columns of the table (all but ``t``)."""
         return tuple(c for c in self.table.columns if c != "t")
+
+
+def printable(text: str, limit: int = 80) -> str:
+    """``text`` cut to ``limit`` characters with everything but printable ASCII shown as ``?``, quoted.
+
+    For quoting file content in messages: a binary file must not write raw bytes to a terminal.
+    """
+    cut = text[:limit]
+    clean = "".join(c if " " <= c <= "~" else "?" for c in cut)
+    return repr(clean) + (" ..." if len(text) > limit else "")
+
+
+def binary_content(path: Path | str, n: int = 4096) -> str | None:
+    """Why the first ``n`` bytes of a file are not text (NUL bytes, not UTF-8, control bytes), or None.
+
+    Raises:
+        OSError: the file cannot be read.
+    """
+    with Path(path).open("rb") as fh:
+        head = fh.read(n)
+    nul = head.find(b"\x00")
+    if nul >= 0:
+        return f"NUL byte at offset {nul}"
+    try:
+        text = head.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        if exc.start < len(head) - 3:  # a multi-byte character cut at the end of the sample is fine
+            return f"byte 0x{head[exc.start]:02x} at offset {exc.start} is not UTF-8 text"
+        text = head[: exc.start].decode("utf-8")
+    control = sum(1 for c in text if c < " " and c not in "\t\r\n\f")
+    if text and control > 0.01 * len(text):
+        return f"{control} control characters in the first {len(text)} characters"
+    return None
 
 
 def nominal_rate(t: np.ndarray) -> float | None:
@@ -167,6 +205,75 @@ def find_gaps(t: np.ndarray, valid: np.ndarray | None = None, factor: float = 2.
     return tuple(Gap(float(tv[i]), float(tv[i + 1])) for i in idx)
 
 
+MAX_REPORTED_JUMPS = 10
+"""How many backward jumps / repeated times a time-order error or repair report lists."""
+
+
+def check_time_order(
+    t: np.ndarray,
+    *,
+    path: Path | str,
+    stream: str,
+    time_column: str = "t",
+    lines: np.ndarray | None = None,
+    repair: bool = False,
+) -> tuple[np.ndarray, dict[str, Any] | None]:
+    """Check that a time column is strictly increasing; optionally repair it by sorting.
+
+    A recording whose clock jumps back or repeats a time is an error by default: sorting it would
+    silently shift everything after the jump and drop the overlapping samples. With ``repair`` the rows
+    are sorted by time (stable) and repeated times keep their first row, and the repair is reported.
+
+    Args:
+        t: sample times in file order [s, source clock].
+        path: the source file (for messages).
+        stream: the stream name (for messages).
+        time_column: the file's column the times come from (for messages).
+        lines: source line number of each sample (for messages), or None to name sample indices.
+        repair: sort and de-duplicate instead of raising.
+
+    Returns:
+        (row order to apply, report): the indices of the rows to keep in their new order, and None when
+        the times were already increasing, else a dict with ``backward_jumps``, ``repeated_times``,
+        ``rows_dropped`` and ``first`` (up to :data:`MAX_REPORTED_JUMPS` of ``{"at", "t_before",
+        "t_after"}``; times in s on the source clock).
+
+    Raises:
+        ValueError: the times are not strictly increasing and ``repair`` is False; the message names the
+            file, stream, column, the first offending line (or sample), the times and the counts.
+    """
+    t = np.asarray(t, dtype=float)
+    d = np.diff(t)
+    bad = np.flatnonzero(~(d > 0))
+    if bad.size == 0:
+        return np.arange(t.size), None
+    n_back, n_rep = int(np.sum(d < 0)), int(np.sum(d == 0))
+
+    def at(i: int) -> str:
+        return f"line {int(lines[i])}" if lines is not None else f"sample {i}"
+
+    first = [{"at": at(i + 1), "t_before": float(t[i]), "t_after": float(t[i + 1])} for i in bad]
+    if not repair:
+        i = int(bad[0])
+        raise ValueError(
+            f"{path}: stream {stream!r}: time column {time_column!r} is not strictly increasing: "
+            f"{n_back} backward jump(s), {n_rep} repeated time(s); first at {at(i + 1)} "
+            f"({t[i]:.6f} s -> {t[i + 1]:.6f} s). Fix the file, or set the preprocess option repair_time "
+            "to sort the rows and drop repeated times (reported in preprocess.json)"
+        )
+    order = np.argsort(t, kind="stable")
+    ts = t[order]
+    keep = np.concatenate([[True], np.diff(ts) > 0])
+    report = {
+        "backward_jumps": n_back,
+        "repeated_times": n_rep,
+        "rows_dropped": int((~keep).sum()),
+        "first": first[:MAX_REPORTED_JUMPS],
+        "method": "rows sorted by time (stable), repeated times keep their first row",
+    }
+    return order[keep], report
+
+
 def make_recording(
     table: pd.DataFrame,
     *,
@@ -179,16 +286,35 @@ def make_recording(
     msgtype: str | None = None,
     n_rejected: int = 0,
     notes: tuple[str, ...] | list[str] = (),
+    time_column: str = "t",
+    lines: np.ndarray | None = None,
+    repair_time: bool = False,
 ) -> Recording:
-    """Sort by time, drop duplicate times and invalid rows, unwrap angles and describe the result.
+    """Check the time order, drop invalid rows, unwrap angles and describe the result.
 
     Rows whose data columns are all NaN (e.g. occluded Vicon frames) are dropped here; the time they
-    covered appears as a gap in ``info.gaps``.
+    covered appears as a gap in ``info.gaps``. Times must be strictly increasing in file order
+    (:func:`check_time_order`; ``time_column``, ``lines`` and ``repair_time`` are passed to it).
 
     Raises:
-        ValueError: when no valid sample remains, naming the file and stream.
+        ValueError: when no valid sample remains or the times are not strictly increasing (without
+            ``repair_time``), naming the file and stream.
     """
-    table = table.sort_values("t", kind="stable").drop_duplicates("t", keep="first").reset_index(drop=True)
+    order, repair = check_time_order(
+        table["t"].to_numpy(dtype=float),
+        path=path,
+        stream=stream,
+        time_column=time_column,
+        lines=lines,
+        repair=repair_time,
+    )
+    table = table.iloc[order].reset_index(drop=True)
+    if repair is not None:
+        notes = [
+            *notes,
+            f"time not increasing: {repair['backward_jumps']} backward jump(s), {repair['repeated_times']} "
+            f"repeated time(s); rows sorted by time, {repair['rows_dropped']} rows dropped (repair_time)",
+        ]
     data_cols = [c for c in table.columns if c != "t"]
     t_all = table["t"].to_numpy(dtype=float)
     valid = table[data_cols].notna().any(axis=1).to_numpy() if data_cols else np.ones(len(table), bool)
@@ -216,6 +342,7 @@ def make_recording(
         t_end=float(t[-1]),
         gaps=gaps,
         notes=tuple(notes),
+        time_repair=repair,
     )
     return Recording(table=table, info=info)
 

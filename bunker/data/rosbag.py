@@ -106,6 +106,8 @@ class BagOptions:
         motor_index_left: index of the left motor in ``motor_states`` [-].
         gnss_origin: ENU origin (latitude [deg], longitude [deg], ellipsoidal height [m]); None uses the
             first valid fix.
+        repair_time: sort a stream whose times are not strictly increasing and drop repeated times
+            (reported in ``info.time_repair``) instead of raising ValueError.
     """
 
     topics: tuple[str, ...] | None = None
@@ -117,6 +119,7 @@ class BagOptions:
     motor_index_right: int = 0
     motor_index_left: int = 1
     gnss_origin: tuple[float, float, float] | None = None
+    repair_time: bool = False
 
     def __post_init__(self) -> None:
         if self.gear_ratio is not None and not (self.gear_ratio > 0 and math.isfinite(self.gear_ratio)):
@@ -491,6 +494,8 @@ def read_bag(path: Path | str, options: BagOptions | None = None) -> BagContents
                 clock_domain=CLOCK_EPOCH,
                 n_rejected=col.rejected.get(key, 0),
                 notes=notes,
+                time_column="header.stamp" if stamped else "receive time",
+                repair_time=opt.repair_time,
             )
         )
     if not out:

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation
 
-from bunker.data.recording import Recording, make_recording, rotation_to_ypr
+from bunker.data.recording import Recording, binary_content, make_recording, rotation_to_ypr
 
 SECTIONS = ("Objects", "Trajectories", "Segments")
 ROTATIONS = ("euler_xyz", "helical")
@@ -48,16 +48,66 @@ def _matches(name: str, wanted: str) -> bool:
     return wanted in parts
 
 
+MAX_SPEED = 10.0
+"""Physical bound on the tracked object's speed [m/s] (the Bunker Pro drives at most 1.5 m/s): a pose
+further from the last accepted one than this speed allows (plus :data:`JUMP_MARGIN`) is an occlusion."""
+
+JUMP_MARGIN = 0.05
+"""Position noise allowed on top of the speed bound [m]."""
+
+
+def _runs(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """(first, last) times of the runs of True in ``mask``."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return [
+        (float(t[a]), float(t[b - 1]))
+        for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True)
+    ]
+
+
+def _spans(runs: list[tuple[float, float]], n: int = 5) -> str:
+    text = ", ".join(f"{a:.3f}..{b:.3f} s" for a, b in runs[:n])
+    return text + (f", ... ({len(runs)} runs)" if len(runs) > n else "")
+
+
+def _jumps(t: np.ndarray, pos: np.ndarray, ok: np.ndarray, max_speed: float) -> np.ndarray:
+    """Frames whose position jumps from the last accepted frame faster than ``max_speed`` [m/s]."""
+    bad = np.zeros(len(t), dtype=bool)
+    ref = None
+    for j in np.flatnonzero(ok):
+        if ref is not None:
+            reach = max_speed * (t[j] - t[ref]) + JUMP_MARGIN
+            if float(np.linalg.norm(pos[j] - pos[ref])) > reach:
+                bad[j] = True
+                continue
+        ref = j
+    return bad
+
+
 def read_vicon_csv(
-    path: Path | str, object_name: str | None = None, rotation: str = "euler_xyz"
+    path: Path | str,
+    object_name: str | None = None,
+    rotation: str = "euler_xyz",
+    *,
+    max_speed: float = MAX_SPEED,
+    repair_time: bool = False,
 ) -> Recording:
     """Read one object of a Vicon CSV export.
+
+    Occlusions: frames with empty cells, frames whose position is exactly (0, 0, 0) (Vicon exports
+    occlusions so) and frames whose position jumps from the last accepted frame faster than
+    ``max_speed`` are occluded: they become gaps, and their counts and time spans are in
+    ``info.notes``. Frame numbers must increase (a repeated or renumbered frame is an error naming the
+    line; ``repair_time`` sorts and drops repeats instead, reported in ``info.time_repair``).
 
     Args:
         path: the CSV file.
         object_name: object to read, matched against the full name (``Bunker:Bunker``), the subject or
-            the segment part; None reads the only object (error when there are several).
+            the segment part; None reads the only object (error when there are several). The preprocess
+            option for it is ``vicon_object``.
         rotation: meaning of RX, RY, RZ: ``euler_xyz`` or ``helical`` (see the module docstring).
+        max_speed: physical bound on the object's speed [m/s].
+        repair_time: sort rows with repeated or decreasing frame numbers instead of raising.
 
     Returns:
         Columns t [s], x, y, z [m], roll, pitch, yaw [rad]; occluded frames appear as gaps.
@@ -65,7 +115,8 @@ def read_vicon_csv(
     Raises:
         FileNotFoundError: the file does not exist.
         ValueError: malformed header (the message names the line and what was expected), unknown units,
-            unknown ``rotation``, several objects and none chosen, or no valid frame.
+            unknown ``rotation``, several objects and none chosen, frame numbers not increasing, more
+            than half the frames jumping beyond ``max_speed``, or no valid frame.
         KeyError: ``object_name`` is not in the file (the message lists the objects present).
     """
     path = Path(path)
@@ -73,6 +124,9 @@ def read_vicon_csv(
         raise ValueError(f"rotation must be one of {ROTATIONS}, got {rotation!r}")
     if not path.is_file():
         raise FileNotFoundError(f"Vicon CSV not found: {path}")
+    binary = binary_content(path)
+    if binary is not None:
+        raise ValueError(f"{path}: not a text CSV file ({binary})")
     with path.open(newline="", encoding="utf-8-sig") as fh:
         rows = list(csv.reader(fh))
     if len(rows) < 5:
@@ -106,7 +160,10 @@ def read_vicon_csv(
         raise ValueError(f"{path}: line 4: no object with columns {', '.join(_FIELDS)} (got {cols})")
     if object_name is None:
         if len(objects) > 1:
-            raise ValueError(f"{path}: several objects {list(objects)}; choose one with object_name")
+            raise ValueError(
+                f"{path}: several objects {list(objects)}; choose one with the preprocess option "
+                "vicon_object (read_vicon_csv(..., object_name=...))"
+            )
         name, start = next(iter(objects.items()))
     else:
         found = [(n, i) for n, i in objects.items() if _matches(n, object_name)]
@@ -125,7 +182,10 @@ def read_vicon_csv(
             )
         scale.append(table[u])
 
+    if not max_speed > 0:
+        raise ValueError(f"max_speed must be positive [m/s], got {max_speed!r}")
     data_rows = []
+    line_numbers = []
     for lineno, row in enumerate(rows[5:], start=6):
         if not row or all(not c.strip() for c in row):
             break
@@ -138,12 +198,23 @@ def read_vicon_csv(
             ) from None
         vals += [np.nan] * (6 - len(vals))
         data_rows.append([frame, *vals])
+        line_numbers.append(lineno)
     if not data_rows:
         raise ValueError(f"{path}: no data rows after the header")
     a = np.asarray(data_rows, dtype=float)
     a[:, 1:] *= np.asarray(scale)
     t = (a[:, 0] - a[0, 0]) / rate
-    ok = np.isfinite(a[:, 1:]).all(axis=1)
+    empty = ~np.isfinite(a[:, 1:]).all(axis=1)
+    zero = ~empty & np.all(a[:, 4:7] == 0.0, axis=1)
+    jump = _jumps(t, a[:, 4:7], ~empty & ~zero, max_speed)
+    if jump.sum() > 0.5 * (~empty & ~zero).sum():
+        raise ValueError(
+            f"{path}: object {name!r}: {int(jump.sum())} of {int((~empty & ~zero).sum())} frames jump "
+            f"faster than max_speed = {max_speed} m/s from the last accepted frame (first at line "
+            f"{line_numbers[int(np.flatnonzero(jump)[0])]}); is the first frame wrong, or the unit of "
+            f"TX, TY, TZ ({units[start + 3]})?"
+        )
+    ok = ~empty & ~zero & ~jump
     ypr = np.full((len(a), 3), np.nan)
     if ok.any():
         r = a[ok, 1:4]
@@ -161,7 +232,20 @@ def read_vicon_csv(
             "yaw": ypr[:, 0],
         }
     )
-    n_occluded = int((~ok).sum())
+    notes = [
+        f"section {section!r}, {rate:g} Hz, rotation {rotation}",
+        f"{int(empty.sum())} occluded frames (empty cells)",
+    ]
+    if zero.any():
+        notes.append(
+            f"{int(zero.sum())} frames with position exactly (0, 0, 0) taken as occlusions (Vicon's export "
+            f"of a lost object): t = {_spans(_runs(t, zero))}"
+        )
+    if jump.any():
+        notes.append(
+            f"{int(jump.sum())} frames jumping faster than {max_speed:g} m/s from the last accepted frame "
+            f"taken as occlusions: t = {_spans(_runs(t, jump))}"
+        )
     return make_recording(
         df,
         path=path,
@@ -170,8 +254,8 @@ def read_vicon_csv(
         stream=name,
         clock="vicon_frames",
         clock_domain=f"relative:{path}",
-        notes=[
-            f"section {section!r}, {rate:g} Hz, rotation {rotation}",
-            f"{n_occluded} occluded frames (empty cells)",
-        ],
+        notes=notes,
+        time_column="Frame",
+        lines=np.asarray(line_numbers),
+        repair_time=repair_time,
     )

@@ -122,7 +122,7 @@ def test_nmea_strict_and_empty(nmea_log, tmp_path):
         read_nmea(bad)
     nofix = tmp_path / "nofix.nmea"
     nofix.write_text(gga_sentence(T0_EPOCH, 45.0, 9.0, 100.0, 0) + "\n")
-    with pytest.raises(ValueError, match=r"no GGA fix of accepted quality.*\{0: 1\}"):
+    with pytest.raises(ValueError, match=r"no GGA fix of accepted quality.*\(1 of quality 0;"):
         read_nmea(nofix)
     with pytest.raises(FileNotFoundError):
         read_nmea(tmp_path / "missing.nmea")
