@@ -6,10 +6,10 @@
 
 ``record`` runs the full model on the first ``--full-stop`` seconds of every experiment (fig21 to
 ``--fig21-stop``, past the step's edge) and the reduced model on the whole of every experiment, on the
-published inputs (``--data-dir``, default ``$BUNKER_DATA_DIR`` or ``../shared/raw_data/published``),
-and writes ``<experiment>_<model>.csv``. ``compare`` prints, per run, the number of columns that are
-byte-identical, the worst TIC over the columns and the column where it is, and exits 1 when a run's
-worst TIC is 1e-6 or more (or a file or column is missing).
+published inputs (``--data-dir``, default ``$BUNKER_DATA_DIR``, ``raw_data/published`` or
+``../shared/raw_data/published``), and writes ``<experiment>_<model>.csv``. ``compare`` prints, per
+run, the number of columns that are byte-identical, the worst TIC over the columns and the column
+where it is, and exits 1 when a run's worst TIC is 1e-6 or more (or a file or column is missing).
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ LIMIT = 1e-6
 
 
 def _data_dir(arg: str | None) -> Path:
-    for c in (arg, os.environ.get("BUNKER_DATA_DIR"), REPO.parent / "shared" / "raw_data" / "published"):
+    published = [REPO / "raw_data" / "published", REPO.parent / "shared" / "raw_data" / "published"]
+    for c in (arg, os.environ.get("BUNKER_DATA_DIR"), *published):
         if c and (Path(c) / "Fig_15_speeds.mat").is_file():
             return Path(c)
     sys.exit("published data not found: pass --data-dir")

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from published_data import describe, published_dir
 
 from bunker import pipeline
 from bunker.columns import SIGNAL_COLUMNS
@@ -299,12 +299,9 @@ def test_provide_published_unavailable_is_not_an_error(tmp_path):
 
 
 def test_provide_published_copies_and_verifies(tmp_path):
-    src = Path(
-        os.environ.get("BUNKER_DATA_DIR")
-        or Path(__file__).resolve().parents[1].parent / "shared/raw_data/published"
-    )
-    if not (src / "Fig_15_speeds.mat").is_file():
-        pytest.skip(f"published files not in {src}")
+    src = published_dir()
+    if src is None:
+        pytest.skip(f"published files not in {describe()}")
     info = pipeline.provide_published(tmp_path / "pub", source_dir=src, download=False)
     assert info["source"] == f"copied from {src}" and info["notes"] == []
     assert info["files"]["Fig_15_speeds.mat"] == {

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pytest
 import yaml
+from published_data import published_dir
 
 from bunker.data.manifest import load_measurement_manifest, sha256_of, verify_manifest_entry
 from bunker.data.preprocess import options_from_dict
 
 REPO = Path(__file__).resolve().parents[2]
 MANIFEST = REPO / "raw_data" / "manifest.yaml"
-PUBLISHED_SUMS = REPO.parent / "shared" / "raw_data" / "published" / "SHA256SUMS"
 
 
 def test_repo_manifest_lists_the_published_files():
@@ -29,10 +29,10 @@ def test_repo_manifest_lists_the_published_files():
     assert names["chassis.stl"].rate_hz is None and names["Fig_15_speeds.mat"].rate_hz == 50.0
     assert all(e.source.startswith("https://raw.githubusercontent.com/ROSETEA-lab/") for e in entries)
     assert all(e.source.endswith(Path(e.file).name) for e in entries)
-    if PUBLISHED_SUMS.exists():  # the checksums are those published beside the data
-        sums = dict(
-            reversed(line.split()) for line in PUBLISHED_SUMS.read_text().splitlines() if line.strip()
-        )
+    sums_dir = published_dir("SHA256SUMS")
+    if sums_dir is not None:  # the checksums are those published beside the data
+        text = (sums_dir / "SHA256SUMS").read_text()
+        sums = dict(reversed(line.split()) for line in text.splitlines() if line.strip())
         assert {n: e.sha256 for n, e in names.items()} == sums
 
 

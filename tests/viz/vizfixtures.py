@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import struct
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from published_data import published_dir
 
 from bunker.columns import SIGNAL_COLUMNS
 from bunker.viz.scene import SceneTrajectory, TerrainSurface
@@ -196,11 +196,6 @@ TETRA_MM = np.array(
 
 
 def real_chassis_stl() -> Path | None:
-    """The published chassis.stl if available ($BUNKER_DATA_DIR or the shared raw data), else None."""
-    candidates = []
-    if os.environ.get("BUNKER_DATA_DIR"):
-        candidates.append(Path(os.environ["BUNKER_DATA_DIR"]) / "chassis.stl")
-    candidates.append(
-        Path(__file__).resolve().parents[2].parent / "shared" / "raw_data" / "published" / "chassis.stl"
-    )
-    return next((p for p in candidates if p.is_file()), None)
+    """The published chassis.stl if available (found by ``tests/published_data.py``), else None."""
+    d = published_dir("chassis.stl")
+    return None if d is None else d / "chassis.stl"

@@ -2,22 +2,21 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import published_data
 
 REPO = Path(__file__).resolve().parents[2]
 SNAKEFILE = REPO / "Snakefile"
 
 
 def published_dir() -> Path:
-    """``$BUNKER_DATA_DIR``, else ``../shared/raw_data/published`` beside the repository."""
-    env = os.environ.get("BUNKER_DATA_DIR")
-    return Path(env) if env else REPO.parent / "shared" / "raw_data" / "published"
+    """The published files' directory (``tests/published_data.py``), else the first place searched."""
+    return published_data.published_dir() or published_data.candidate_dirs()[0]
 
 
 def snakemake(workdir: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
