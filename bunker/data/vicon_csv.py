@@ -50,7 +50,7 @@ def _matches(name: str, wanted: str) -> bool:
 
 MAX_SPEED = 10.0
 """Physical bound on the tracked object's speed [m/s] (the Bunker Pro drives at most 1.5 m/s): a pose
-further from the last accepted one than this speed allows (plus :data:`JUMP_MARGIN`) is an occlusion."""
+the track cannot reach at this speed (plus :data:`JUMP_MARGIN`) is an occlusion."""
 
 JUMP_MARGIN = 0.05
 """Position noise allowed on top of the speed bound [m]."""
@@ -71,16 +71,37 @@ def _spans(runs: list[tuple[float, float]], n: int = 5) -> str:
 
 
 def _jumps(t: np.ndarray, pos: np.ndarray, ok: np.ndarray, max_speed: float) -> np.ndarray:
-    """Frames whose position jumps from the last accepted frame faster than ``max_speed`` [m/s]."""
+    """Frames whose position cannot be reached from the trusted track at ``max_speed`` [m/s].
+
+    The valid frames are cut into segments wherever consecutive frames move faster than the bound; the
+    longest segment is trusted, and each other segment is kept when its near end is reachable from the
+    last kept frame (walking forward, then backward from the trusted segment), else it is rejected.
+    """
     bad = np.zeros(len(t), dtype=bool)
-    ref = None
-    for j in np.flatnonzero(ok):
-        if ref is not None:
-            reach = max_speed * (t[j] - t[ref]) + JUMP_MARGIN
-            if float(np.linalg.norm(pos[j] - pos[ref])) > reach:
-                bad[j] = True
-                continue
-        ref = j
+    idx = np.flatnonzero(ok)
+    if idx.size < 2:
+        return bad
+
+    def reachable(a: int, b: int) -> bool:
+        dist = float(np.linalg.norm(pos[a] - pos[b]))
+        return dist <= max_speed * abs(float(t[a] - t[b])) + JUMP_MARGIN
+
+    step = np.linalg.norm(np.diff(pos[idx], axis=0), axis=1)
+    cuts = np.flatnonzero(step > max_speed * np.diff(t[idx]) + JUMP_MARGIN) + 1
+    segments = np.split(idx, cuts)
+    main = max(range(len(segments)), key=lambda k: len(segments[k]))
+    last = segments[main][-1]
+    for seg in segments[main + 1 :]:
+        if reachable(last, seg[0]):
+            last = seg[-1]
+        else:
+            bad[seg] = True
+    first = segments[main][0]
+    for seg in reversed(segments[:main]):
+        if reachable(seg[-1], first):
+            first = seg[0]
+        else:
+            bad[seg] = True
     return bad
 
 
@@ -95,8 +116,8 @@ def read_vicon_csv(
     """Read one object of a Vicon CSV export.
 
     Occlusions: frames with empty cells, frames whose position is exactly (0, 0, 0) (Vicon exports
-    occlusions so) and frames whose position jumps from the last accepted frame faster than
-    ``max_speed`` are occluded: they become gaps, and their counts and time spans are in
+    occlusions so) and frames the track cannot reach at ``max_speed`` (a jump away and back, a wrong
+    first frame; see :func:`_jumps`) are occluded: they become gaps, and their counts and time spans are in
     ``info.notes``. Frame numbers must increase (a repeated or renumbered frame is an error naming the
     line; ``repair_time`` sorts and drops repeats instead, reported in ``info.time_repair``).
 
@@ -115,8 +136,8 @@ def read_vicon_csv(
     Raises:
         FileNotFoundError: the file does not exist.
         ValueError: malformed header (the message names the line and what was expected), unknown units,
-            unknown ``rotation``, several objects and none chosen, frame numbers not increasing, more
-            than half the frames jumping beyond ``max_speed``, or no valid frame.
+            unknown ``rotation``, several objects and none chosen, frame numbers not increasing, or no
+            valid frame.
         KeyError: ``object_name`` is not in the file (the message lists the objects present).
     """
     path = Path(path)
@@ -207,13 +228,6 @@ def read_vicon_csv(
     empty = ~np.isfinite(a[:, 1:]).all(axis=1)
     zero = ~empty & np.all(a[:, 4:7] == 0.0, axis=1)
     jump = _jumps(t, a[:, 4:7], ~empty & ~zero, max_speed)
-    if jump.sum() > 0.5 * (~empty & ~zero).sum():
-        raise ValueError(
-            f"{path}: object {name!r}: {int(jump.sum())} of {int((~empty & ~zero).sum())} frames jump "
-            f"faster than max_speed = {max_speed} m/s from the last accepted frame (first at line "
-            f"{line_numbers[int(np.flatnonzero(jump)[0])]}); is the first frame wrong, or the unit of "
-            f"TX, TY, TZ ({units[start + 3]})?"
-        )
     ok = ~empty & ~zero & ~jump
     ypr = np.full((len(a), 3), np.nan)
     if ok.any():
@@ -243,8 +257,8 @@ def read_vicon_csv(
         )
     if jump.any():
         notes.append(
-            f"{int(jump.sum())} frames jumping faster than {max_speed:g} m/s from the last accepted frame "
-            f"taken as occlusions: t = {_spans(_runs(t, jump))}"
+            f"{int(jump.sum())} frames out of reach of the track at {max_speed:g} m/s taken as "
+            f"occlusions: t = {_spans(_runs(t, jump))}"
         )
     return make_recording(
         df,
