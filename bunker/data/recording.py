@@ -235,8 +235,8 @@ def check_time_order(
     Returns:
         (row order to apply, report): the indices of the rows to keep in their new order, and None when
         the times were already increasing, else a dict with ``backward_jumps``, ``repeated_times``,
-        ``rows_dropped`` and ``first`` (up to :data:`MAX_REPORTED_JUMPS` of ``{"at", "t_before",
-        "t_after"}``; times in s on the source clock).
+        ``rows_dropped``, ``first`` (up to :data:`MAX_REPORTED_JUMPS` of ``{"at", "t_before",
+        "t_after"}``; times in s on the source clock), ``method`` and ``times``.
 
     Raises:
         ValueError: the times are not strictly increasing and ``repair`` is False; the message names the
@@ -270,6 +270,7 @@ def check_time_order(
         "rows_dropped": int((~keep).sum()),
         "first": first[:MAX_REPORTED_JUMPS],
         "method": "rows sorted by time (stable), repeated times keep their first row",
+        "times": "s on the source clock",
     }
     return order[keep], report
 

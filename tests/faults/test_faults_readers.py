@@ -338,3 +338,37 @@ def test_strict_nmea_quotes_printable_text(tmp_path):
     with pytest.raises(ValueError) as exc:
         read_nmea(path, strict=True)
     assert "line 2: rejected NMEA sentence" in str(exc.value) and _ascii_printable(str(exc.value))
+
+
+def test_bag_header_stamps_going_back(tmp_path):
+    """A PoseStamped topic whose header stamps jump back 1 s at message 50 (receive times increase)."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from bunker.data import BagOptions, read_bag
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    stamps = [T0_EPOCH + 0.02 * i - (1.0 if i >= 50 else 0.0) for i in range(100)]
+    with Writer(tmp_path / "run", version=9) as w:
+        c = w.add_connection("/vicon/bunker", "geometry_msgs/msg/PoseStamped", typestore=store)
+        for i, s in enumerate(stamps):
+            sec = int(s)
+            header = T["std_msgs/msg/Header"](
+                stamp=T["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((s - sec) * 1e9))),
+                frame_id="w",
+            )
+            pose = T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=0.01 * i, y=0.0, z=0.2),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+            )
+            msg = T["geometry_msgs/msg/PoseStamped"](header=header, pose=pose)
+            w.write(c, int(round((T0_EPOCH + 0.02 * i) * 1e9)), store.serialize_cdr(msg, c.msgtype))
+    msg = (
+        r"run: stream '/vicon/bunker': time column 'header.stamp' .*1 backward jump\(s\).*first at sample 50"
+    )
+    with pytest.raises(ValueError, match=msg):
+        read_bag(tmp_path / "run")
+    (rec,) = read_bag(tmp_path / "run", BagOptions(repair_time=True)).recordings
+    rep = rec.info.time_repair  # the last 50 stamps repeat the first 50: dropped, and counted
+    assert rep["backward_jumps"] == 1 and rep["rows_dropped"] == 50 and rec.info.n_samples == 50
