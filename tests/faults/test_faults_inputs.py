@@ -46,7 +46,7 @@ def test_short_recording_held_on_request_and_said_so(fig20, tmp_path):
 def test_time_axis_in_milliseconds_is_an_error(fig20, tmp_path):
     _write_mat(tmp_path, fig20.recorded_file, np.arange(0.0, 40000.0, 20.0))  # covers 40 s if read as s
     with pytest.raises(InputError, match=r"Fig_20_speeds.mat: variable 't': .*median step 20 s.*in ms"):
-        select_input(fig20, tmp_path, allow_short_input=True)
+        select_input(fig20, tmp_path)
 
 
 def test_time_axis_offset_is_an_error(fig20, tmp_path):
@@ -54,7 +54,7 @@ def test_time_axis_offset_is_an_error(fig20, tmp_path):
     with pytest.raises(
         InputError, match=r"Fig_20_speeds.mat: variable 't': recording covers t = 100 \.\. .*offset"
     ):
-        select_input(fig20, tmp_path, allow_short_input=True)
+        select_input(fig20, tmp_path)
 
 
 def test_coverage_tolerance_is_one_sample_step(fig20, tmp_path):
