@@ -9,6 +9,7 @@ Layout of one section (the first section of the file is read; it ends at a blank
     ,,deg,deg,deg,mm,mm,mm                    <- units: angles deg or rad, positions mm or m
     1,0,0.1,0.2,17.2,1000.0,-2000.0,200.0
     2,0,,,,,,                                 <- empty cells: object occluded in that frame
+    3,0,0,0,0,0,0,0                           <- zeros: occluded too (Vicon's export of a lost object)
 
 ``t = (Frame - first Frame) / rate`` [s] (clock ``vicon_frames``, its own relative clock domain).
 TX, TY, TZ are the object origin in the Vicon world frame (z up). RX, RY, RZ are the object's global
@@ -143,6 +144,8 @@ def read_vicon_csv(
     path = Path(path)
     if rotation not in ROTATIONS:
         raise ValueError(f"rotation must be one of {ROTATIONS}, got {rotation!r}")
+    if not max_speed > 0:
+        raise ValueError(f"max_speed must be positive [m/s], got {max_speed!r}")
     if not path.is_file():
         raise FileNotFoundError(f"Vicon CSV not found: {path}")
     binary = binary_content(path)
@@ -203,8 +206,6 @@ def read_vicon_csv(
             )
         scale.append(table[u])
 
-    if not max_speed > 0:
-        raise ValueError(f"max_speed must be positive [m/s], got {max_speed!r}")
     data_rows = []
     line_numbers = []
     for lineno, row in enumerate(rows[5:], start=6):

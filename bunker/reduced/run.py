@@ -200,7 +200,11 @@ def run(
     path = belt_path(setup, belt_file)
     t_belt = time.perf_counter() - t_b
     rv, P = _model_consts(setup, path)
-    sin = sprocket_input if sprocket_input is not None else select_input(exp, data_dir, input_source, t_end=t_end)
+    sin = (
+        sprocket_input
+        if sprocket_input is not None
+        else select_input(exp, data_dir, input_source, t_end=t_end)
+    )
     wc = setup.vehicle.drive.filter_omega
     tk = np.arange(nticks + 1) * hmin
     belt = rv.belt_sign * rv.sprocket_radius * rv.drive_ratio
