@@ -100,7 +100,11 @@ def prepare(
     exp = setup.experiment
     t_end = stop_time_of(setup, stop_time)
     sinkage_element(setup)
-    sin = sprocket_input if sprocket_input is not None else select_input(exp, data_dir, input_source)
+    sin = (
+        sprocket_input
+        if sprocket_input is not None
+        else select_input(exp, data_dir, input_source, t_end=t_end)
+    )
     wc = setup.vehicle.drive.filter_omega
     drives: dict[str, FilteredDrive] = {
         "right": filter_drive(sin.t, sin.right, wc, t_end + 0.1),
