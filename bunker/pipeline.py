@@ -123,17 +123,6 @@ def _with_derived(sim: pd.DataFrame) -> pd.DataFrame:
 # parse time
 
 
-def _known_variants(params_dir: Path) -> list[str]:
-    import yaml
-
-    out = []
-    for p in sorted((params_dir / "vehicle").glob("*.yaml")):
-        doc = yaml.safe_load(p.read_text()) or {}
-        if isinstance(doc, dict) and "variant" in doc:
-            out.append(p.stem)
-    return out
-
-
 def sweep_table(sweep: Mapping[str, Any]) -> pd.DataFrame:
     """The runs of a sweep: index = run id, one column per override key (values as given).
 
@@ -197,11 +186,11 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> N
             bad overrides, missing sweep tables), each with the valid choices.
     """
     from bunker.columns import COLUMNS, SIGNAL_COLUMNS
-    from bunker.spec import SpecError, default_params_dir, list_experiments, load_setup
+    from bunker.spec import SpecError, list_experiments, list_variants, load_setup, params_layers
 
-    pdir = Path(params_dir or default_params_dir())
+    pdir = params_layers(params_dir)
     valid_exp = list_experiments(pdir)
-    valid_var = _known_variants(pdir)
+    valid_var = list_variants(pdir)
     problems: list[str] = []
 
     def exp_ok(e: str, where: str) -> bool:

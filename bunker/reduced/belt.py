@@ -104,7 +104,9 @@ def cache_key(setup, settle_time: float) -> str:
             pass
     h = hashlib.sha256()
     files = sorted(
-        f for f in experiment_files(SETTLE_EXPERIMENT, setup.vehicle.variant) if "vehicle" in Path(f).parts
+        f
+        for f in experiment_files(SETTLE_EXPERIMENT, setup.vehicle.variant, setup.layers or None)
+        if "vehicle" in Path(f).parts
     )
     stamps = _stamps(files)
     for f in files:
@@ -124,7 +126,9 @@ def settle(setup, settle_time: float) -> BeltPath:
 
     if not (settle_time > 0 and math.isfinite(settle_time)):
         raise ValueError(f"belt path: settle_time_s must be positive, got {settle_time!r}")
-    s = load_setup(SETTLE_EXPERIMENT, setup.vehicle.variant, _vehicle_overrides(setup.overrides))
+    s = load_setup(
+        SETTLE_EXPERIMENT, setup.vehicle.variant, _vehicle_overrides(setup.overrides), setup.layers or None
+    )
     if float(s.experiment.commanded.V[1, 0]) < settle_time:
         raise ValueError(
             f"belt path: settle_time_s = {settle_time} s is longer than the rest phase of "

@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from bunker.conventions import G_N, rot_y
-from bunker.spec import Setup, default_params_dir, load_setup
+from bunker.spec import Setup, find_param_file, load_setup
 from bunker.spec._reader import Section, SpecError, apply_override, load_yaml
 
 RIGS = ("drawbar", "sinkage", "turning")
@@ -141,7 +141,7 @@ def load_rig(name: str, overrides=(), params_dir: Path | None = None) -> RigSpec
         name: one of :data:`RIGS`.
         overrides: ``"key=value"`` strings (dotted keys of the rig file, e.g. ``settle_s=0.8``), or
             (key, value) pairs.
-        params_dir: the parameter directory (default :func:`bunker.spec.default_params_dir`).
+        params_dir: user parameter directories over the packaged defaults (:func:`bunker.spec.params_layers`).
 
     Raises:
         SpecError: unknown rig, missing file, unknown or missing key, value out of range; the message
@@ -151,7 +151,7 @@ def load_rig(name: str, overrides=(), params_dir: Path | None = None) -> RigSpec
 
     if name not in RIGS:
         raise SpecError(f"unknown rig {name!r}; valid: {', '.join(RIGS)}")
-    path = Path(params_dir or default_params_dir()) / "rigs" / f"{name}.yaml"
+    path = find_param_file(f"rigs/{name}.yaml", params_dir).path
     data = copy.deepcopy(load_yaml(path))
     for item in overrides:
         if isinstance(item, str):

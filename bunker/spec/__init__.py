@@ -2,6 +2,14 @@
 
 Public entry points: :func:`load_setup` (an experiment with its vehicle, terrain and solver),
 :func:`load_vehicle`, :func:`load_terrain`, :func:`load_solver`, :func:`experiment_files`.
+
+Every file is looked up through the parameter layers of :mod:`bunker.spec.layers`: the user directories
+(the ``params_dir`` argument of each loader, or ``$BUNKER_PARAMS_DIR``) over the packaged defaults, file by
+file. A ``params_dir`` that holds a full copy of the defaults (``init_params_dir``) therefore behaves as it
+did when it replaced them; one that holds a single file adds or replaces just that file.
+:func:`params_layers`, :func:`init_params_dir` and :func:`catalog` are the entry points for the CLI's
+``--params-dir``, ``init`` and ``describe``; :attr:`Setup.sources` and :meth:`Setup.params_info` say which
+files a setup read and which layer each came from.
 Overrides are ``"section.dotted.key=value"`` strings with section one of ``vehicle``, ``terrain``,
 ``solver``, ``experiment``, ``reduced`` (the reduced mode's settings); an unknown key is an error
 naming the key and the valid ones.
@@ -10,12 +18,26 @@ naming the key and the valid ones.
 from __future__ import annotations
 
 import copy
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from bunker.spec._reader import SpecError, apply_override, deep_merge, load_yaml, parse_scalar
-from bunker.spec.vehicle import SIDES, VehicleSpec, build_vehicle, vehicle_files
+from bunker.spec.layers import (
+    ENV_VAR,
+    Layers,
+    ParamFile,
+    ParamsDirArg,
+    ParamsLayer,
+    catalog,
+    find_named,
+    find_param_file,
+    init_params_dir,
+    names_by_layer,
+    packaged_params_dir,
+    params_layers,
+    source_of,
+)
+from bunker.spec.vehicle import SIDES, VehicleSpec, build_vehicle
 from bunker.spec.world import (
     SOIL_KEYS,
     ExperimentSpec,
@@ -30,9 +52,12 @@ from bunker.spec.world import (
 )
 
 __all__ = [
+    "ENV_VAR",
     "SIDES",
     "SOIL_KEYS",
     "ExperimentSpec",
+    "ParamFile",
+    "ParamsLayer",
     "ReducedSpec",
     "Setup",
     "SoilSpec",
@@ -40,25 +65,33 @@ __all__ = [
     "SpecError",
     "TerrainSpec",
     "VehicleSpec",
+    "catalog",
     "default_params_dir",
     "experiment_files",
+    "experiment_sources",
+    "find_param_file",
+    "init_params_dir",
     "list_experiments",
+    "list_variants",
     "load_reduced",
     "load_setup",
     "load_solver",
     "load_terrain",
     "load_vehicle",
+    "packaged_params_dir",
+    "params_layers",
 ]
 
 SECTIONS = ("vehicle", "terrain", "solver", "experiment", "reduced")
 
 
 def default_params_dir() -> Path:
-    """``$BUNKER_PARAMS_DIR`` or the repository's ``params/`` directory."""
-    env = os.environ.get("BUNKER_PARAMS_DIR")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2] / "params"
+    """The packaged default parameter directory (:func:`bunker.spec.layers.packaged_params_dir`).
+
+    User directories (``params_dir`` arguments, ``$BUNKER_PARAMS_DIR``) are layered over it by
+    :func:`params_layers`; look files up with :func:`find_param_file`, not by joining paths to this.
+    """
+    return packaged_params_dir()
 
 
 def _split_overrides(overrides: list[str] | tuple[str, ...]) -> dict[str, list[tuple[str, object]]]:
@@ -83,59 +116,85 @@ def _apply(data: dict, items: list[tuple[str, object]], source: str) -> dict:
     return data
 
 
-def load_vehicle(variant: str = "as_published", params_dir: Path | None = None, overrides=()) -> VehicleSpec:
-    """Load a vehicle variant (``params/vehicle/<variant>.yaml`` merged onto its ``base`` chain)."""
-    pdir = Path(params_dir or default_params_dir())
-    files = vehicle_files(pdir, variant)
+def _vehicle_chain(layers: Layers, variant: str) -> list[tuple[ParamFile, dict]]:
+    """A variant's file and its ``base`` chain (each looked up through the layers), with their data."""
+    top = find_named("vehicle", variant, layers)
+    chain = [(top, load_yaml(top.path))]
+    seen = {top.path}
+    while chain[-1][1].get("base"):
+        base = str(chain[-1][1]["base"])
+        try:
+            bfile = find_param_file(f"vehicle/{base}", layers)
+        except SpecError as exc:
+            raise SpecError(f"{chain[-1][0].path}: base file {base!r}: {exc}") from None
+        if bfile.path in seen:
+            raise SpecError(f"{chain[-1][0].path}: circular 'base' chain at {bfile.path}")
+        seen.add(bfile.path)
+        chain.append((bfile, load_yaml(bfile.path)))
+    return chain
+
+
+def _layout_file(layers: Layers, data: dict, source: Path) -> ParamFile:
+    layout_name = data.get("track", {}).get("layout_file")
+    if not isinstance(layout_name, str):
+        raise SpecError(f"{source}: track.layout_file must name a file in a parameter layer's vehicle/")
+    try:
+        return find_param_file(f"vehicle/{layout_name}", layers)
+    except SpecError as exc:
+        raise SpecError(f"{source}: track.layout_file {layout_name!r}: {exc}") from None
+
+
+def load_vehicle(variant: str = "as_published", params_dir: ParamsDirArg = None, overrides=()) -> VehicleSpec:
+    """Load a vehicle variant (``vehicle/<variant>.yaml`` merged onto its ``base`` chain).
+
+    Args:
+        variant: the variant's name.
+        params_dir: user parameter directories over the packaged defaults (:func:`params_layers`).
+        overrides: ``"vehicle.key=value"`` strings or (dotted key, value) pairs.
+    """
+    layers = params_layers(params_dir)
+    chain = _vehicle_chain(layers, variant)
     data: dict = {}
-    for f in reversed(files):
-        data = deep_merge(data, load_yaml(f))
+    for _, d in reversed(chain):
+        data = deep_merge(data, d)
     items = (
         _split_overrides(overrides)["vehicle"] if overrides and isinstance(overrides[0], str) else overrides
     )
-    data = _apply(data, list(items), f"{files[0]} (override)")
-    layout_name = data.get("track", {}).get("layout_file")
-    if not isinstance(layout_name, str):
-        raise SpecError(f"{files[0]}: track.layout_file must name a file in {pdir / 'vehicle'}")
-    layout_path = pdir / "vehicle" / layout_name
-    return build_vehicle(data, str(files[0]), load_yaml(layout_path), str(layout_path))
+    top = chain[0][0].path
+    data = _apply(data, list(items), f"{top} (override)")
+    layout = _layout_file(layers, data, top)
+    return build_vehicle(data, str(top), load_yaml(layout.path), str(layout.path))
 
 
-def _named_file(pdir: Path, kind: str, name: str) -> Path:
-    path = pdir / kind / f"{name}.yaml"
-    if not path.is_file():
-        valid = sorted(p.stem for p in (pdir / kind).glob("*.yaml") if p.stem != "soils")
-        raise SpecError(f"unknown {kind.rstrip('s')} {name!r} ({path} not found); valid: {', '.join(valid)}")
-    return path
+def list_variants(params_dir: ParamsDirArg = None) -> list[str]:
+    """Names of the vehicle variants in every layer (``vehicle/*.yaml`` except track layouts)."""
+    return list(names_by_layer("vehicle", params_dir))
 
 
-def load_terrain(name: str, params_dir: Path | None = None, overrides=()) -> TerrainSpec:
-    """Load ``params/terrain/<name>.yaml`` (soils from ``params/terrain/soils.yaml``)."""
-    pdir = Path(params_dir or default_params_dir())
-    path = _named_file(pdir, "terrain", name)
-    soils_path = pdir / "terrain" / "soils.yaml"
+def load_terrain(name: str, params_dir: ParamsDirArg = None, overrides=()) -> TerrainSpec:
+    """Load ``terrain/<name>.yaml`` (soils from ``terrain/soils.yaml``, each from its topmost layer)."""
+    layers = params_layers(params_dir)
+    path = find_named("terrain", name, layers).path
+    soils_path = find_param_file("terrain/soils.yaml", layers).path
     data = _apply(load_yaml(path), list(overrides), f"{path} (override)")
     return build_terrain(name, data, str(path), load_yaml(soils_path), str(soils_path))
 
 
-def load_solver(name: str = "default", params_dir: Path | None = None, overrides=()) -> SolverSpec:
-    """Load ``params/solver/<name>.yaml``."""
-    pdir = Path(params_dir or default_params_dir())
-    path = _named_file(pdir, "solver", name)
+def load_solver(name: str = "default", params_dir: ParamsDirArg = None, overrides=()) -> SolverSpec:
+    """Load ``solver/<name>.yaml``."""
+    path = find_named("solver", name, params_dir).path
     return build_solver(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
 
 
-def load_reduced(name: str = "default", params_dir: Path | None = None, overrides=()) -> ReducedSpec:
-    """Load ``params/reduced/<name>.yaml`` (settings of the reduced mode, :mod:`bunker.reduced`)."""
-    pdir = Path(params_dir or default_params_dir())
-    path = _named_file(pdir, "reduced", name)
+def load_reduced(name: str = "default", params_dir: ParamsDirArg = None, overrides=()) -> ReducedSpec:
+    """Load ``reduced/<name>.yaml`` (settings of the reduced mode, :mod:`bunker.reduced`)."""
+    path = find_named("reduced", name, params_dir).path
     return build_reduced(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
 
 
-def list_experiments(params_dir: Path | None = None) -> list[str]:
-    """Names of the experiments in ``params/experiments``."""
-    pdir = Path(params_dir or default_params_dir())
-    return sorted(p.stem for p in (pdir / "experiments").glob("*.yaml"))
+def list_experiments(params_dir: ParamsDirArg = None) -> list[str]:
+    """Names of the experiments in every layer (``experiments/*.yaml``), sorted."""
+    return list(names_by_layer("experiments", params_dir))
 
 
 @dataclass(frozen=True)
@@ -144,10 +203,14 @@ class Setup:
 
     Attributes:
         experiment, vehicle, terrain, solver: the specs.
-        reduced: settings of the reduced mode (``params/reduced/default.yaml``); not part of ``files``,
+        reduced: settings of the reduced mode (``reduced/default.yaml``); not part of ``files``,
             which lists what the full model reads.
         files: every parameter file read (sorted), for provenance and workflow dependencies.
         overrides: the override strings applied.
+        sources: ``files`` with the layer each came from (same order), see :class:`ParamFile`.
+        reduced_source: the reduced-mode settings file and its layer (None without ``reduced``).
+        layers: the parameter layers the setup was loaded from, topmost first; pass them as
+            ``params_dir`` to load a related setup from the same files.
     """
 
     experiment: ExperimentSpec
@@ -157,60 +220,108 @@ class Setup:
     files: tuple[Path, ...]
     overrides: tuple[str, ...]
     reduced: ReducedSpec | None = None
+    sources: tuple[ParamFile, ...] = ()
+    reduced_source: ParamFile | None = None
+    layers: tuple[ParamsLayer, ...] = ()
+
+    def params_info(self, model: str = "full") -> dict:
+        """Which parameter files a run of this setup reads and where each came from (JSON-ready).
+
+        Args:
+            model: ``"full"`` (the files of :attr:`files`) or ``"reduced"`` (those and the reduced-mode
+                settings file).
+
+        Returns:
+            ``{"layers": [{"origin", "path"}, ...], "files": [{"file", "layer", "path"}, ...]}``, layers
+            topmost first; a file's ``layer`` is the origin of the layer it was read from.
+        """
+        if model not in ("full", "reduced"):
+            raise ValueError(f"params_info: model must be 'full' or 'reduced', got {model!r}")
+        files = list(self.sources)
+        if model == "reduced" and self.reduced_source is not None:
+            files.append(self.reduced_source)
+        return {
+            "layers": [layer.as_dict() for layer in self.layers],
+            "files": [f.as_dict() for f in sorted(files, key=lambda f: f.name)],
+        }
 
 
-def experiment_files(name: str, variant: str | None = None, params_dir: Path | None = None) -> list[Path]:
-    """Every parameter file an experiment reads.
+def experiment_sources(
+    name: str, variant: str | None = None, params_dir: ParamsDirArg = None
+) -> list[ParamFile]:
+    """Every parameter file an experiment reads, with the layer each comes from (sorted by path).
 
-    Its own file, the vehicle chain and layout, terrain, soils, solver and firmware files.
+    Its own file, the vehicle chain and layout, terrain (and its grid files), soils, solver and
+    firmware files.
     """
-    pdir = Path(params_dir or default_params_dir())
-    epath = _named_file(pdir, "experiments", name)
-    data = load_yaml(epath)
+    layers = params_layers(params_dir)
+    epath = find_named("experiments", name, layers)
+    data = load_yaml(epath.path)
     veh = variant or data.get("vehicle", "as_published")
-    vfiles = vehicle_files(pdir, str(veh))
+    chain = _vehicle_chain(layers, str(veh))
     vdata: dict = {}
-    for f in reversed(vfiles):
-        vdata = deep_merge(vdata, load_yaml(f))
-    layout = pdir / "vehicle" / str(vdata.get("track", {}).get("layout_file", ""))
+    for _, d in reversed(chain):
+        vdata = deep_merge(vdata, d)
+    terrain_name = str(data.get("terrain"))
     files = {
         epath,
-        *vfiles,
-        layout,
-        _named_file(pdir, "terrain", str(data.get("terrain"))),
-        pdir / "terrain" / "soils.yaml",
-        _named_file(pdir, "solver", str(data.get("solver"))),
-        pdir / "firmware.yaml",
+        *(f for f, _ in chain),
+        _layout_file(layers, vdata, chain[0][0].path),
+        find_named("terrain", terrain_name, layers),
+        find_param_file("terrain/soils.yaml", layers),
+        find_named("solver", str(data.get("solver")), layers),
+        find_param_file("firmware.yaml", layers),
     }
-    terrain_name = str(data.get("terrain"))
-    files |= {Path(f) for f in load_terrain(terrain_name, pdir).files}  # grid array files
-    return sorted(files)
+    files |= {source_of(f, layers) for f in load_terrain(terrain_name, layers).files}  # grid array files
+    return sorted(files, key=lambda f: f.path)
+
+
+def experiment_files(name: str, variant: str | None = None, params_dir: ParamsDirArg = None) -> list[Path]:
+    """Every parameter file an experiment reads (sorted): the paths of :func:`experiment_sources`."""
+    return [f.path for f in experiment_sources(name, variant, params_dir)]
 
 
 def load_setup(
     name: str,
     variant: str | None = None,
     overrides: list[str] | tuple[str, ...] = (),
-    params_dir: Path | None = None,
+    params_dir: ParamsDirArg = None,
 ) -> Setup:
     """Load an experiment by name, with an optional vehicle variant and ``--set`` overrides.
 
+    Args:
+        name: the experiment (``experiments/<name>.yaml`` of any layer).
+        variant: vehicle variant (default: the experiment's).
+        overrides: ``"section.key=value"`` strings.
+        params_dir: user parameter directories over the packaged defaults (:func:`params_layers`;
+            None: ``$BUNKER_PARAMS_DIR``).
+
     Raises:
-        SpecError: unknown experiment/variant/terrain/solver, malformed files, unknown keys or
-            out-of-range values; the message names the file, key and value.
+        SpecError: unknown experiment/variant/terrain/solver (listing the valid names of every layer),
+            a missing or invalid user directory, malformed files, unknown keys or out-of-range values;
+            the message names the file, key and value.
     """
-    pdir = Path(params_dir or default_params_dir())
-    try:
-        epath = _named_file(pdir, "experiments", name)
-    except SpecError:
-        raise SpecError(f"unknown experiment {name!r}; valid: {', '.join(list_experiments(pdir))}") from None
+    layers = params_layers(params_dir)
+    epath = find_named("experiments", name, layers).path
     ov = _split_overrides(list(overrides))
     edata = _apply(load_yaml(epath), ov["experiment"], f"{epath} (override)")
-    fw_path = pdir / "firmware.yaml"
+    fw_path = find_param_file("firmware.yaml", layers).path
     exp = build_experiment(edata, str(epath), load_yaml(fw_path), str(fw_path))
-    veh = load_vehicle(variant or exp.vehicle, pdir, ov["vehicle"])
-    ter = load_terrain(exp.terrain, pdir, ov["terrain"])
-    sol = load_solver(exp.solver, pdir, ov["solver"])
-    files = tuple(experiment_files(name, variant, pdir))
-    red = load_reduced("default", pdir, ov["reduced"])
-    return Setup(exp, veh, ter, sol, files, tuple(overrides), red)
+    veh = load_vehicle(variant or exp.vehicle, layers, ov["vehicle"])
+    ter = load_terrain(exp.terrain, layers, ov["terrain"])
+    sol = load_solver(exp.solver, layers, ov["solver"])
+    sources = tuple(experiment_sources(name, variant, layers))
+    red_file = find_named("reduced", "default", layers)
+    red = load_reduced("default", layers, ov["reduced"])
+    return Setup(
+        exp,
+        veh,
+        ter,
+        sol,
+        tuple(f.path for f in sources),
+        tuple(overrides),
+        red,
+        sources=sources,
+        reduced_source=red_file,
+        layers=layers,
+    )

@@ -1,6 +1,6 @@
 # Parse-time checks, names and target lists; all logic lives in bunker.pipeline.
 from bunker import pipeline
-from bunker.spec import default_params_dir, experiment_files
+from bunker.spec import experiment_files, find_param_file
 
 
 pipeline.check_config(config)
@@ -18,7 +18,7 @@ REDUCED = config["reduced"]
 REDUCED_EXPERIMENTS = list(REDUCED["experiments"])
 REDUCED_VARIANT = REDUCED["variant"]
 REDUCED_OVERRIDES = list(config["overrides"]) + list(REDUCED["overrides"])
-REDUCED_PARAMS = str(default_params_dir() / "reduced" / "default.yaml")
+REDUCED_PARAMS = str(find_param_file("reduced/default.yaml").path)
 
 
 wildcard_constraints:
