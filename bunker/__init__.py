@@ -7,3 +7,4 @@ report figures. Frames and units: see :mod:`bunker.conventions`.
 """
 
 __version__ = "0.1.0"
+"""The package version (``pyproject.toml`` reads it from here); :mod:`bunker.version` adds the git commit."""

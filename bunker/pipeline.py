@@ -366,7 +366,9 @@ def provide_published(
         source = f"copied from {src}"
     else:
         source = f"copied from {src} and downloaded"
-    info = {"source": source, "directory": str(dest), "files": files, "notes": notes}
+    from bunker.version import provenance
+
+    info = {"source": source, "directory": str(dest), "files": files, "notes": notes, "bunker": provenance()}
     _atomic_text(dest / "inputs.json", json.dumps(info, indent=2) + "\n")
     return info
 

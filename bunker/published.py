@@ -1,9 +1,11 @@
 """The authors' published files (sprocket speeds, chassis mesh): where they are, fetching, checksums.
 
 The files are never committed. They are found in a data directory chosen, in this order, by an explicit
-argument, ``$BUNKER_DATA_DIR`` or ``raw_data/published`` of the repository; ``bunker fetch-data``
-downloads them from the authors' repository into such a directory and verifies the SHA-256 checksums
-recorded in ``raw_data/manifest.yaml``.
+argument, ``$BUNKER_DATA_DIR``, or by default ``raw_data/published`` of the repository in a source
+checkout and ``$XDG_DATA_HOME/bunker/published`` (``~/.local/share/bunker/published``) for an installed
+package; ``bunker fetch-data`` downloads them from the authors' repository into such a directory and
+verifies the SHA-256 checksums recorded in ``raw_data/manifest.yaml`` (package data: ``bunker/raw_data``
+of an installed package, the repository's ``raw_data/`` in a checkout).
 """
 
 from __future__ import annotations
@@ -11,16 +13,48 @@ from __future__ import annotations
 import os
 import tempfile
 import urllib.request
+from importlib import resources
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-MANIFEST = REPO_ROOT / "raw_data" / "manifest.yaml"
+"""The directory above the package: the repository in a source checkout, ``site-packages`` when installed."""
+
+
+def _checkout_root() -> Path | None:
+    """The repository root when running from a source checkout (it has ``raw_data/manifest.yaml``)."""
+    return REPO_ROOT if (REPO_ROOT / "raw_data" / "manifest.yaml").is_file() else None
+
+
+def packaged_manifest() -> Path:
+    """The data manifest: ``bunker/raw_data/manifest.yaml`` when installed, else the checkout's.
+
+    When neither exists the installed location is returned, so that reading it names that file.
+    """
+    pkg = Path(str(resources.files("bunker")))
+    installed = pkg / "raw_data" / "manifest.yaml"
+    root = _checkout_root()
+    if installed.is_file() or root is None:
+        return installed
+    return root / "raw_data" / "manifest.yaml"
+
+
+MANIFEST = packaged_manifest()
 
 
 def default_data_dir() -> Path:
-    """``$BUNKER_DATA_DIR`` or ``<repo>/raw_data/published``."""
+    """``$BUNKER_DATA_DIR``, else ``<repo>/raw_data/published`` in a checkout, else the user data directory.
+
+    The user data directory is ``$XDG_DATA_HOME/bunker/published`` (default
+    ``~/.local/share/bunker/published``).
+    """
     env = os.environ.get("BUNKER_DATA_DIR")
-    return Path(env) if env else REPO_ROOT / "raw_data" / "published"
+    if env:
+        return Path(env)
+    root = _checkout_root()
+    if root is not None:
+        return root / "raw_data" / "published"
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "bunker" / "published"
 
 
 def published_entries(manifest: Path = MANIFEST):

@@ -168,7 +168,9 @@ def write_outputs(result, out_dir: Path) -> Path:
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     try:
-        summary = {**result.summary, "info": result.info}
+        from bunker.version import provenance
+
+        summary = {**result.summary, "info": result.info, "bunker": provenance()}
         text = json.dumps(
             _clean(json.loads(json.dumps(summary, default=_json_default))), indent=2, allow_nan=False
         )

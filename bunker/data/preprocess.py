@@ -70,6 +70,7 @@ from bunker.data.sync import (
     initial_pose,
 )
 from bunker.data.vicon_csv import ROTATIONS, read_vicon_csv
+from bunker.version import provenance
 
 ONSET_SIGNALS = ("auto", "sprocket", "cmd", "speed", "yaw_rate")
 """Signals :func:`preprocess` can find the motion onset on."""
@@ -760,6 +761,7 @@ def preprocess(
     streams = [_stream_report(rec, roles, shifts, t0_ref, opt) for rec in all_recs]
     summary: dict[str, Any] = {
         "format": "bunker-preprocess/1",
+        "bunker": provenance(),  # version, git commit and dirty flag of the code that wrote it
         "sources": detected,
         "streams": streams,
         "selection": {k: f"{v.info.path}:{v.info.stream}" for k, v in roles.items()},

@@ -352,13 +352,24 @@ def terrain_extent_check(signals: pd.DataFrame, area: tuple[float, float, float,
 
 
 def _versions() -> dict:
+    """Versions of the code that made a result (run.json ``versions``).
+
+    ``bunker_commit`` / ``bunker_dirty``: the git commit and whether tracked files were modified, None
+    outside a git checkout (:func:`bunker.version.provenance`).
+    """
+    import platform
+
     import exudyn
     import numba
 
-    import bunker
+    from bunker.version import provenance
 
+    prov = provenance()
     return {
-        "bunker": bunker.__version__,
+        "bunker": prov["version"],
+        "bunker_commit": prov["commit"],
+        "bunker_dirty": prov["dirty"],
+        "python": platform.python_version(),
         "exudyn": exudyn.__version__,
         "exudyn_module": exudyn.exudynCPP.__name__ if hasattr(exudyn, "exudynCPP") else "",
         "numpy": np.__version__,

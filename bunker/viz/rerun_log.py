@@ -324,7 +324,13 @@ def default_blueprint(
 
 
 def _emit(rec: rr.RecordingStream, prep: _Prepared) -> None:
+    from bunker.version import provenance
+
     rec.send_recording_name(prep.experiment)
+    p = provenance()  # the code that made the recording, as a recording property
+    rec.send_property(
+        "bunker", rr.AnyValues(version=p["version"], commit=p["commit"] or "", dirty=bool(p["dirty"]))
+    )
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     if prep.scene is not None:
         _log_scene(rec, prep.scene, prep.chassis_mesh)
