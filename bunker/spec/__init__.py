@@ -18,8 +18,10 @@ naming the key and the valid ones.
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from bunker.spec._reader import SpecError, apply_override, deep_merge, load_yaml, parse_scalar
 from bunker.spec.layers import (
@@ -144,7 +146,11 @@ def _layout_file(layers: Layers, data: dict, source: Path) -> ParamFile:
         raise SpecError(f"{source}: track.layout_file {layout_name!r}: {exc}") from None
 
 
-def load_vehicle(variant: str = "as_published", params_dir: ParamsDirArg = None, overrides=()) -> VehicleSpec:
+def load_vehicle(
+    variant: str = "as_published",
+    params_dir: ParamsDirArg = None,
+    overrides: Sequence[str] | Sequence[tuple[str, Any]] = (),
+) -> VehicleSpec:
     """Load a vehicle variant (``vehicle/<variant>.yaml`` merged onto its ``base`` chain).
 
     Args:
@@ -171,7 +177,9 @@ def list_variants(params_dir: ParamsDirArg = None) -> list[str]:
     return list(names_by_layer("vehicle", params_dir))
 
 
-def load_terrain(name: str, params_dir: ParamsDirArg = None, overrides=()) -> TerrainSpec:
+def load_terrain(
+    name: str, params_dir: ParamsDirArg = None, overrides: Sequence[tuple[str, Any]] = ()
+) -> TerrainSpec:
     """Load ``terrain/<name>.yaml`` (soils from ``terrain/soils.yaml``, each from its topmost layer)."""
     layers = params_layers(params_dir)
     path = find_named("terrain", name, layers).path
@@ -180,13 +188,17 @@ def load_terrain(name: str, params_dir: ParamsDirArg = None, overrides=()) -> Te
     return build_terrain(name, data, str(path), load_yaml(soils_path), str(soils_path))
 
 
-def load_solver(name: str = "default", params_dir: ParamsDirArg = None, overrides=()) -> SolverSpec:
+def load_solver(
+    name: str = "default", params_dir: ParamsDirArg = None, overrides: Sequence[tuple[str, Any]] = ()
+) -> SolverSpec:
     """Load ``solver/<name>.yaml``."""
     path = find_named("solver", name, params_dir).path
     return build_solver(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
 
 
-def load_reduced(name: str = "default", params_dir: ParamsDirArg = None, overrides=()) -> ReducedSpec:
+def load_reduced(
+    name: str = "default", params_dir: ParamsDirArg = None, overrides: Sequence[tuple[str, Any]] = ()
+) -> ReducedSpec:
     """Load ``reduced/<name>.yaml`` (settings of the reduced mode, :mod:`bunker.reduced`)."""
     path = find_named("reduced", name, params_dir).path
     return build_reduced(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))

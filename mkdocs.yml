@@ -1,0 +1,34 @@
+# The documentation site: docs/ and the docstrings (Google style). Build with `mkdocs build --strict`
+# (in .ci/run); the tools are the `docs` extra of pyproject.toml.
+site_name: bunker
+site_description: Open, validated simulator of the AgileX Bunker Pro tracked robot
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            show_source: false
+            members_order: source
+            show_root_heading: true
+            heading_level: 3
+nav:
+  - Install and parameters: install.md
+  - API reference: reference.md
