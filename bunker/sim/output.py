@@ -73,7 +73,9 @@ def write_rig_result(result, out_dir: Path, plot: Callable[[object, Path], None]
     import numpy as np
 
     with atomic_dir(out_dir) as tmp:
-        summary = {**result.summary, "info": result.info}
+        from bunker.version import provenance
+
+        summary = {**result.summary, "info": result.info, "bunker": provenance()}
         plain = json.loads(json.dumps(summary, default=_json_default))
         text = json.dumps(_finite_or_none(plain), indent=2, allow_nan=False)
         (tmp / "summary.json").write_text(text + "\n")

@@ -61,7 +61,9 @@ def provide_published(
         source = f"copied from {src}"
     else:
         source = f"copied from {src} and downloaded"
-    info = {"source": source, "directory": str(dest), "files": files, "notes": notes}
+    from bunker.version import provenance
+
+    info = {"source": source, "directory": str(dest), "files": files, "notes": notes, "bunker": provenance()}
     atomic_write_text(dest / "inputs.json", json.dumps(info, indent=2) + "\n")
     return info
 
