@@ -155,7 +155,8 @@ def test_model_document_headings_are_numbered_once():
 
 
 def test_every_cited_section_exists():
-    cites = find_citations(repository_files())
+    files = [p for p in repository_files() if p != Path(__file__).resolve()]  # not this file's examples
+    cites = find_citations(files)
     assert len(cites) > 50, f"only {len(cites)} citations found: is the scanner broken?"
     problems = missing_sections(cites, model_sections(MODEL_DOC.read_text(encoding="utf-8")))
     assert not problems, "cited sections missing in docs/model.md:\n" + "\n".join(problems)
