@@ -26,8 +26,6 @@ TEXT_SUFFIXES = {".py", ".yaml", ".yml", ".md", ".smk", ".rst", ".toml", ".txt",
 TEXT_NAMES = {"Snakefile"}
 SKIP_DIRS = {".git", "results", "logs", ".snakemake", "__pycache__", ".pytest_cache", ".ruff_cache"}
 
-MODEL_NAMES = {"docs/model.md", "model.md", "MODEL.md", "MODEL"}
-"""Words that name the model document right before a "§"."""
 OTHER_DOCS = {"paper", "paper's", "EXUDYN_NOTES", "EXUDYN_NOTES.md", "STYLE.md", "issue"}
 """Words that name another document right before a "§": its sections are not checked here."""
 
