@@ -202,3 +202,26 @@ def test_a_missing_section_is_reported_by_file_and_line(tmp_path):
     problems = missing_sections(cites, model_sections("## 8. Contact\n### 8.3 Shear\n"))
     assert len(problems) == 1
     assert problems[0].startswith("law.py:3: cites §8.9")
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Numbers printed in docs/model.md that have a home in params/
+
+
+def test_appendix_a_table_is_the_spec():
+    """Appendix A prints the layout and grouser arrays of the as_published spec (to its printed digits)."""
+    from bunker.spec import load_vehicle
+
+    text = MODEL_DOC.read_text(encoding="utf-8")
+    appendix = text[text.index("## Appendix A") : text.index("## Appendix B")]
+    rows = [line.split("|")[1:-1] for line in appendix.splitlines() if re.match(r"^\| \d+ \|", line)]
+    tr = load_vehicle("as_published").track
+    assert len(rows) == tr.n
+    for i, cells in enumerate(rows):
+        c = [x.strip() for x in cells]
+        assert int(c[0]) == i + 1
+        got = [float(c[1]), float(c[2]), float(c[3]), float(c[5]), float(c[6]), float(c[7])]
+        want = [*tr.layout_xz[i], tr.layout_pitch[i], tr.grouser_cm1[i], tr.grouser_cm2[i], tr.grouser_lg[i]]
+        assert got == pytest.approx(want, abs=6e-7), f"Appendix A row {i + 1}"
+        flags = (c[4] == "Y", c[8] == "T", c[9] == "T")
+        assert flags == (bool(tr.grouser_has[i]), bool(tr.grouser_fr[i]), bool(tr.grouser_fl[i])), i + 1
