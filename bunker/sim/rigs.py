@@ -8,7 +8,7 @@ overrides. Every run starts with the vehicle at rest ``initial_clearance_m`` abo
 experiments' 1.5 mm: measured at the grouser tips, or at the rubber when the grousers are off) and settles
 for ``settle_s`` before anything moves (:func:`rig_setup`; the set-up, contact probe and run shared by the
 rigs are in :mod:`bunker.sim.rig_setup`). This module simulates and computes; it writes no files and
-prints nothing (see :mod:`bunker.rigs_cli`).
+prints nothing (see :mod:`bunker.cli.rigs`).
 
 Frames and units: project world frame W (z up), chassis C (x forward, y left, z up), SI units. Speeds of the
 sprockets in rad/s relative to the chassis, positive forward. r = sprocket contact radius + track
