@@ -5,7 +5,7 @@ names. Frames: ``W`` = world (right-handed, z up), ``B`` = body/IMU frame of the
 y left, z up; REP-103), ``-`` = scalar. Angles follow the Z-Y-X (yaw, pitch, roll) convention in the
 FLU body frame: yaw CCW positive seen from above (unwrapped), **pitch positive nose down** (rotation
 about +y left; the paper's Fig 21 plots nose-up positive, i.e. ``-pitch``), roll positive right side
-down. Positions are those of the reference point RP (MODEL.md §12.1).
+down. Positions are those of the reference point RP (docs/model.md §12.1).
 """
 
 from __future__ import annotations

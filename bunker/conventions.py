@@ -13,7 +13,7 @@ Project convention (every spec, signal and API):
 
 The authors' Modelica model uses a **y-up** world (horizontal plane x-z) and a chassis frame with x
 forward, y up, z to the right. Parameter files transcribe their numbers verbatim in that frame (so
-that every number can be checked against MODEL.md); :func:`from_authors` converts them once, in
+that every number can be checked against the authors' code); :func:`from_authors` converts them once, in
 :mod:`bunker.spec`, and nothing downstream sees the authors' frame. The mapping keeps x and sends the
 authors' -z to y and y to z: ``(x, y, z)_project = (x_a, -z_a, y_a)``. It is a proper rotation
 (determinant +1), so it maps rotation matrices by conjugation and angular velocities like vectors.

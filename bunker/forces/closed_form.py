@@ -4,8 +4,8 @@ Each closed form lives here once; the test rigs (:mod:`bunker.sim.rigs`) compare
 the tests check the laws of this package against them. They are not used on the simulation path.
 
 Why in :mod:`bunker.forces`: every function here is a law of this package solved in a special case (the
-Bekker pressure law of MODEL.md §8.2 inverted for a given pressure, at rest in series with the rubber, the
-Janosi-Hanamoto shear law of §8.3 integrated over a uniformly loaded track, and its no-slip limit for a
+Bekker pressure law of docs/model.md §8.2 inverted for a given pressure, at rest in series with the rubber,
+the Janosi-Hanamoto shear law of §8.3 integrated over a uniformly loaded track, and its no-slip limit for a
 skid-steered vehicle). Like the laws they are pure functions of scalars (no Exudyn, no time stepping, no
 file reading); unlike the contact kernel they are plain Python (no numba).
 
@@ -33,7 +33,7 @@ def bekker_stiffness(kc: float, kphi: float, b: float) -> float:
     Args:
         kc: cohesive modulus [N/m^(n+1)].
         kphi: frictional modulus [N/m^(n+2)].
-        b: plate width [m] (the model uses the full track width, MODEL.md §8.2, §13.7), > 0.
+        b: plate width [m] (the model uses the full track width, docs/model.md §8.2, §13.7), > 0.
 
     Raises:
         ValueError: b <= 0, naming the value.
@@ -46,7 +46,7 @@ def bekker_stiffness(kc: float, kphi: float, b: float) -> float:
 def bekker_sinkage(pressure: float, kc: float, kphi: float, n: float, b: float) -> float:
     """Bekker's static sinkage of a plate under a pressure, z0 = (p / (kc/b + kphi))^(1/n) [m] (Bekker 1969).
 
-    The inverse of the model's static soil law P = k dZ^n (MODEL.md §8.2). A pressure <= 0 gives no
+    The inverse of the model's static soil law P = k dZ^n (docs/model.md §8.2). A pressure <= 0 gives no
     sinkage (the soil carries no tension: P = max(0, ...) in the law).
 
     Args:
@@ -54,7 +54,7 @@ def bekker_sinkage(pressure: float, kc: float, kphi: float, n: float, b: float) 
         kc: cohesive modulus [N/m^(n+1)].
         kphi: frictional modulus [N/m^(n+2)].
         n: sinkage exponent [-], > 0.
-        b: plate width [m] (the model uses the full track width, MODEL.md §13.7), > 0.
+        b: plate width [m] (the model uses the full track width, docs/model.md §13.7), > 0.
 
     Raises:
         ValueError: n <= 0 or a modulus k = kc/b + kphi <= 0 (no bearing capacity), naming the values.
@@ -72,7 +72,7 @@ def bekker_sinkage(pressure: float, kc: float, kphi: float, n: float, b: float) 
 def static_soil_rubber_split(
     sigma: float, cos_theta: float, k: float, n: float, k_r: float
 ) -> tuple[float, float, float]:
-    """Static split of a penetration between soil and rubber, two springs in series (MODEL.md §8.2).
+    """Static split of a penetration between soil and rubber, two springs in series (docs/model.md §8.2).
 
     Solves k dZ^n = k_r dl and dZ + dl cos(theta) = sigma (at rest: no rate terms) by bisection on dZ in
     [0, sigma] to the last bit (plain Python, a reference for the contact kernel's Newton solve).
@@ -124,7 +124,7 @@ def wong_tractive_effort(
 ) -> float:
     """Tractive effort of a track with uniform pressure (Wong, Theory of Ground Vehicles, eq. 2.56) [N].
 
-    F = F_max [1 - K/(i L) (1 - exp(-i L/K))], the Janosi-Hanamoto shear stress (MODEL.md §8.3) with the
+    F = F_max [1 - K/(i L) (1 - exp(-i L/K))], the Janosi-Hanamoto shear stress (docs/model.md §8.3) with the
     shear displacement j = i x at the distance x behind the front of the contact, integrated over the
     contact length L. F_max = A c + W tan(phi) (:func:`mohr_coulomb_thrust_limit`), capped at mu W when mu
     is given (the model's shear law is min(mu P, c + P tan(phi)), integrated over a uniform pressure).

@@ -1,4 +1,4 @@
-"""Roller-track contact law (MODEL.md §7), pure numba.
+"""Roller-track contact law (docs/model.md §7), pure numba.
 
 Frames: the law is written in the authors' N frame of a track element (x along the track, y inner
 normal pointing towards the roller side, z lateral). The caller (``bunker.model.adapter``) computes
@@ -6,7 +6,7 @@ the kinematics and maps the loads to the bodies.
 
 Contact-type parameter vector (``RC_*`` indices): Kn [N/m], Dn [N s/m], Kl [N/m], Dl [N s/m],
 Krx, Kry [N m/rad], Drx, Dry [N m s/rad], viscous flag (1 sprocket / 0 friction), Dt [N s/m].
-Friction vector (``FR_*``): the Stribeck coefficients g1..g6 of mu(v) (MODEL.md §7.2).
+Friction vector (``FR_*``): the Stribeck coefficients g1..g6 of mu(v) (docs/model.md §7.2).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def friction_params(fc) -> np.ndarray:
 def stribeck_mu(v, fr):
     """Signed friction coefficient mu(v) = g1 [tanh(g2 v) - tanh(g3 v)] + g4 tanh(g5 v) + g6 v [-].
 
-    The curve is odd, so mu(|v|) sign(v) = mu(v) and F_t = -mu(v_r) F_n (MODEL.md §7.2).
+    The curve is odd, so mu(|v|) sign(v) = mu(v) and F_t = -mu(v_r) F_n (docs/model.md §7.2).
     """
     return fr[0] * (math.tanh(fr[1] * v) - math.tanh(fr[2] * v)) + fr[3] * math.tanh(fr[4] * v) + fr[5] * v
 
@@ -49,7 +49,7 @@ def window(dy, dx, R, half_length, kappa):
 
 @njit(cache=True)
 def cardan_rate_matrix(a1, a2, out):
-    """E(theta) of MODEL.md §6.3 (x-y-z Cardan rates from the relative angular velocity), into out (3x3)."""
+    """E(theta) of docs/model.md §6.3 (x-y-z Cardan rates from the relative angular velocity), into out."""
     s1, c1 = math.sin(a1), math.cos(a1)
     s2, c2 = math.sin(a2), math.cos(a2)
     if abs(c2) < 1e-9:
@@ -85,7 +85,7 @@ def stribeck_iteration_slope(v, fr):
 def roller_contact(
     d, dd, Omega, R, alpha, beta, alpha_dot, beta_dot, half_length, kappa, rc, fr, F, tau, lin
 ):
-    """Roller-track contact cut vector in N components (MODEL.md §7.2-7.3).
+    """Roller-track contact cut vector in N components (docs/model.md §7.2-7.3).
 
     Args:
         d: (3,) roller centre seen from N, in N components [m] (d[1] = normal distance).

@@ -24,7 +24,7 @@ then the soil outside the area as the **last** row (always its own row; ``n_rows
 :data:`bunker.spec.SOIL_KEYS` order. For the single-soil terrains row 0 is the area's soil and row 1
 the outside soil, as before. :func:`query` is the one place the contact laws ask for the ground.
 
-Faces and local coordinates (MODEL.md §9.1). Vertex (i, j) is at x_i = x_min + i dx, y_j = y_min + j dy
+Faces and local coordinates (docs/model.md §9.1). Vertex (i, j) is at x_i = x_min + i dx, y_j = y_min + j dy
 (i = 0..nu-1, j = 0..nv-1; heights arrays are (nv, nu), row j = one line of constant y, row 0 at
 y_min). The area is the half-open box x_min < x <= x_max, y_min <= y < y_max, and face (i, j) is
 x_i < x <= x_{i+1}, y_j <= y < y_{j+1} with local coordinates u = (x - x_i)/dx in (0, 1],
@@ -35,7 +35,7 @@ k_a (1-based) is vertex j = nv - k_a, and the authors' dy/dz slope is -dz/dy her
 authors compute u = ((x - L - Off) mod dx)/dx, which is 0 instead of 1 exactly on a face's right edge;
 here u = 1 there (the same point of the same face, so the patch stays continuous).
 
-Elevation inside a grid face: the bicubic Hermite patch with zero twist (MODEL.md §9.1)
+Elevation inside a grid face: the bicubic Hermite patch with zero twist (docs/model.md §9.1)
 z = h(u)^T G h(v), h(t) = (2t^3 - 3t^2 + 1, -2t^3 + 3t^2, t^3 - 2t^2 + t, t^3 - t^2),
 G = [[z00, z01, dy zy00, dy zy01], [z10, z11, dy zy10, dy zy11], [dx zx00, dx zx01, 0, 0],
 [dx zx10, dx zx11, 0, 0]] with z_ab the height at vertex (i + a, j + b) and zx, zy its slopes. Patches

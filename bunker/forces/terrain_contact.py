@@ -1,11 +1,11 @@
-"""Per-element track-terrain contact law (MODEL.md §8), as allocation-free numba code.
+"""Per-element track-terrain contact law (docs/model.md §8), as allocation-free numba code.
 
 One call of :func:`element_terrain_load` evaluates the contact of ONE track element with the soil: the
 four contact points of the authors' model (``nz = 2`` lateral patches, a base point and, on elements that
 carry a grouser, a grouser-tip point per patch), their soil-rubber pressure split (§8.2), Janosi shear
 (§8.3), bulldozing and grouser traction (§8.4) and the resultant cut vector (§8.5).
 
-Frame: everything is in the **authors' S frame** of the element (MODEL.md §6.1): origin at the element's
+Frame: everything is in the **authors' S frame** of the element (docs/model.md §6.1): origin at the element's
 x = 0 end, on the outer (ground-side) surface, at the -z edge; ``x_S`` along the track, ``y_S`` the inner
 normal (away from the ground on the lower run), ``z_S`` lateral. The caller does all frame work (world
 positions, terrain elevation, velocities, the cosine of the tilt) and converts the result.
@@ -17,15 +17,15 @@ Point order everywhere (index ``k`` of the per-point arrays)::
 
 Soil parameters per point (columns of ``soil``, see ``SOIL_*``): ``mu`` [-], ``kc`` [N/m^(n+1)], ``kphi``
 [N/m^(n+2)], ``kv`` [Pa s/m], ``n`` [-], ``c`` [Pa], ``tanphi`` [-], ``K`` [m], ``gamma_s`` [N/m^3]
-(MODEL.md §9.2 units). Numerical constants come in one float64 vector built by :func:`terrain_consts`
+(docs/model.md §9.2 units). Numerical constants come in one float64 vector built by :func:`terrain_consts`
 (indices ``C_*``).
 
-Sign convention (MODEL.md §1, §8.5): the function returns the authors' *code cut vector*
+Sign convention (docs/model.md §1, §8.5): the function returns the authors' *code cut vector*
 ``QM = (Qx, Qy, Qz, Mx, My, Mz)``; the **load on the element is -QM** (force -Q and torque -M at the S
 origin). Pressure therefore gives ``Qy < 0`` (load +y_S, out of the ground) and shear gives ``Qx`` with the
 sign of the sliding velocity ``vx`` (the load opposes sliding).
 
-Soil-rubber split rule (MODEL.md §14 ambiguity 6)
+Soil-rubber split rule (docs/model.md §14.6)
 -------------------------------------------------
 Per point in contact, with the delayed values ``dZ_d, dl_d`` frozen, the two series springs give the
 scalar equation ``g(dZ) = S(dZ) - R(dZ) = 0`` on ``dZ in [0, sigma]``, ``dl = (sigma - dZ)/cos(theta)``,
@@ -148,7 +148,7 @@ _GUARD_H = 1.0e3  # max time since the committed state [s]
 _GUARD_PARAM = 1.0e20  # max soil parameter
 _GUARD_N = (0.05, 10.0)  # range of the sinkage exponent
 _GUARD_K = 1.0e-12  # min Janosi modulus [m]
-_COS_FLOOR = 1.0e-6  # floor of cos(theta) (MODEL.md §8.1; the caller applies it too)
+_COS_FLOOR = 1.0e-6  # floor of cos(theta) (docs/model.md §8.1; the caller applies it too)
 
 _EPS = 2.220446049250313e-16
 _MAX_IT = 60
@@ -189,7 +189,7 @@ def terrain_consts(
     rigid_threshold: float,
     shear_scheme: int | str,
 ) -> np.ndarray:
-    """Build the consts vector of :func:`element_terrain_load` (MODEL.md §8, YAML ``terrain_contact``).
+    """Build the consts vector of :func:`element_terrain_load` (docs/model.md §8, YAML ``terrain_contact``).
 
     Args:
         l_e: element length [m] (authors: 0.027835).
@@ -261,7 +261,7 @@ def soil_params(
     K: float,
     gamma_s: float,
 ) -> np.ndarray:
-    """One row of the ``soil`` table (MODEL.md §9.2, YAML ``terrain_presets``), in ``SOIL_*`` order.
+    """One row of the ``soil`` table (docs/model.md §9.2, YAML ``terrain_presets``), in ``SOIL_*`` order.
 
     Args:
         mu: friction coefficient mu_s [-].
@@ -331,7 +331,7 @@ def n_phi(tanphi):
 
 @njit(cache=True)
 def bekker_pressure(dz, dz_delay, k, n, kv, delay):
-    """Soil pressure P = max(0, k |dZ|^n + kv (dZ - dZ_delay)/delay) [Pa] (MODEL.md §8.2).
+    """Soil pressure P = max(0, k |dZ|^n + kv (dZ - dZ_delay)/delay) [Pa] (docs/model.md §8.2).
 
     Args:
         dz: soil sinkage [m].
@@ -346,7 +346,7 @@ def bekker_pressure(dz, dz_delay, k, n, kv, delay):
 
 @njit(cache=True)
 def rubber_pressure(dl, dl_delay, kr, kvr, delay):
-    """Rubber pressure P = max(0, k_r dl + k_vr (dl - dl_delay)/delay) [Pa] (MODEL.md §8.2).
+    """Rubber pressure P = max(0, k_r dl + k_vr (dl - dl_delay)/delay) [Pa] (docs/model.md §8.2).
 
     Args:
         dl: rubber deflection [m].
@@ -416,7 +416,7 @@ def _solve_increasing(
 
 @njit(cache=True)
 def soil_rubber_split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, delay):
-    """Soil sinkage, rubber deflection and common pressure of one point in contact (MODEL.md §8.2).
+    """Soil sinkage, rubber deflection and common pressure of one point in contact (docs/model.md §8.2).
 
     Solves dZ + dl cos_theta = sigma, max(0, S(dZ)) = max(0, R(dl)) for dZ in [0, sigma] with the rule of
     the module docstring (root of S = R if P >= 0 there, else the previous split scaled to sigma, projected
@@ -480,7 +480,7 @@ def soil_rubber_split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, d
 
 @njit(cache=True)
 def shear_update(j_n, v, v_n, h, in_contact, kappa_j, scheme):
-    """Shear displacement at t_n + h (MODEL.md §8.3; one component).
+    """Shear displacement at t_n + h (docs/model.md §8.3; one component).
 
     In contact: j = j_n + h v (scheme 0, backward Euler) or j = j_n + h/2 (v_n + v) (scheme 1,
     trapezoidal). Out of contact: the exact decay j = j_n exp(-kappa_j h). The contact state is the one at
@@ -505,14 +505,17 @@ def shear_update(j_n, v, v_n, h, in_contact, kappa_j, scheme):
 
 @njit(cache=True)
 def shear_direction(vx, vz, v_floor):
-    """Direction cosines (c, s) = (vx, vz)/max(v_floor, |v|) [-] (MODEL.md §8.3; shrink below v_floor)."""
+    """Direction cosines (c, s) = (vx, vz)/max(v_floor, |v|) [-] (docs/model.md §8.3).
+
+    Below v_floor the cosines shrink linearly.
+    """
     d = max(v_floor, math.hypot(vx, vz))
     return vx / d, vz / d
 
 
 @njit(cache=True)
 def janosi_shear_stress(p, j, mu, c, tanphi, K):
-    """Janosi-Hanamoto shear stress tau = min(mu P, c + tanphi P)(1 - exp(-j/K)) [Pa] (MODEL.md §8.3).
+    """Janosi-Hanamoto shear stress tau = min(mu P, c + tanphi P)(1 - exp(-j/K)) [Pa] (docs/model.md §8.3).
 
     Args:
         p: normal pressure P >= 0 [Pa].
@@ -527,7 +530,7 @@ def janosi_shear_stress(p, j, mu, c, tanphi, K):
 
 @njit(cache=True)
 def bulldozing_force(depth, depth_max, gamma, c, nphi, length, threshold):
-    """Bulldozing force magnitude on a face (MODEL.md §8.4; Wong's form, MODEL.md §13 item 5) [N].
+    """Bulldozing force magnitude on a face (docs/model.md §8.4; Wong's form, docs/model.md §13.5) [N].
 
     F = (gamma h^2 N_phi/2 + 2 c h sqrt(N_phi)) length with h = min(depth, depth_max), and F = 0 unless
     depth > threshold. **Jump at the threshold** (as in the authors' code): F switches from 0 to the full
@@ -550,7 +553,7 @@ def bulldozing_force(depth, depth_max, gamma, c, nphi, length, threshold):
 
 @njit(cache=True)
 def grouser_traction(depth, h_g, p_base, gamma, c, nphi, K, jx, width, threshold):
-    """Grouser traction magnitude F_t of one patch (MODEL.md §8.4) [N].
+    """Grouser traction magnitude F_t of one patch (docs/model.md §8.4) [N].
 
     F_t = (gamma h^2 N_phi/2 + P1 h N_phi + 2 c h sqrt(N_phi)) width (1 - exp(-|jx|/K)) with
     h = min(depth, h_g), and F_t = 0 unless depth > threshold (jump at the threshold, as in the code).
@@ -619,7 +622,7 @@ def element_terrain_load(
     dl_out,
     P_out,
 ):
-    """Track-terrain load of one element (MODEL.md §8), in the S frame; writes into the ``*_out`` arrays.
+    """Track-terrain load of one element (docs/model.md §8), in the S frame; writes into the ``*_out`` arrays.
 
     Per-point arrays have length 4 in the order O1,1, O1,2, O2,1, O2,2 (``PT_*``). Frame: S of the element
     (x along the track, y inner normal, z lateral; origin at the x = 0 end, outer surface, -z edge).

@@ -182,7 +182,7 @@ def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out
     p1 = math.atan2(-Rrel[1, 2], Rrel[2, 2])
     alpha = -p1
     beta = -p2
-    # misalignment rates (MODEL.md §7.3)
+    # misalignment rates (docs/model.md §7.3)
     wrel_w = pw[18:21]
     for i in range(3):
         wrel_w[i] = wr[i] - we[i]
@@ -376,7 +376,8 @@ def _element_terrain_core(
         if sigma[k] > 0.0 and (k < 2 or has):
             any_contact = True
     if not any_contact:
-        # no point below the surface: the law reduces to the exact decay of the shear state (MODEL.md §8.3)
+        # no point below the surface: the law reduces to the exact decay of the shear state
+        # (docs/model.md §8.3)
         decay = math.exp(-tcon[tc.C_KAPPA_J] * h)
         for k in range(4):
             jx_o[k] = jx_n[k] * decay
@@ -463,7 +464,7 @@ def _delayed(tq, hist_t, hist_dZ, hist_dl, head, count, dZd, dld):
 def _effective_consts(tcon, h):
     """Terrain constants for a step of length h [s].
 
-    The authors' rates are backward differences over a fixed delay d = 1 ms (MODEL.md §8.2). For
+    The authors' rates are backward differences over a fixed delay d = 1 ms (docs/model.md §8.2). For
     h <= d the delayed value is interpolated in the committed history. For h > d the instant t - d lies
     inside the current step, where the state is the implicit unknown; interpolating there linearly
     between the committed state (t - h) and the current iterate (t) makes the difference

@@ -1,12 +1,12 @@
 """Build the Exudyn multibody model of the Bunker Pro from a :class:`bunker.spec.VehicleSpec`.
 
-Topology per side (MODEL.md §4): sprocket on the spring-loaded swing arm (tensioner), idler bracket
+Topology per side (docs/model.md §4): sprocket on the spring-loaded swing arm (tensioner), idler bracket
 with both idlers, upper wheel on the chassis, two bogie arms on a common pivot with their spring,
 two carts with +-3 deg rotational stops, four road wheels; the motor drives the sprocket through the
 compliant 1:1 chain (a torsional spring-damper whose reference angle and rate are the 50 Hz filtered
 input, precomputed by :mod:`bunker.sim.inputs`); the track is a closed chain of N rigid elements
 joined by 6-DOF bushings (``ObjectConnectorRigidBodySpringDamper``, the authors' element axes so that
-stiffness order and Cardan angles match MODEL.md §6.3). Roller-track and track-terrain contacts are
+stiffness order and Cardan angles match docs/model.md §6.3). Roller-track and track-terrain contacts are
 one ``ObjectGenericODE2`` driven by :class:`bunker.model.adapter.ContactKernel`.
 
 Massless links (arms, bracket, carts) are rigid bodies with small stand-in masses joined by revolute
@@ -114,7 +114,7 @@ def _inertia(mass: float, inertia_com: np.ndarray, com: np.ndarray) -> RigidBody
 
 
 def _stop_torque(lim: float, k: float, d: float):
-    """Cart stop law (MODEL.md §4.5) as a TorsionalSpringDamper user function [N m]."""
+    """Cart stop law (docs/model.md §4.5) as a TorsionalSpringDamper user function [N m]."""
 
     def uf(mbs, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):  # noqa: N803
         if rotation > lim:
@@ -127,7 +127,7 @@ def _stop_torque(lim: float, k: float, d: float):
 
 
 def _chain_torque(k: float, d: float, angle: Callable[[float], float], speed: Callable[[float], float]):
-    """Chain law k (phi - phi_d(t)) + d (w - w_d(t)) (MODEL.md §4.6) as a user function [N m]."""
+    """Chain law k (phi - phi_d(t)) + d (w - w_d(t)) (docs/model.md §4.6) as a user function [N m]."""
 
     def uf(mbs, t, itemNumber, rotation, angularVelocity, stiffness, damping, offset):  # noqa: N803
         return k * (rotation - angle(t)) + d * (angularVelocity - speed(t))
@@ -250,7 +250,7 @@ def build_model(
                 show=False,
             )
             n_joints += 1
-        # springs (MODEL.md §4.4)
+        # springs (docs/model.md §4.4)
         for s in susp.springs:
             pa, pb = world(pc(s.point_a)), world(pc(s.point_b))
             ba, bb = body_of[s.body_a], body_of[s.body_b]
@@ -264,7 +264,7 @@ def build_model(
                 damping=s.damping,
                 show=False,
             )
-        # cart stops (MODEL.md §4.5): torque about the lateral axis between arm and cart
+        # cart stops (docs/model.md §4.5): torque about the lateral axis between arm and cart
         stop_uf = _stop_torque(susp.stop_limit, susp.stop_stiffness, susp.stop_damping)
 
         for arm, cart in (("front_arm", "front_cart"), ("rear_arm", "rear_cart")):
@@ -296,7 +296,7 @@ def build_model(
                     )
                 )
             )
-        # chain (MODEL.md §4.6): torque k (phi - phi_d(t)) + d (w - w_d(t)) between chassis and sprocket
+        # chain (docs/model.md §4.6): torque k (phi - phi_d(t)) + d (w - w_d(t)) between chassis and sprocket
         sprocket = h.rollers[0]
         spos = world(pc(vehicle.rollers[0].center))
         chain_uf = _chain_torque(
@@ -326,7 +326,7 @@ def build_model(
                 springTorqueUserFunction=chain_uf,
             )
         )
-        # track elements (MODEL.md §6)
+        # track elements (docs/model.md §6)
         for i in range(tr.n):
             p = world(pc(tr.layout_xz[i]))
             Ri = R0 @ rot_y(tr.layout_pitch[i])

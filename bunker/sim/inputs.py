@@ -2,7 +2,7 @@
 
 Sign convention: speeds are sprocket rotation rates about the chassis +y (left) axis in rad/s,
 positive = forward travel. The published ``.mat`` files already use this sign (the authors negate
-them only because their joint axis points to the right, MODEL.md §10.1).
+them only because their joint axis points to the right, docs/model.md §10.1).
 """
 
 from __future__ import annotations
@@ -179,7 +179,7 @@ def select_input(exp: ExperimentSpec, data_dir: Path | None, source: str = "auto
 class FilteredDrive:
     """Motor speed w(t) after the first-order filter and its angle phi(t) on a fine grid.
 
-    dw/dt = (w_ref - w) omega_c, w(0) = w_ref(0), phi(0) = 0 (MSL Speed, exact = false; MODEL.md §4.6).
+    dw/dt = (w_ref - w) omega_c, w(0) = w_ref(0), phi(0) = 0 (MSL Speed, exact = false; docs/model.md §4.6).
     """
 
     t: np.ndarray

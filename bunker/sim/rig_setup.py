@@ -32,8 +32,9 @@ def pitch_radius(setup: Setup) -> float:
 def lowest_point_height(vehicle) -> float:
     """Height (chassis z, relative to the track attachment A) of the lowest contact point at t = 0 [m].
 
-    The contact points of every element in its initial layout (MODEL.md §8.1): the base point at (cm1, -h/2)
-    and, on elements with a grouser, the tip at (cm2, -h/2 - h_g), element axes (x along, z inner normal).
+    The contact points of every element in its initial layout (docs/model.md §8.1): the base point at
+    (cm1, -h/2) and, on elements with a grouser, the tip at (cm2, -h/2 - h_g), element axes (x along,
+    z inner normal).
     """
     tr = vehicle.track
     low = math.inf

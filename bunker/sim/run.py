@@ -134,7 +134,7 @@ def _settings(setup: Setup, t_end: float):
     ti.newton.maxModifiedNewtonIterations = sol.max_modified_iterations
     ti.newton.maxIterations = sol.max_iterations
     ti.newton.modifiedNewtonJacUpdatePerStep = sol.jacobian_update_per_step
-    # The initial state is far from equilibrium (pre-stretched track, MODEL.md §6.4): consistent initial
+    # The initial state is far from equilibrium (pre-stretched track, docs/model.md §6.4): consistent initial
     # accelerations of ~1e5 m/s^2 make the first predictor useless, so the integrator starts from zero
     # algorithmic accelerations (positions and velocities are the specified ones).
     ti.generalizedAlpha.computeInitialAccelerations = False
@@ -427,7 +427,7 @@ def terrain_extent_check(
 ) -> float:
     """Smallest distance from the vehicle footprint (RP path +- half length) to the terrain area's edge [m].
 
-    Negative when the vehicle left the soil area (MODEL.md §11: the Fig 21 area ends at x = 4 m).
+    Negative when the vehicle left the soil area (docs/model.md §11: the Fig 21 area ends at x = 4 m).
 
     Args:
         signals: the run's signals (RP ``x``, ``y`` [m]).

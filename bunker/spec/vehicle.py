@@ -84,7 +84,7 @@ class RollerSpec:
 
 @dataclass(frozen=True)
 class RollerContactType:
-    """Roller-track contact constants of one roller type (MODEL.md §7.5).
+    """Roller-track contact constants of one roller type (docs/model.md §7.5).
 
     Attributes:
         Kn, Dn: normal stiffness [N/m] and damping [N s/m].
@@ -108,7 +108,7 @@ class RollerContactType:
 
 @dataclass(frozen=True)
 class SpringSpec:
-    """Line spring-damper between two bodies (MODEL.md §4.4), f = c (s - s0) + d ds/dt, tension positive.
+    """Line spring-damper between two bodies (docs/model.md §4.4), f = c (s - s0) + d ds/dt, tension positive.
 
     Attributes:
         name: spring name.
@@ -150,7 +150,7 @@ class SuspensionSpec:
 
 @dataclass(frozen=True)
 class DriveSpec:
-    """Motor speed filter and compliant chain (MODEL.md §4.6).
+    """Motor speed filter and compliant chain (docs/model.md §4.6).
 
     Attributes:
         filter_omega: first-order filter cut-off 2 pi f_crit [rad/s].
@@ -182,7 +182,7 @@ class TrackSpec:
             [N/m, N m/rad; N s/m, N m s/rad].
         layout_xz: initial frame_a positions (x, z) relative to A [m] (n, 2).
         layout_pitch: initial element angle about +y_C [rad] (n,) (= -thZ of the authors).
-        grouser_*: per element arrays (MODEL.md §6.5): has, cm1, cm2, lg [m], fr, fl.
+        grouser_*: per element arrays (docs/model.md §6.5): has, cm1, cm2, lg [m], fr, fl.
         grouser_height: [m]; grouser_mass: per full grouser [kg].
         roller_frame_N: roller-contact point in E [m]; ground_frame_S: ground-contact frame origin in E [m].
     """
@@ -213,7 +213,7 @@ class TrackSpec:
 
 @dataclass(frozen=True)
 class FrictionCurve:
-    """Stribeck curve mu(v) = g1 [tanh(g2 v) - tanh(g3 v)] + g4 tanh(g5 v) + g6 v (MODEL.md §7.2)."""
+    """Stribeck curve mu(v) = g1 [tanh(g2 v) - tanh(g3 v)] + g4 tanh(g5 v) + g6 v (docs/model.md §7.2)."""
 
     g1: float
     g2: float
@@ -225,7 +225,7 @@ class FrictionCurve:
 
 @dataclass(frozen=True)
 class TerrainContactSpec:
-    """Track-terrain contact constants (MODEL.md §8) that belong to the vehicle (not the soil).
+    """Track-terrain contact constants (docs/model.md §8) that belong to the vehicle (not the soil).
 
     Attributes:
         n_lateral: lateral patches per element (nz).
@@ -312,7 +312,7 @@ class VehicleSpec:
 
 
 def grouser_layout(n: int, total_length: float, count: int, pitch: float, length: float) -> dict:
-    """Per-element grouser arrays (MODEL.md §6.6, the authors' script_grouser).
+    """Per-element grouser arrays (docs/model.md §6.6, the authors' script_grouser).
 
     Args:
         n: elements per track; total_length: track length [m]; count: number of grousers;
@@ -387,7 +387,7 @@ def resample_layout(xz: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def friction_curve(mu_s: float, mu_k: float, v_e1: float, v_e2: float, k_v: float) -> FrictionCurve:
-    """Coefficients of the authors' Stribeck curve from (mu_s, mu_k, v_e1, v_e2, k_v) (MODEL.md §7.2)."""
+    """Coefficients of the authors' Stribeck curve from (mu_s, mu_k, v_e1, v_e2, k_v) (docs/model.md §7.2)."""
     g4 = mu_k - k_v * v_e2
     g1 = (mu_s - math.tanh(2 * v_e1 / v_e2) * g4 - 2 * k_v * v_e1) / (
         math.tanh(2 * v_e2 / v_e1) - math.tanh(2 * v_e1 / v_e2)
@@ -444,7 +444,7 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
 
 
 def parse_chassis(c: Section) -> ChassisSpec:
-    """``chassis``: mass, CoM, inertia, gauge and RP, converted from the authors' frame (MODEL.md §3).
+    """``chassis``: mass, CoM, inertia, gauge and RP, converted from the authors' frame (docs/model.md §3).
 
     The mass and CoM are those of the file; :func:`compensate_link_masses` later takes the stand-in link
     masses out of them.
@@ -482,7 +482,7 @@ SUSPENSION_POINTS = (
 
 
 def parse_suspension(s: Section) -> tuple[SuspensionSpec, dict[str, np.ndarray]]:
-    """``suspension``: key points, springs, cart stops, massless links (MODEL.md §4.1, §4.4, §4.5).
+    """``suspension``: key points, springs, cart stops, massless links (docs/model.md §4.1, §4.4, §4.5).
 
     Returns:
         (spec, roller centres): the roller centres (x, z) relative to A [m] by roller name, the
@@ -531,7 +531,9 @@ def parse_suspension(s: Section) -> tuple[SuspensionSpec, dict[str, np.ndarray]]
 
 
 def parse_rollers(rb: Section, centers: dict[str, np.ndarray]) -> tuple[RollerSpec, ...]:
-    """``rolling_bodies``: solid cylinders, m = rho pi (d/2)^2 L, :data:`ROLLER_NAMES` order (MODEL.md §4.2).
+    """``rolling_bodies``: solid cylinders, m = rho pi (d/2)^2 L, in :data:`ROLLER_NAMES` order.
+
+    docs/model.md §4.2.
 
     Args:
         rb: the section.
@@ -565,7 +567,7 @@ def parse_rollers(rb: Section, centers: dict[str, np.ndarray]) -> tuple[RollerSp
 
 
 def parse_drive(dr: Section) -> DriveSpec:
-    """``drive``: motor speed filter and chain (MODEL.md §4.6); only the chain ratio 1 is supported."""
+    """``drive``: motor speed filter and chain (docs/model.md §4.6); only the chain ratio 1 is supported."""
     drive = DriveSpec(
         filter_omega=2 * math.pi * dr.float("filter_cutoff_Hz", positive=True, max=1e4),
         chain_stiffness=dr.float("chain_stiffness_Nm_rad", positive=True),
@@ -574,7 +576,8 @@ def parse_drive(dr: Section) -> DriveSpec:
     )
     if drive.ratio != 1.0:
         raise SpecError(
-            f"{dr.source}: drive.chain_ratio = {drive.ratio} is not supported (only 1.0, as in MODEL.md §4.6)"
+            f"{dr.source}: drive.chain_ratio = {drive.ratio} is not supported "
+            "(only 1.0, as in docs/model.md §4.6)"
         )
     dr.done()
     return drive
@@ -590,7 +593,7 @@ def bushing_constants(
     damping_ratio: float,
     damping_ratio_bending: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Diagonal stiffness and damping of the bushing between two elements (MODEL.md §6.3).
+    """Diagonal stiffness and damping of the bushing between two elements (docs/model.md §6.3).
 
     A rubber beam of length l_e and cross-section h x b: axial k E A / l_e, shear k G A / l_e (twice),
     torsion k G h b^3 / (12 l_e), out-of-plane bending k E h b^3 / (12 l_e), in-plane bending (not
@@ -636,7 +639,9 @@ def element_bodies(
     grouser_mass: float,
     split: str,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mass, CoM in E and inertia of every element body with its merged grouser piece (MODEL.md §6.1-§6.2).
+    """Mass, CoM in E and inertia of every element body with its merged grouser piece.
+
+    docs/model.md §6.1-§6.2.
 
     Args:
         n: elements; element_length, thickness, width: [m]; track_mass: whole track [kg] (element mass =
@@ -677,7 +682,7 @@ def element_bodies(
 def parse_layout(
     layout: dict, layout_source: str, pivot: np.ndarray, n: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The initial track layout file (MODEL.md §6.4): frame_a points relative to A and element angles.
+    """The initial track layout file (docs/model.md §6.4): frame_a points relative to A and element angles.
 
     Args:
         layout: the layout mapping; layout_source: its file (named in errors).
@@ -701,7 +706,7 @@ def parse_layout(
 
 
 def parse_track(t: Section, layout: dict, layout_source: str, pivot: np.ndarray) -> TrackSpec:
-    """``track``: elements, bushing, grousers and the initial layout (MODEL.md §6).
+    """``track``: elements, bushing, grousers and the initial layout (docs/model.md §6).
 
     Args:
         t: the section; layout, layout_source: the layout file's mapping and path (``track.layout_file``).
@@ -784,7 +789,7 @@ def parse_track(t: Section, layout: dict, layout_source: str, pivot: np.ndarray)
 
 
 def parse_roller_contact(rc: Section) -> tuple[dict[str, RollerContactType], float, FrictionCurve]:
-    """``roller_contact``: per-type contact constants, window width and Stribeck curve (MODEL.md §7.5).
+    """``roller_contact``: per-type contact constants, window width and Stribeck curve (docs/model.md §7.5).
 
     K_n = pi/4 E* L_c with 1/E* = (1 - nu_r^2)/E_r + (1 - nu_roller^2)/E_roller, D_n = zeta_n K_n; lateral
     constants equal the normal ones; alignment constants K_n (b/2 - L_c/4)^2.
@@ -842,7 +847,7 @@ def parse_roller_contact(rc: Section) -> tuple[dict[str, RollerContactType], flo
 
 
 def parse_terrain_contact(tc: Section) -> TerrainContactSpec:
-    """``terrain_contact``: the vehicle's track-terrain constants (MODEL.md §8); 2 lateral patches only."""
+    """``terrain_contact``: the vehicle's track-terrain constants (docs/model.md §8); 2 patches only."""
     tcs = TerrainContactSpec(
         n_lateral=tc.int("n_lateral", min=1, max=2),
         E_rubber=tc.float("E_rubber_Pa", positive=True),
@@ -867,7 +872,7 @@ def parse_terrain_contact(tc: Section) -> TerrainContactSpec:
 
 
 def compensate_link_masses(proto: VehicleSpec) -> VehicleSpec:
-    """The vehicle with the massless links' stand-in masses taken out of the chassis (MODEL.md §15).
+    """The vehicle with the massless links' stand-in masses taken out of the chassis (docs/model.md §15).
 
     The stand-in bodies (``suspension.massless_links.mass_kg`` each, at :meth:`VehicleSpec.link_positions`)
     are taken from the chassis mass and first moment, so that the vehicle's total mass and centre of mass

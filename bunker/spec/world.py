@@ -11,12 +11,12 @@ import numpy as np
 from bunker.spec._reader import Section, SpecError
 
 SOIL_KEYS = ("mu", "kc", "kphi", "kv", "n", "c", "tanphi", "K", "gamma_s")
-"""Order of the soil parameter vector used by the force laws (MODEL.md §9.2)."""
+"""Order of the soil parameter vector used by the force laws (docs/model.md §9.2)."""
 
 
 @dataclass(frozen=True)
 class SoilSpec:
-    """Soil parameters at a contact point (MODEL.md §9.2; units as the authors' code).
+    """Soil parameters at a contact point (docs/model.md §9.2; units as the authors' code).
 
     Attributes:
         name: soil set name.
@@ -44,7 +44,7 @@ class SoilSpec:
 class TerrainSpec:
     """A terrain: elevation z = f(x, y) and soil per point (project world frame W, z up; SI units).
 
-    The rectangular area is meshed into (nu - 1) x (nv - 1) faces (MODEL.md §9.1); vertex (i, j) is at
+    The rectangular area is meshed into (nu - 1) x (nv - 1) faces (docs/model.md §9.1); vertex (i, j) is at
     x_i = x_min + i (x_max - x_min)/(nu - 1), y_j = y_min + j (y_max - y_min)/(nv - 1). Face (i, j) is
     x_i < x <= x_{i+1}, y_j <= y < y_{j+1} (the authors' half-open (Offset, Offset + Length] in x and z
     seen through y = -z); see :mod:`bunker.forces.surface` for the evaluation.

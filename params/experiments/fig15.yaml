@@ -1,4 +1,4 @@
-# Fig 15: indoor step steering (V 0.5 m/s, omega 1 rad/s) on linoleum. MODEL.md §11, .mo L8453-8457, L8703.
+# Fig 15: indoor step steering (V 0.5 m/s, omega 1 rad/s) on linoleum. docs/model.md §11, .mo L8453-8457, L8703.
 name: fig15
 description: "indoor step steering, V = 0.5 m/s, omega = 1 rad/s, linoleum"
 vehicle: as_published

@@ -1,4 +1,4 @@
-# Fig 16: indoor ramp steering (V step 1 m/s, omega ramp 0 -> 1 rad/s) on linoleum. MODEL.md §11, .mo L8716-8720.
+# Fig 16: indoor ramp steering (V step 1 m/s, omega ramp 0 -> 1 rad/s) on linoleum. docs/model.md §11, .mo L8716-8720.
 name: fig16
 description: "indoor ramp steering, V = 1 m/s, omega ramp 0 -> 1 rad/s at 0.079 rad/s^2, linoleum"
 vehicle: as_published

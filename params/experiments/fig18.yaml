@@ -1,4 +1,4 @@
-# Fig 18: outdoor pivot turn (V 0, omega 1 rad/s) on sandy loam. MODEL.md §11, .mo L8979-8983.
+# Fig 18: outdoor pivot turn (V 0, omega 1 rad/s) on sandy loam. docs/model.md §11, .mo L8979-8983.
 name: fig18
 description: "outdoor pivot turn, V = 0, omega = 1 rad/s, sandy loam"
 vehicle: as_published

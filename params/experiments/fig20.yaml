@@ -1,4 +1,4 @@
-# Fig 20: outdoor step steering (V 0.5 m/s, omega 1 rad/s) on sandy loam. MODEL.md §11, .mo L9250-9254.
+# Fig 20: outdoor step steering (V 0.5 m/s, omega 1 rad/s) on sandy loam. docs/model.md §11, .mo L9250-9254.
 name: fig20
 description: "outdoor step steering, V = 0.5 m/s, omega = 1 rad/s, sandy loam"
 vehicle: as_published

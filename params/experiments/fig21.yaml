@@ -1,4 +1,4 @@
-# Fig 21: climbing a 0.153 m step on concrete. MODEL.md §10.2, §11, .mo L9516-9520, L9686-9711.
+# Fig 21: climbing a 0.153 m step on concrete. docs/model.md §10.2, §11, .mo L9516-9520, L9686-9711.
 # No recording: both sprockets get a step to 5.72846083117084 rad/s (forward) at t = 3 s.
 name: fig21
 description: "step climbing, 0.153 m step at x = 0.3 m, concrete, both sprockets 5.728 rad/s from 3 s"

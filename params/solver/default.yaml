@@ -3,7 +3,7 @@
 # * a fresh Jacobian at the start of every step (the sprocket windows and the Stribeck/Janosi laws
 #   change the contact Jacobian within one step): steady turning RTF 16.5 -> 10 at h = 1 ms;
 # * then h = 2 ms: RTF 10 -> 6;
-# * Newton relative tolerance 1e-2 (was 1e-3, the authors' CVODE tolerance, MODEL.md §11): half the
+# * Newton relative tolerance 1e-2 (was 1e-3, the authors' CVODE tolerance, docs/model.md §11): half the
 #   Newton iterations per step, RTF -18 % (fig15) / -12 % (fig20) with the worst TIC against the
 #   reference unchanged (benchmarks/levers.py, benchmarks/README.md "Levers measured for issue 5").
 # benchmarks/accuracy.py compares these settings with params/solver/reference.yaml (TIC < 0.01).

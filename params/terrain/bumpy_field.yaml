@@ -1,5 +1,5 @@
 # Example grid terrain for rigs and tests (not a paper experiment): 6 x 4 m of 1 m faces with bumps of a few
-# centimetres, bicubic Hermite patches with zero twist (MODEL.md §9.1); slopes by central differences (no
+# centimetres, bicubic Hermite patches with zero twist (docs/model.md §9.1); slopes by central differences (no
 # slopes_x/slopes_y given). Sandy loam and LETE sand per face; the rigid default (z = 0) outside the area.
 # heights_m: nv = 5 rows (row j at y_j = -2 + j m, first row at y_min) of nu = 7 values (x_i = -1 + i m).
 # soil_faces: nv - 1 = 4 rows (faces y_j <= y < y_j+1) of nu - 1 = 6 names (faces x_i < x <= x_i+1).

@@ -1,4 +1,4 @@
-# Indoor floor of Figs 15/16 (MODEL.md §9.3): Surface_base, flat, DefaultCharSurface = true.
+# Indoor floor of Figs 15/16 (docs/model.md §9.3): Surface_base, flat, DefaultCharSurface = true.
 # Area 14.8 x 7.3 m at the authors' offset (x, z) = (-2.5, -1.7); project frame y = -z_authors.
 frame: project_z_up
 description: "flat linoleum floor, the authors' rigid default soil everywhere"

@@ -1,4 +1,4 @@
-# Outdoor field of Figs 18/20 (MODEL.md §9.3): Surface_base, flat, one face of sandy loam,
+# Outdoor field of Figs 18/20 (docs/model.md §9.3): Surface_base, flat, one face of sandy loam,
 # 14.8 x 7.2 m centred on the origin; the rigid default outside the area.
 frame: project_z_up
 description: "flat sandy loam field (one face), rigid default outside"

@@ -1,4 +1,4 @@
-# Soil parameter sets, keys and units exactly as the authors' code uses them (MODEL.md §9.2, §13.1-2).
+# Soil parameter sets, keys and units exactly as the authors' code uses them (docs/model.md §9.2, §13.1-2).
 #   mu: friction cap mu_s [-]; kc [N/m^(n+1)]; kphi [N/m^(n+2)]; kv: soil damping [Pa s/m]; n [-];
 #   c: cohesion [Pa]; phi_deg: internal friction angle [deg]; K: shear modulus (Janosi) [m];
 #   gamma_s: soil weight density [N/m^3].

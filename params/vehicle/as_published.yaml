@@ -1,4 +1,4 @@
-# AgileX Bunker Pro as simulated by the authors' Modelica model (MODEL.md; bunker_pro.yaml).
+# AgileX Bunker Pro as simulated by the authors' Modelica model (docs/model.md).
 # All numbers are in the authors' frames (world and chassis y up, chassis z to the right); the spec
 # loader converts them once to the project frame (bunker/conventions.py). Points of the track plane
 # are 2-D (x forward, y up) relative to the side's attachment point A. Provenance per group: README.md.
@@ -7,13 +7,13 @@ variant: as_published
 description: "reproduces the authors' simulation, including the 181.18 kg grouser double count and the inertia quirks"
 
 chassis:
-  mass_kg: 149.4571417177305                       # MODEL §3, .mo L8595
+  mass_kg: 149.4571417177305                       # docs/model.md §3, .mo L8595
   com_m: [0.03535770079, 0.12598, 0.287]           # in C (authors), L8590-8617
   inertia_kgm2: [3.5830886292313235, 9.186678131949648, 8.291632242939853]   # Ixx, Iyy, Izz about CoM, axes || C (authors)
   track_gauge_m: 0.574                              # frame_b = C + (0, 0, 0.574): right attach point
-  reference_point_m: [0.03407, 0.29023, 0.287]     # RP (IMU / Vicon point) in C (authors), MODEL §2 item 8
+  reference_point_m: [0.03407, 0.29023, 0.287]     # RP (IMU / Vicon point) in C (authors), docs/model.md §2 item 8
 
-suspension:                                         # MODEL §4.1, points (x, y) relative to A, authors' track plane
+suspension:                                         # docs/model.md §4.1, points (x, y) relative to A, authors' track plane
   sprocket_arm_pivot: [-0.21488, 0.04227]
   sprocket_center: [-0.40042, -0.03115]
   idler_bracket_pivot: [0.22252, 0.01926]
@@ -27,22 +27,22 @@ suspension:                                         # MODEL §4.1, points (x, y)
   road_wheel_2_center: [0.16605, -0.10651]          # front cart, front
   road_wheel_3_center: [-0.16605, -0.10651]         # rear cart, rear
   road_wheel_4_center: [-0.06105, -0.10651]         # rear cart, front
-  springs:                                          # MODEL §4.4: f = c (s - s0) + d ds/dt, tension positive
+  springs:                                          # docs/model.md §4.4: f = c (s - s0) + d ds/dt, tension positive
     sprocket_arm: {point_a: [-0.130845, 0.0753724], body_a: sprocket_arm, point_b: [-0.15062, -0.03249], body_b: chassis,
                    stiffness_N_m: 131389.9743, damping_Ns_m: 13138.99743, rest_length_m: 0.10}
     bogie: {point_a: [0.07501, 0.07623], body_a: front_arm, point_b: [-0.07501, 0.07623], body_b: rear_arm,
             stiffness_N_m: 131389.9743, damping_Ns_m: 13138.99743, rest_length_m: 0.15375}
     idler: {point_a: [0.17068, 0.08769], body_a: chassis, point_b: [0.30566, 0.08769], body_b: idler_bracket,
             stiffness_N_m: 131389.9743, damping_Ns_m: 13138.99743, rest_length_m: 0.134}
-  cart_stops:                                       # MODEL §4.5, both carts
+  cart_stops:                                       # docs/model.md §4.5, both carts
     limit_rad: 0.05235987755982988
     stiffness_Nm_rad: 1.0e+6
     damping_Nms_rad: 10.0
-  massless_links:                                   # MODEL §15 / §14.9: decision of this project (README.md)
+  massless_links:                                   # docs/model.md §15 / §14.9: decision of this project (README.md)
     mass_kg: 0.01
     inertia_kgm2: 1.0e-6
 
-rolling_bodies:                                     # MODEL §4.2: solid cylinders, m = rho pi (d/2)^2 L
+rolling_bodies:                                     # docs/model.md §4.2: solid cylinders, m = rho pi (d/2)^2 L
   sprocket:    {diameter_m: 0.16,  length_m: 0.105, density_kg_m3: 1399.4110125,        contact: sprocket}
   idler_1:     {diameter_m: 0.139, length_m: 0.15,  density_kg_m3: 722.8451943481186,   contact: idler}
   idler_2:     {diameter_m: 0.126, length_m: 0.15,  density_kg_m3: 794.5646258503402,   contact: idler}
@@ -51,29 +51,29 @@ rolling_bodies:                                     # MODEL §4.2: solid cylinde
   road_wheel_2: {diameter_m: 0.069, length_m: 0.024, density_kg_m3: 2295.0850661626,    contact: road_wheel}
   road_wheel_3: {diameter_m: 0.069, length_m: 0.024, density_kg_m3: 2295.0850661626,    contact: road_wheel}
   road_wheel_4: {diameter_m: 0.069, length_m: 0.024, density_kg_m3: 2295.0850661626,    contact: road_wheel}
-  inertia_convention: msl_quirk                     # msl_quirk: spin inertia = m(L^2+3r^2)/12 (MODEL §4.2); geometric: m r^2/2
+  inertia_convention: msl_quirk                     # msl_quirk: spin inertia = m(L^2+3r^2)/12 (docs/model.md §4.2); geometric: m r^2/2
 
-drive:                                              # MODEL §4.6
+drive:                                              # docs/model.md §4.6
   filter_cutoff_Hz: 50.0                            # MSL Speed(exact=false): first-order filter
   chain_stiffness_Nm_rad: 1.0e+5
   chain_damping_Nms_rad: 5.0
   chain_ratio: 1.0
 
-track:                                              # MODEL §6
+track:                                              # docs/model.md §6
   n_elements: 80
   total_length_m: 2.2268                            # 0.0586 x 38
   thickness_m: 0.012
   width_m: 0.15
   mass_kg: 6.2517                                   # whole track; element mass = mass / n
-  inertia_convention: whole_track_mass              # as implemented: element inertia with the whole-track mass (MODEL §6.1); geometric: element mass
-  layout_file: track_layout_80.yaml                 # initial positions (MODEL §6.4), same table both sides
-  bushing:                                          # MODEL §6.3
+  inertia_convention: whole_track_mass              # as implemented: element inertia with the whole-track mass (docs/model.md §6.1); geometric: element mass
+  layout_file: track_layout_80.yaml                 # initial positions (docs/model.md §6.4), same table both sides
+  bushing:                                          # docs/model.md §6.3
     stiffening_factor: 100.0
     E_rubber_Pa: 1.0e+7
     poisson_rubber: 0.5
     damping_ratio: 0.1                              # D = 0.1 K (translations, torsion, out-of-plane rotation)
     damping_ratio_bending: 0.01                     # D = 0.01 K for in-plane bending
-  grousers:                                         # MODEL §6.2, §6.6
+  grousers:                                         # docs/model.md §6.2, §6.6
     count: 38
     pitch_m: 0.0586
     length_m: 0.0146
@@ -81,7 +81,7 @@ track:                                              # MODEL §6
     mass_kg: 0.03285
     split_mass: full_per_piece                      # as implemented: each piece of a split grouser carries the full mass (181.18 kg)
 
-roller_contact:                                     # MODEL §7
+roller_contact:                                     # docs/model.md §7
   window_kappa_1_m: 1000.0
   E_rubber_Pa: 1.0e+7
   poisson_rubber: 0.5
@@ -94,7 +94,7 @@ roller_contact:                                     # MODEL §7
     road_wheel: {width_m: 0.024, contact_length_m: 0.024, tangential: friction}
   friction: {mu_s: 0.4, mu_k: 0.3, v_e1_m_s: 0.01, v_e2_m_s: 0.1, k_v_s_m: 0.0}
 
-terrain_contact:                                    # MODEL §8
+terrain_contact:                                    # docs/model.md §8
   n_lateral: 2
   E_rubber_Pa: 1.0e+7
   rubber_damping_Pa_s_m: 1000.0

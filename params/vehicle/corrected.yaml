@@ -1,4 +1,4 @@
-# Physically corrected variant: the same vehicle as as_published with the three quirks of MODEL.md
+# Physically corrected variant: the same vehicle as as_published with the three quirks of docs/model.md
 # §5/§4.2/§6.1 removed. Only the differences are listed; everything else comes from the base file.
 frame: authors_y_up
 variant: corrected

@@ -13,7 +13,7 @@ import pytest
 
 from bunker.forces import closed_form as cf
 
-# Wong's sandy loam as in params/terrain/soils.yaml (MODEL.md §13.2): kc [N/m^1.9], kphi [N/m^2.9], n [-]
+# Wong's sandy loam as in params/terrain/soils.yaml (docs/model.md §13.2): kc [N/m^1.9], kphi [N/m^2.9], n [-]
 KC, KPHI, N = 52530.0, 1127970.0, 0.9
 B = 0.15  # track width [m]
 
@@ -37,7 +37,7 @@ def test_bekker_sinkage_by_hand_and_inverse():
     z = cf.bekker_sinkage(7720.0, KC, KPHI, N, B)
     assert z == pytest.approx(math.exp(math.log(7720.0 / 1478170.0) / 0.9), rel=1e-13)
     assert 2.9e-3 < z < 3.0e-3  # about 2.9 mm
-    # the inverse: the model's static soil law P = k dZ^n (MODEL.md §8.2) gives the pressure back
+    # the inverse: the model's static soil law P = k dZ^n (docs/model.md §8.2) gives the pressure back
     assert (KC / B + KPHI) * z**N == pytest.approx(7720.0, rel=1e-12)
 
 
@@ -82,7 +82,7 @@ def test_series_split_linear_soil_by_hand(cos_theta):
 
 def test_series_split_balances_and_tends_to_the_limits():
     k = cf.bekker_stiffness(KC, KPHI, B)
-    k_r = 1.0e7 / 0.006  # E_r / (h_e / 2), MODEL.md §8.2
+    k_r = 1.0e7 / 0.006  # E_r / (h_e / 2), docs/model.md §8.2
     dz, dl, P = cf.static_soil_rubber_split(0.004, 0.9, k, N, k_r)
     assert k * dz**N == pytest.approx(k_r * dl, rel=1e-12)  # one pressure in both springs
     assert dz + 0.9 * dl == pytest.approx(0.004, rel=1e-14)
@@ -146,7 +146,8 @@ def test_wong_is_the_janosi_law_integrated_over_the_track(slip):
 
 
 def test_kinematic_turn_by_hand():
-    # fig15 steady sprocket speeds (MODEL.md §10.1): V = 0.086 (9.8776 + 1.6988)/2, w = 0.086 x 8.1788 / 0.574
+    # fig15 steady sprocket speeds (docs/model.md §10.1):
+    # V = 0.086 (9.8776 + 1.6988)/2, w = 0.086 x 8.1788 / 0.574
     V, w, R = cf.kinematic_turn(9.8776, 1.6988, 0.086, 0.574)
     assert V == pytest.approx(0.4977852, rel=1e-12) and w == pytest.approx(1.22539512, rel=1e-8)
     assert R == pytest.approx(V / w)

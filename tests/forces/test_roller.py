@@ -1,4 +1,4 @@
-"""Roller-track contact law (MODEL.md §7) against closed forms and signs."""
+"""Roller-track contact law (docs/model.md §7) against closed forms and signs."""
 
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ def test_stribeck_curve():
     assert rl.stribeck_mu(0.0, FR) == 0.0
     np.testing.assert_allclose(mu, -mu[::-1], atol=1e-15)  # odd
     i = np.argmax(mu)
-    assert mu[i] == pytest.approx(0.3748, abs=2e-4)  # MODEL.md §7.2: peak 0.3748 at ~0.0115 m/s
+    assert mu[i] == pytest.approx(0.3748, abs=2e-4)  # docs/model.md §7.2: peak 0.3748 at ~0.0115 m/s
     assert v[i] == pytest.approx(0.0115, abs=1e-3)
     assert rl.stribeck_mu(5.0, FR) == pytest.approx(0.3, abs=1e-6)
 

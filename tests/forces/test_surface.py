@@ -1,4 +1,5 @@
-"""Terrain surface: bicubic Hermite faces (MODEL.md §9.1), face lookup, the Fig 21 step, the kernel query."""
+"""Terrain surface: bicubic Hermite faces (docs/model.md §9.1), face lookup, the Fig 21 step, the kernel
+query."""
 
 from __future__ import annotations
 

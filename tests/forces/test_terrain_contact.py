@@ -1,4 +1,4 @@
-"""Tests of the per-element track-terrain contact law (MODEL.md §8): signs, zero load out of contact,
+"""Tests of the per-element track-terrain contact law (docs/model.md §8): signs, zero load out of contact,
 continuity (and the specified jumps) at switches, closed-form static cases, shear-state updates, the
 §8.5 resultant, and robustness against NaN/huge inputs."""
 
@@ -13,7 +13,7 @@ import pytest
 from bunker.forces import closed_form as cf
 from bunker.forces import terrain_contact as tc
 
-# Reference numbers of the authors' model (MODEL.md §8 and §9.2; bunker_pro.yaml `terrain_contact`,
+# Reference numbers of the authors' model (docs/model.md §8 and §9.2; bunker_pro.yaml `terrain_contact`,
 # `terrain_presets`). Tests hold them as golden values; the simulator takes them from params/.
 CONSTS_KW = dict(
     l_e=0.027835,
@@ -62,7 +62,8 @@ RIGID = dict(
 )
 K_SANDY = SANDY["kc"] / W_E + SANDY["kphi"]
 
-# Grouser data of three elements (MODEL.md Appendix A): 7 (complete grouser), 1 (half, fr only), 6 (none).
+# Grouser data of three elements (docs/model.md Appendix A): 7 (complete grouser), 1 (half, fr only),
+# 6 (none).
 FULL = dict(has_grouser=True, cm1=0.019573828, cm2=0.00879, lg=0.0146, fr=True, fl=True)
 HALF = dict(has_grouser=True, cm1=0.0175675, cm2=0.00365, lg=0.0073, fr=True, fl=False)
 NONE = dict(has_grouser=False, cm1=L_E / 2, cm2=0.0, lg=0.0, fr=False, fl=False)
@@ -148,7 +149,7 @@ def _sat(v):
 
 
 def reference_resultant(o, *, cos_theta, vx, vz, soil, element):
-    """§8.4-§8.5 written out verbatim from MODEL.md, from the per-point outputs of the kernel."""
+    """§8.4-§8.5 written out verbatim from docs/model.md, from the per-point outputs of the kernel."""
     vx, vz, S = _four(vx), _four(vz), _soil(soil)
     P, dZ, dl, jx, jz = o.P, o.dZ, o.dl, o.jx, o.jz
     a_f, a_g = _areas(element)
@@ -423,7 +424,7 @@ def test_janosi_shear_stress(soil):
     assert tc.janosi_shear_stress(p, K, mu, c, tanphi, K) == pytest.approx(
         limit * (1 - math.exp(-1)), rel=1e-14
     )
-    # Sandy loam is Mohr-Coulomb limited, the rigid default friction limited (MODEL.md §9.2).
+    # Sandy loam is Mohr-Coulomb limited, the rigid default friction limited (docs/model.md §9.2).
     assert limit == pytest.approx(tanphi * p if soil is SANDY else mu * p, rel=1e-15)
 
 

@@ -19,7 +19,7 @@ def test_built_mass_and_com_match_spec(variant, mass):
     np.testing.assert_allclose(d["center_of_mass_chassis_m"], com_spec, atol=2e-6)
     # 1 chassis + 2 x (6 links + 8 rollers + 80 elements); 2 x 14 revolute joints; 2 x 80 bushings
     assert d["bodies"] == 189 and d["revolute_joints"] == 28 and d["bushings"] == 160
-    # MODEL.md §5: 6 + 2 x (6 + 8 + 80 * 6) = 994 mechanical DOF
+    # docs/model.md §5: 6 + 2 x (6 + 8 + 80 * 6) = 994 mechanical DOF
     assert d["dof"] == 994
 
 

@@ -16,7 +16,7 @@ def test_recorded_fig15_statistics(data_dir):
     s = read_recorded_speeds(data_dir / "Fig_15_speeds.mat")
     assert s.source == "recorded" and len(s.t) == 2001
     w = (s.t >= 7) & (s.t <= 38.9)
-    assert s.right[w].mean() == pytest.approx(9.8776, abs=2e-3)  # MODEL.md §10.1: speed0 = right
+    assert s.right[w].mean() == pytest.approx(9.8776, abs=2e-3)  # docs/model.md §10.1: speed0 = right
     assert s.left[w].mean() == pytest.approx(1.6988, abs=2e-3)
     moving = (np.abs(s.right) > 0) | (np.abs(s.left) > 0)
     assert s.t[np.flatnonzero(moving)[0]] == pytest.approx(4.617, abs=0.01)

@@ -32,7 +32,7 @@ def test_settles_without_drift(settled):
     assert last.imu_ax == pytest.approx(-g * np.sin(last.pitch), abs=0.02)
     assert last.imu_az == pytest.approx(g * np.cos(last.pitch) * np.cos(last.roll), abs=0.02)
     assert abs(last.imu_ay) < 0.02
-    # on the rigid floor the soil sinks micrometres (MODEL.md §9.2) and the chassis settles by a few mm
+    # on the rigid floor the soil sinks micrometres (docs/model.md §9.2) and the chassis settles by a few mm
     assert 0 < late.sinkage_grouser13_left.iloc[-1] < 1e-4
     drop = df.z.iloc[0] - late.z.iloc[-1]
     assert 1.5e-3 < drop < 8e-3
@@ -48,7 +48,7 @@ def test_straight_run_reaches_track_speed():
     df = res.signals
     late = df[df.t >= 2.2]
     omega = 0.5 / 0.0866  # firmware mapping, rad/s
-    v_nominal = omega * 0.086  # sprocket pitch radius (element centre line), MODEL.md §10.1
+    v_nominal = omega * 0.086  # sprocket pitch radius (element centre line), docs/model.md §10.1
     v = late.v_forward.mean()
     assert 0.9 * v_nominal < v < 1.02 * v_nominal  # small slip on the rigid floor
     assert late.sprocket_right.mean() == pytest.approx(omega, rel=0.02)

@@ -1,4 +1,4 @@
-"""Parameters as data: transcription checks against MODEL.md and validation errors."""
+"""Parameters as data: transcription checks against docs/model.md and validation errors."""
 
 from __future__ import annotations
 
@@ -24,8 +24,9 @@ def test_all_experiments_load():
 
 def test_mass_as_published_and_corrected():
     m, com = load_vehicle("as_published").mass_properties()
-    assert m == pytest.approx(181.1826, abs=1e-4)  # MODEL.md §5 (56 grouser pieces of 0.03285 kg per side)
-    # MODEL.md §5: CoM (0.029913, 0.103600, 0.287) in the authors' C -> project (x, -z, y)
+    # docs/model.md §5: 56 grouser pieces of 0.03285 kg per side
+    assert m == pytest.approx(181.1826, abs=1e-4)
+    # docs/model.md §5: CoM (0.029913, 0.103600, 0.287) in the authors' C -> project (x, -z, y)
     np.testing.assert_allclose(com, [0.029913, -0.287, 0.103600], atol=2e-6)
     m2, _ = load_vehicle("corrected").mass_properties()
     assert m2 == pytest.approx(180.0, abs=1e-9)
