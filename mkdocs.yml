@@ -16,6 +16,8 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
 plugins:
   - search
   - mkdocstrings:
@@ -29,6 +31,9 @@ plugins:
             members_order: source
             show_root_heading: true
             heading_level: 3
+extra_javascript:
+  - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
 nav:
   - Install and parameters: install.md
+  - The model: model.md
   - API reference: reference.md

@@ -1,7 +1,9 @@
-"""Command line interface: ``bunker simulate | describe | fetch-data | preprocess | rig``.
+"""Command line interface: ``bunker simulate | describe | fetch-data | preprocess | rig | init``.
 
 One module per command (:mod:`bunker.cli.simulate`, ``describe``, ``fetch``, ``preprocess``,
-``rigs``), each with ``add_parser(subparsers)`` and ``run(args) -> int``. Bad input or a failed run
+``rigs``, ``init``), each with ``add_parser(subparsers)`` and ``run(args) -> int``. ``--params-dir DIR``
+(before the command) layers the user parameter directory ``DIR`` over the packaged defaults for the
+whole command, as ``BUNKER_PARAMS_DIR`` does (:mod:`bunker.spec.layers`). Bad input or a failed run
 (:class:`bunker.errors.BunkerError`) and file problems (:class:`OSError`) end the command with a
 one-line message on stderr and exit status 2; anything else is a bug and shows its traceback.
 """
@@ -9,9 +11,11 @@ one-line message on stderr and exit status 2; anything else is a bug and shows i
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
-from bunker.cli import describe, fetch, preprocess, rigs, simulate
+from bunker.cli import describe, fetch, init, preprocess, rigs, simulate
+from bunker.cli._args import add_params_dir
 from bunker.errors import BunkerError
 
 __all__ = ["build_parser", "main"]
@@ -22,16 +26,23 @@ COMMANDS = {
     "fetch-data": fetch,
     "preprocess": preprocess,
     "rig": rigs,
+    "init": init,
 }
 """Command name -> its module."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``bunker`` argument parser with every command."""
+    from bunker.version import version_string
+
     parser = argparse.ArgumentParser(prog="bunker", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=version_string())
+    add_params_dir(parser, default=None)
     sub = parser.add_subparsers(dest="command", required=True)
     for module in COMMANDS.values():
         module.add_parser(sub)
+    for command in sub.choices.values():  # also accepted after the command
+        add_params_dir(command)
     return parser
 
 
@@ -39,6 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     """Run one command; 0 on success, 2 with a message on stderr for bad input or a failed run."""
     args = build_parser().parse_args(argv)
     try:
+        if args.params_dir is not None:
+            from bunker.spec import ENV_VAR, params_layers
+
+            params_layers(args.params_dir)  # a bad directory is an error naming it, before anything runs
+            # the command's every load (runs, rigs, the belt settling) then sees the layer
+            os.environ[ENV_VAR] = args.params_dir
         return COMMANDS[args.command].run(args)
     except (BunkerError, OSError) as exc:
         where = f"{args.command} {args.rig}" if args.command == "rig" else args.command

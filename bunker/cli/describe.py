@@ -22,7 +22,13 @@ def run(args: argparse.Namespace) -> int:
     setup = load_setup("fig15", args.variant, args.overrides)
     select_exudyn(setup.solver.exudyn_fast)
     from bunker.model.describe import describe
+    from bunker.spec import catalog
+    from bunker.version import provenance
 
     exp = setup.experiment
-    print(json.dumps(describe(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw), indent=2))
+    report = describe(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw)
+    report["params"] = setup.params_info()
+    report["available"] = catalog()
+    report["bunker"] = provenance()
+    print(json.dumps(report, indent=2))
     return 0

@@ -26,6 +26,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="sprocket input: recorded file when available (auto), or force one",
     )
     add_data_dir(p, "default $BUNKER_DATA_DIR or raw_data/published")
+    p.add_argument(
+        "--allow-short-input",
+        action="store_true",
+        help="hold a recorded input that ends before the stop time at its last value (else an error)",
+    )
     p.add_argument("--scene", action="store_true", help="also write DIR/scene.npz (element and roller poses)")
     p.add_argument(
         "--model",
@@ -54,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
         stop_time=args.stop_time,
         overrides=args.overrides,
         scene=args.scene,
+        allow_short_input=args.allow_short_input,
         log=None if args.quiet else sys.stderr,
         summary=False,
     )

@@ -140,6 +140,7 @@ def run(
     sprocket_input: SprocketInput | None = None,
     initial_state: ReducedState | None = None,
     record_scene: bool = False,
+    allow_short_input: bool = False,
 ) -> Result:
     """Simulate an experiment with the reduced model (settings: ``setup.reduced``).
 
@@ -159,6 +160,8 @@ def run(
             layout, :mod:`bunker.viz.from_result`): the chassis, every element on its belt path and the
             rollers at their unloaded positions in the chassis, turning with the belt (the reduced
             model has no suspension travel).
+        allow_short_input: hold a recorded input that ends before the stop time at its last value
+            (said in run.json's ``input_description``) instead of raising :class:`InputError`.
 
     The result's ``state`` (:class:`ReducedState`) is where the run ended.
 
@@ -208,7 +211,7 @@ def run(
     sin = (
         sprocket_input
         if sprocket_input is not None
-        else select_input(exp, data_dir, input_source, t_end=t_end)
+        else select_input(exp, data_dir, input_source, t_end=t_end, allow_short_input=allow_short_input)
     )
     wc = setup.vehicle.drive.filter_omega
     tk = np.arange(nticks + 1) * hmin
@@ -323,6 +326,7 @@ def run(
         "terrain_area_margin_m": extent,
         "overrides": list(setup.overrides),
         "parameter_files": sorted({*(str(p) for p in setup.files), str(cfg.source)}),
+        "params": setup.params_info("reduced"),
         "versions": _versions(),
     }
     scene = None

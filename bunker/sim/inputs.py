@@ -201,7 +201,7 @@ def check_recorded_coverage(
             raise InputError(
                 f"{where}: {span}, shorter than the simulated window 0 .. {t_end:.6g} s; "
                 f"shorten the run (stop time <= {t[-1]:.6g} s) or allow holding the last value "
-                f"(allow_short_input)"
+                f"(allow_short_input=True; on the command line --allow-short-input)"
             )
         desc += f", held at its last value from {t[-1]:.6g} s to the stop time {t_end:.6g} s"
     return SprocketInput(sin.source, desc, sin.t, sin.right, sin.left)

@@ -88,12 +88,13 @@ def prepare(
     stop_time: float | None = None,
     assemble: bool = True,
     sprocket_input: SprocketInput | None = None,
+    allow_short_input: bool = False,
 ):
     """Inputs and the built model of a setup. Returns (model, sprocket_input, drives, t_end).
 
     With ``assemble=False`` the caller may add items (e.g. a test-rig constraint) and must call
     ``model.mbs.Assemble()`` before :func:`simulate`. ``sprocket_input`` replaces the experiment's
-    input (as in :func:`run`).
+    input (as in :func:`run`); ``allow_short_input`` as in :func:`run`.
     """
     from bunker.model.build import DriveFunctions, build_model
 
@@ -103,7 +104,7 @@ def prepare(
     sin = (
         sprocket_input
         if sprocket_input is not None
-        else select_input(exp, data_dir, input_source, t_end=t_end)
+        else select_input(exp, data_dir, input_source, t_end=t_end, allow_short_input=allow_short_input)
     )
     wc = setup.vehicle.drive.filter_omega
     drives: dict[str, FilteredDrive] = {
@@ -166,6 +167,7 @@ def run(
     sprocket_input: SprocketInput | None = None,
     belt_file: Path | None = None,
     initial_state: object | None = None,
+    allow_short_input: bool = False,
 ) -> Result:
     """Simulate an experiment with the full or the reduced model: the project's one runner.
 
@@ -184,6 +186,8 @@ def run(
             plan; times from the start of this run).
         belt_file: reduced model only: its belt path file (see :func:`bunker.reduced.run_reduced`).
         initial_state: reduced model only: continue from an earlier run's ``result.state``.
+        allow_short_input: a recorded input that ends before the stop time is held at its last value
+            (said in run.json's ``input_description``) instead of being an error.
 
     Raises:
         ArgumentError: unknown model, or a reduced-model argument for the full model.
@@ -201,6 +205,7 @@ def run(
             sprocket_input=sprocket_input,
             initial_state=initial_state,
             record_scene=record_scene,
+            allow_short_input=allow_short_input,
         )
     if model != "full":
         raise ArgumentError(f"run: model {model!r} unknown; valid: {', '.join(MODELS)}")
@@ -211,7 +216,12 @@ def run(
         raise ArgumentError(f"run: {', '.join(reduced_only)} apply to model='reduced' only")
     wall0 = time.perf_counter()
     built, sin, drives, t_end = prepare(
-        setup, data_dir, input_source, stop_time, sprocket_input=sprocket_input
+        setup,
+        data_dir,
+        input_source,
+        stop_time,
+        sprocket_input=sprocket_input,
+        allow_short_input=allow_short_input,
     )
     return simulate(built, setup, sin, t_end, record_scene=record_scene, progress=progress, wall0=wall0)
 
@@ -345,6 +355,7 @@ def simulate(
         "terrain_area_margin_m": extent,
         "overrides": list(setup.overrides),
         "parameter_files": [str(p) for p in setup.files],
+        "params": setup.params_info("full"),
         "versions": _versions(),
     }
     scene = _scene_arrays(np.array(rec.t), rec.scene, model) if record_scene else None

@@ -21,6 +21,7 @@ def simulate_experiment(
     overrides: Sequence[str] = (),
     scene: bool = False,
     belt_file: str | Path | None = None,
+    allow_short_input: bool = False,
     log: IO[str] | None = None,
     summary: bool = True,
 ) -> dict[str, Any]:
@@ -37,6 +38,7 @@ def simulate_experiment(
         overrides: ``section.key=value`` strings.
         scene: also record the body poses (``scene.npz``, for the Rerun recording).
         belt_file: reduced model: its belt path (:func:`reduced_belt_path`; None: the user cache).
+        allow_short_input: hold a recorded input that ends early at its last value (else an error).
         log: stream for progress lines (full model, about every 2 s of wall time; None: silent).
         summary: also write :func:`run_summary` to ``log`` at the end.
 
@@ -71,6 +73,7 @@ def simulate_experiment(
         progress=progress if log is not None else None,
         model=model,
         belt_file=Path(belt_file) if belt_file is not None else None,
+        allow_short_input=allow_short_input,
     )
     write_result(res, Path(out_dir))
     if log is not None and summary:
