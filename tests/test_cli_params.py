@@ -54,7 +54,8 @@ def test_params_dir_runs_a_user_experiment_and_run_json_names_its_layer(tmp_path
     out = tmp_path / "out"
     opt = ["--params-dir", str(dest)]
     cmd = ["simulate", "my_turn", "--model", "reduced", "--stop-time", "0.5", "--input", "commanded"]
-    argv = opt + cmd + ["--out", str(out), "--quiet"] if before else cmd + opt + ["--out", str(out), "--quiet"]
+    tail = ["--out", str(out), "--quiet"]
+    argv = opt + cmd + tail if before else cmd + opt + tail
     assert main(argv) == 0, capsys.readouterr().err
     info = json.loads((out / "run.json").read_text())
     files = {f["file"]: f for f in info["params"]["files"]}
