@@ -2,7 +2,6 @@
 from bunker import steps
 from bunker.spec import experiment_files, find_param_file, load_reduced
 
-
 steps.check_config(config)
 
 EXPERIMENTS = config["experiments"]
@@ -98,7 +97,9 @@ def all_targets():
         )
     if config["outputs"]["rrd"]:
         targets += expand(
-            "results/{variant}/{experiment}/{experiment}_{variant}.rrd", variant=VARIANTS, experiment=EXPERIMENTS
+            "results/{variant}/{experiment}/{experiment}_{variant}.rrd",
+            variant=VARIANTS,
+            experiment=EXPERIMENTS,
         )
     targets += expand("results/sweeps/{sweep}/summary.{ext}", sweep=SWEEPS, ext=("csv", "png"))
     if REDUCED_EXPERIMENTS:

@@ -11,12 +11,12 @@ rule published_inputs:
         ),
     log:
         "logs/published/inputs.log",
+    localrule: True
+    conda:
+        "../envs/bunker.yaml"
     params:
         source_dir=config["data"]["published_dir"],
         download=config["data"]["download"],
         timeout=config["data"]["download_timeout_s"],
-    localrule: True
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/provide_published.py"

@@ -9,13 +9,13 @@ rule score:
         scores="results/{variant}/{experiment}/scores.csv",
     log:
         "logs/{variant}/{experiment}/scores.log",
+    conda:
+        "../envs/bunker.yaml"
     params:
         experiment=lambda wildcards: wildcards.experiment,
         variant=lambda wildcards: wildcards.variant,
         signals=config["metrics"]["signals"],
         dt=config["metrics"]["dt"],
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/score.py"
 
@@ -31,10 +31,10 @@ rule summary:
         table=report("results/metrics/summary.png", caption="../report/summary_table.rst", category="Metrics"),
     log:
         "logs/metrics/summary.log",
-    params:
-        measured={e: MEASURED[e] is not None for e in EXPERIMENTS},
     conda:
         "../envs/bunker.yaml"
+    params:
+        measured={e: MEASURED[e] is not None for e in EXPERIMENTS},
     script:
         "../scripts/summarise.py"
 
@@ -43,16 +43,20 @@ rule variant_tic:
     input:
         signals=run_targets("signals.csv"),
     output:
-        table=report("results/metrics/variant_tic.csv", caption="../report/variant_tic.rst", category="Metrics"),
-        plot=report("results/metrics/variant_tic.png", caption="../report/variant_tic.rst", category="Metrics"),
+        table=report(
+            "results/metrics/variant_tic.csv", caption="../report/variant_tic.rst", category="Metrics"
+        ),
+        plot=report(
+            "results/metrics/variant_tic.png", caption="../report/variant_tic.rst", category="Metrics"
+        ),
     log:
         "logs/metrics/variant_tic.log",
+    conda:
+        "../envs/bunker.yaml"
     params:
         runs=[(e, v) for v in VARIANTS for e in EXPERIMENTS],
         reference=REFERENCE,
         signals=config["metrics"]["signals"],
         dt=config["metrics"]["dt"],
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/compare_variants.py"

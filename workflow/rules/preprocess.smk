@@ -10,9 +10,9 @@ rule preprocess:
         summary="results/measured/{experiment}/preprocess.json",
     log:
         "logs/measured/{experiment}/preprocess.log",
-    params:
-        options=lambda wildcards: MEASURED[wildcards.experiment]["options"],
     conda:
         "../envs/bunker.yaml"
+    params:
+        options=lambda wildcards: MEASURED[wildcards.experiment]["options"],
     script:
         "../scripts/preprocess.py"

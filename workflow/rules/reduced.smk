@@ -10,34 +10,50 @@ rule reduced_belt_path:
         belt="results/reduced/belt_path.npz",
     log:
         "logs/reduced/belt_path.log",
-    params:
-        variant=REDUCED_VARIANT,
-        overrides=REDUCED_OVERRIDES,
+    conda:
+        "../envs/bunker.yaml"
     threads: 1
     resources:
         runtime=10,
         mem_mb=3000,
-    conda:
-        "../envs/bunker.yaml"
+    params:
+        variant=REDUCED_VARIANT,
+        overrides=REDUCED_OVERRIDES,
     script:
         "../scripts/reduced_belt_path.py"
 
 
 rule reduced_vs_full:
     input:
-        full_signals=expand("results/{variant}/{experiment}/signals.csv", variant=REDUCED_VARIANT, experiment=REDUCED_EXPERIMENTS),
-        full_runs=expand("results/{variant}/{experiment}/run.json", variant=REDUCED_VARIANT, experiment=REDUCED_EXPERIMENTS),
+        full_signals=expand(
+            "results/{variant}/{experiment}/signals.csv",
+            variant=REDUCED_VARIANT,
+            experiment=REDUCED_EXPERIMENTS,
+        ),
+        full_runs=expand(
+            "results/{variant}/{experiment}/run.json",
+            variant=REDUCED_VARIANT,
+            experiment=REDUCED_EXPERIMENTS,
+        ),
         reduced_signals=expand("results/reduced/{experiment}/signals.csv", experiment=REDUCED_EXPERIMENTS),
         reduced_runs=expand("results/reduced/{experiment}/run.json", experiment=REDUCED_EXPERIMENTS),
     output:
-        table=report("results/metrics/reduced_vs_full.csv", caption="../report/reduced_vs_full.rst", category="Metrics"),
-        plot=report("results/metrics/reduced_vs_full.png", caption="../report/reduced_vs_full.rst", category="Metrics"),
+        table=report(
+            "results/metrics/reduced_vs_full.csv",
+            caption="../report/reduced_vs_full.rst",
+            category="Metrics",
+        ),
+        plot=report(
+            "results/metrics/reduced_vs_full.png",
+            caption="../report/reduced_vs_full.rst",
+            category="Metrics",
+        ),
     log:
         "logs/metrics/reduced_vs_full.log",
+    conda:
+        "../envs/bunker.yaml"
     params:
         experiments=REDUCED_EXPERIMENTS,
         dt=config["metrics"]["dt"],
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/compare_reduced.py"

@@ -13,6 +13,16 @@ rule simulate:
         scene="results/{run_dir}/{experiment}/scene.npz",
     log:
         "logs/{run_dir}/{experiment}/simulate.log",
+    conda:
+        "../envs/bunker.yaml"
+    threads: 1
+    resources:
+        runtime=lambda wildcards: (
+            10
+            if run_model(wildcards) == "reduced"
+            else steps.runtime_minutes(wildcards.experiment, STOP_TIME)
+        ),
+        mem_mb=lambda wildcards: 2000 if run_model(wildcards) == "reduced" else 3000,
     params:
         experiment=lambda wildcards: wildcards.experiment,
         variant=run_variant,
@@ -22,13 +32,5 @@ rule simulate:
         stop_time=STOP_TIME,
         overrides=run_overrides,
         scene=True,
-    threads: 1
-    resources:
-        runtime=lambda wildcards: 10
-        if run_model(wildcards) == "reduced"
-        else steps.runtime_minutes(wildcards.experiment, STOP_TIME),
-        mem_mb=lambda wildcards: 2000 if run_model(wildcards) == "reduced" else 3000,
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/simulate.py"

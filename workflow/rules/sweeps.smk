@@ -3,13 +3,23 @@
 
 rule sweep_run:
     input:
-        params=lambda wildcards: param_files(SWEEPS[wildcards.sweep]["experiment"], SWEEPS[wildcards.sweep]["variant"]),
+        params=lambda wildcards: param_files(
+            SWEEPS[wildcards.sweep]["experiment"], SWEEPS[wildcards.sweep]["variant"]
+        ),
         published=PUBLISHED,
     output:
         signals="results/sweeps/{sweep}/{run}/signals.csv",
         run="results/sweeps/{sweep}/{run}/run.json",
     log:
         "logs/sweeps/{sweep}/{run}/simulate.log",
+    conda:
+        "../envs/bunker.yaml"
+    threads: 1
+    resources:
+        runtime=lambda wildcards: steps.runtime_minutes(
+            SWEEPS[wildcards.sweep]["experiment"], SWEEPS[wildcards.sweep]["stop_time"]
+        ),
+        mem_mb=3000,
     params:
         experiment=lambda wildcards: SWEEPS[wildcards.sweep]["experiment"],
         variant=lambda wildcards: SWEEPS[wildcards.sweep]["variant"],
@@ -19,23 +29,19 @@ rule sweep_run:
         overrides=lambda wildcards: config["overrides"]
         + steps.sweep_overrides(SWEEP_TABLES[wildcards.sweep], wildcards.run),
         scene=False,
-    threads: 1
-    resources:
-        runtime=lambda wildcards: steps.runtime_minutes(
-            SWEEPS[wildcards.sweep]["experiment"], SWEEPS[wildcards.sweep]["stop_time"]
-        ),
-        mem_mb=3000,
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/simulate.py"
 
 
 rule sweep_summary:
     input:
-        table=lambda wildcards: [SWEEPS[wildcards.sweep]["table"]] if SWEEPS[wildcards.sweep].get("table") else [],
+        table=lambda wildcards: (
+            [SWEEPS[wildcards.sweep]["table"]] if SWEEPS[wildcards.sweep].get("table") else []
+        ),
         signals=lambda wildcards: expand(
-            "results/sweeps/{sweep}/{run}/signals.csv", sweep=wildcards.sweep, run=SWEEP_TABLES[wildcards.sweep].index
+            "results/sweeps/{sweep}/{run}/signals.csv",
+            sweep=wildcards.sweep,
+            run=SWEEP_TABLES[wildcards.sweep].index,
         ),
     output:
         table=report(
@@ -52,9 +58,9 @@ rule sweep_summary:
         ),
     log:
         "logs/sweeps/{sweep}/summary.log",
-    params:
-        sweep=lambda wildcards: SWEEPS[wildcards.sweep],
     conda:
         "../envs/bunker.yaml"
+    params:
+        sweep=lambda wildcards: SWEEPS[wildcards.sweep],
     script:
         "../scripts/sweep_summary.py"

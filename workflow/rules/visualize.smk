@@ -16,10 +16,10 @@ rule figure:
         ),
     log:
         "logs/{variant}/{experiment}/figure.log",
-    params:
-        experiment=lambda wildcards: wildcards.experiment,
     conda:
         "../envs/bunker.yaml"
+    params:
+        experiment=lambda wildcards: wildcards.experiment,
     script:
         "../scripts/figure.py"
 
@@ -37,10 +37,10 @@ rule sinkage:
         ),
     log:
         "logs/{variant}/{experiment}/sinkage.log",
-    params:
-        experiment=lambda wildcards: wildcards.experiment,
     conda:
         "../envs/bunker.yaml"
+    params:
+        experiment=lambda wildcards: wildcards.experiment,
     script:
         "../scripts/sinkage.py"
 
@@ -55,15 +55,15 @@ rule rerun_recording:
         rrd="results/{run_dir}/{experiment}/{experiment}_{run_dir}.rrd",
     log:
         "logs/{run_dir}/{experiment}/rerun.log",
+    conda:
+        "../envs/bunker.yaml"
+    resources:
+        mem_mb=4000,
     params:
         experiment=lambda wildcards: wildcards.experiment,
         variant=run_variant,
         chassis_mesh=lambda wildcards, input: os.path.join(os.path.dirname(input.published), "chassis.stl"),
         overrides=run_overrides,
         model=run_model,
-    resources:
-        mem_mb=4000,
-    conda:
-        "../envs/bunker.yaml"
     script:
         "../scripts/rerun_recording.py"
