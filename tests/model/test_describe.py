@@ -22,5 +22,8 @@ def test_cli_describes_at_fig15s_start(capsys):
     assert main(["describe", "--variant", "corrected"]) == 0
     d = json.loads(capsys.readouterr().out)
     s = load_setup("fig15", "corrected")
+    # the model's description, then which parameter files and layers it came from (bunker.spec.layers)
+    extra = {k: d.pop(k) for k in ("params", "available", "bunker")}
     assert d == describe(s.vehicle, s.terrain, s.experiment.start_rp, s.experiment.yaw)
+    assert extra["params"] == s.params_info()
     assert d["variant"] == "corrected" and d["dof"] == 994
