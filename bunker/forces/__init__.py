@@ -2,8 +2,8 @@
 
 Pure functions of kinematic quantities and parameters: no Exudyn, no time stepping, no file reading.
 
-Numba's on-disk cache only notices changes to a function's own file, while the contact kernel in
-``bunker.model.adapter`` inlines the laws of this package. Unless ``NUMBA_CACHE_DIR`` is set by the
+Numba's on-disk cache only notices changes to a function's own file, while the contact kernels in
+``bunker.model.adapter`` and ``bunker.reduced.model`` inline the laws of this package. Unless ``NUMBA_CACHE_DIR`` is set by the
 user, the cache therefore goes to a directory keyed by a hash of every kernel source file, so editing
 any law recompiles the kernel instead of running stale machine code.
 """
@@ -17,11 +17,12 @@ from pathlib import Path
 
 def _kernel_cache_dir() -> Path:
     here = Path(__file__).resolve().parent
-    sources = sorted(here.glob("*.py")) + [here.parent / "model" / "adapter.py"]
+    sources = sorted(here.rglob("*.py")) + [here.parent / "model" / "adapter.py"]
+    sources.append(here.parent / "reduced" / "model.py")
     digest = hashlib.sha256()
     for p in sources:
         if p.is_file():
-            digest.update(p.name.encode())
+            digest.update(str(p.relative_to(here.parent)).encode())
             digest.update(p.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "bunker" / "numba"
     return base / digest.hexdigest()[:16]

@@ -19,6 +19,10 @@ from numba import njit
 RC_KN, RC_DN, RC_KL, RC_DL, RC_KRX, RC_DRX, RC_KRY, RC_DRY, RC_VISCOUS, RC_DT = range(10)
 N_RC = 10
 
+WINDOW_REACH = 20.0
+"""Reach of the contact window in units of 1/kappa [-]: beyond 20/kappa outside an edge the window
+(1 + tanh(-kappa u))/2 is below 1e-17 (e^-40), so the kernels skip the pair (exact to rounding)."""
+
 
 def contact_params(ct) -> np.ndarray:
     """Parameter vector of a :class:`bunker.spec.vehicle.RollerContactType`."""

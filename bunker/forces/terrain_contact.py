@@ -12,12 +12,14 @@ positions, terrain elevation, velocities, the cosine of the tilt) and converts t
 
 Point order everywhere (index ``k`` of the per-point arrays)::
 
-    0: O1,1  base point, patch 1 (z = 0.0375 m)      2: O2,1  grouser tip, patch 1
-    1: O1,2  base point, patch 2 (z = 0.1125 m)      3: O2,2  grouser tip, patch 2
+    0: O1,1  base point, patch 1 (z = z_1)      2: O2,1  grouser tip, patch 1
+    1: O1,2  base point, patch 2 (z = z_2)      3: O2,2  grouser tip, patch 2
 
-Soil parameters per point (columns of ``soil``, see ``SOIL_*``): ``mu`` [-], ``kc`` [N/m^(n+1)], ``kphi``
-[N/m^(n+2)], ``kv`` [Pa s/m], ``n`` [-], ``c`` [Pa], ``tanphi`` [-], ``K`` [m], ``gamma_s`` [N/m^3]
-(MODEL.md §9.2 units). Numerical constants come in one float64 vector built by :func:`terrain_consts`
+with the patch centres ``z_m = w_e (m - 1/2)/n_z`` (:func:`patch_centre`; 0.0375 and 0.1125 m for the
+0.15 m track). Soil parameters per point (columns of ``soil``, see ``SOIL_*``, defined once in
+:mod:`bunker.forces.soil_laws`): ``mu`` [-], ``kc`` [N/m^(n+1)], ``kphi`` [N/m^(n+2)], ``kv`` [Pa s/m],
+``n`` [-], ``c`` [Pa], ``tanphi`` [-], ``K`` [m], ``gamma_s`` [N/m^3] (MODEL.md §9.2 units) and the
+code of the point's soil law. Numerical constants come in one float64 vector built by :func:`terrain_consts`
 (indices ``C_*``).
 
 Sign convention (MODEL.md §1, §8.5): the function returns the authors' *code cut vector*
@@ -25,21 +27,13 @@ Sign convention (MODEL.md §1, §8.5): the function returns the authors' *code c
 origin). Pressure therefore gives ``Qy < 0`` (load +y_S, out of the ground) and shear gives ``Qx`` with the
 sign of the sliding velocity ``vx`` (the load opposes sliding).
 
-Soil-rubber split rule (MODEL.md §14 ambiguity 6)
--------------------------------------------------
-Per point in contact, with the delayed values ``dZ_d, dl_d`` frozen, the two series springs give the
-scalar equation ``g(dZ) = S(dZ) - R(dZ) = 0`` on ``dZ in [0, sigma]``, ``dl = (sigma - dZ)/cos(theta)``,
-where ``S = k dZ^n + kv (dZ - dZ_d)/delay`` (soil bracket) and ``R = k_r dl + k_vr (dl - dl_d)/delay``
-(rubber bracket). ``g`` is strictly increasing, so its root is unique; it is found to machine precision
-by safeguarded Newton + bisection on the bracket.
-
-* If the root exists in ``[0, sigma]`` and ``S = R >= 0`` there: ``P = S``, ``dZ`` = the root.
-* Otherwise ``P = 0`` (both brackets <= 0: fast unloading) and every ``dZ`` of the interval
-  ``[dZ_lo, dZ_hi] = {S <= 0} ∩ {R <= 0} ∩ [0, sigma]`` solves the pair ``max(0, S) = max(0, R)``. We keep
-  the previous split scaled to ``sigma``, ``dZ_p = sigma dZ_d / (dZ_d + dl_d cos(theta))`` (``dZ_p = sigma``
-  when both delayed values are 0), and **project it onto that interval**:
-  ``dZ = clip(dZ_p, dZ_lo, dZ_hi)``. The projection keeps both equations satisfied and makes the split
-  continuous where ``P`` reaches 0 (the interval shrinks to the root there).
+Soil laws (MODEL.md §8.2)
+-------------------------
+The normal pressure of a point in contact comes from the point's *soil law*, selected per soil by the
+``law:`` key of ``params/terrain/soils.yaml`` and carried in the soil table's ``law`` column: the
+authors' Bekker sinkage in series with the rubber (``bekker_rubber``, the default; its split rule is in
+:mod:`bunker.forces.soil_laws.bekker_rubber`) or Bekker under a rigid track (``bekker_rigid``). The
+registry and the soil-table columns are :mod:`bunker.forces.soil_laws`.
 
 Delayed values are clipped to ``>= 0`` (they are outputs of this law, which are never negative).
 
@@ -60,9 +54,14 @@ value at a depth of 1 mm, see :func:`bulldozing_force`), ``min(depth, h_max)``, 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
+
+from bunker.forces import soil_laws as sl
+from bunker.forces.soil_laws.bekker_rigid import bekker_pressure  # noqa: F401 (re-exported)
+from bunker.forces.soil_laws.bekker_rubber import split as soil_rubber_split  # noqa: F401 (re-exported)
 
 # ---------------------------------------------------------------------------------------------------------
 # Index constants
@@ -104,25 +103,27 @@ SHEAR_BACKWARD_EULER = 0
 SHEAR_TRAPEZOIDAL = 1
 """Shear scheme: j = j_n + h/2 (v_n + v) (in contact)."""
 
-SOIL_MU = 0
+SOIL_MU = sl.COLUMNS.index("mu")
 """soil column: friction coefficient mu_s [-]."""
-SOIL_KC = 1
+SOIL_KC = sl.COLUMNS.index("kc")
 """soil column: cohesive modulus k_c [N/m^(n+1)]."""
-SOIL_KPHI = 2
+SOIL_KPHI = sl.COLUMNS.index("kphi")
 """soil column: frictional modulus k_phi [N/m^(n+2)]."""
-SOIL_KV = 3
+SOIL_KV = sl.COLUMNS.index("kv")
 """soil column: soil damping k_v [Pa s/m]."""
-SOIL_N = 4
+SOIL_N = sl.COLUMNS.index("n")
 """soil column: sinkage exponent n [-]."""
-SOIL_C = 5
+SOIL_C = sl.COLUMNS.index("c")
 """soil column: cohesion c_s [Pa]."""
-SOIL_TANPHI = 6
+SOIL_TANPHI = sl.COLUMNS.index("tanphi")
 """soil column: tangent of the internal friction angle [-]."""
-SOIL_K = 7
+SOIL_K = sl.COLUMNS.index("K")
 """soil column: Janosi shear modulus K [m]."""
-SOIL_GAMMA = 8
+SOIL_GAMMA = sl.COLUMNS.index("gamma_s")
 """soil column: soil weight density gamma_s [N/m^3]."""
-N_SOIL = 9
+SOIL_LAW = sl.COLUMNS.index("law")
+"""soil column: code of the soil law (:func:`bunker.forces.soil_laws.law_code`)."""
+N_SOIL = sl.N_SOIL
 """Number of soil columns."""
 
 PT_O1_1 = 0
@@ -149,9 +150,6 @@ _GUARD_PARAM = 1.0e20  # max soil parameter
 _GUARD_N = (0.05, 10.0)  # range of the sinkage exponent
 _GUARD_K = 1.0e-12  # min Janosi modulus [m]
 _COS_FLOOR = 1.0e-6  # floor of cos(theta) (MODEL.md §8.1; the caller applies it too)
-
-_EPS = 2.220446049250313e-16
-_MAX_IT = 60
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -260,6 +258,7 @@ def soil_params(
     tanphi: float,
     K: float,
     gamma_s: float,
+    law: str = sl.DEFAULT_LAW,
 ) -> np.ndarray:
     """One row of the ``soil`` table (MODEL.md §9.2, YAML ``terrain_presets``), in ``SOIL_*`` order.
 
@@ -273,12 +272,13 @@ def soil_params(
         tanphi: tangent of the internal friction angle [-].
         K: Janosi shear modulus [m], > 0.
         gamma_s: weight density [N/m^3].
+        law: soil law (:data:`bunker.forces.soil_laws.LAW_NAMES`).
 
     Returns:
         float64 array of length ``N_SOIL``.
 
     Raises:
-        ValueError: naming the parameter and its value.
+        ValueError: naming the parameter and its value, or the unknown law and the valid ones.
     """
     row = np.empty(N_SOIL)
     row[SOIL_MU] = _check("mu", mu)
@@ -290,6 +290,7 @@ def soil_params(
     row[SOIL_TANPHI] = _check("tanphi", tanphi)
     row[SOIL_K] = _check("K", K, positive=True)
     row[SOIL_GAMMA] = _check("gamma_s", gamma_s)
+    row[SOIL_LAW] = sl.law_code(law)
     return row
 
 
@@ -373,21 +374,6 @@ def n_phi(tanphi):
 
 
 @njit(cache=True)
-def bekker_pressure(dz, dz_delay, k, n, kv, delay):
-    """Soil pressure P = max(0, k |dZ|^n + kv (dZ - dZ_delay)/delay) [Pa] (MODEL.md §8.2).
-
-    Args:
-        dz: soil sinkage [m].
-        dz_delay: sinkage at t - delay [m].
-        k: Bekker stiffness kc/w_e + kphi [N/m^(n+2)].
-        n: sinkage exponent [-].
-        kv: soil damping [Pa s/m].
-        delay: rate delay [s].
-    """
-    return max(0.0, k * abs(dz) ** n + kv * (dz - dz_delay) / delay)
-
-
-@njit(cache=True)
 def rubber_pressure(dl, dl_delay, kr, kvr, delay):
     """Rubber pressure P = max(0, k_r dl + k_vr (dl - dl_delay)/delay) [Pa] (MODEL.md §8.2).
 
@@ -399,126 +385,6 @@ def rubber_pressure(dl, dl_delay, kr, kvr, delay):
         delay: rate delay [s].
     """
     return max(0.0, kr * dl + kvr * (dl - dl_delay) / delay)
-
-
-@njit(cache=True)
-def _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r):
-    """g(z) = S(z) - w_r R(z), dg/dz, S(z) and a rounding-noise scale of g (see soil_rubber_split)."""
-    if z > 0.0:
-        zn = z if n == 1.0 else z**n
-        s = k * zn + kv * (z - dz_delay) * inv_delay
-        ds = k * n * zn / z + kv * inv_delay
-    else:
-        zn = 0.0
-        s = -kv * dz_delay * inv_delay
-        ds = math.inf
-    dl = (sigma - z) / cos_theta
-    r = kr * dl + kvr * (dl - dl_delay) * inv_delay
-    dr = -(kr + kvr * inv_delay) / cos_theta
-    noise = k * zn + kv * (z + dz_delay) * inv_delay
-    noise += w_r * (kr * abs(dl) + kvr * (abs(dl) + dl_delay) * inv_delay)
-    return s - w_r * r, ds - w_r * dr, s, noise
-
-
-@njit(cache=True)
-def _solve_increasing(
-    lo, hi, f_lo, f_hi, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r
-):
-    """Root of the increasing g on [lo, hi] (g(lo) < 0 < g(hi)): safeguarded Newton + bisection.
-
-    Deterministic; stops when the Newton step is below the rounding noise of g (relative 4 eps of z, or
-    4 eps of the magnitudes that cancel in g, divided by g'), or the bracket is exhausted.
-    """
-    z = lo + (hi - lo) * (-f_lo / (f_hi - f_lo))
-    if not (z > lo and z < hi):
-        z = 0.5 * (lo + hi)
-    for _ in range(_MAX_IT):
-        f, df, _s, noise = _split_eval(
-            z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r
-        )
-        if f == 0.0:
-            return z
-        if f < 0.0:
-            lo = z
-        else:
-            hi = z
-        newton_ok = df > 0.0 and df < math.inf
-        z_new = z - f / df if newton_ok else z
-        if newton_ok and z_new >= lo and z_new <= hi:
-            if abs(z_new - z) <= 4.0 * _EPS * (abs(z) + noise / df):
-                return z_new
-            z = z_new
-        else:
-            z = 0.5 * (lo + hi)
-            if z <= lo or z >= hi:
-                return z
-        if hi - lo <= 4.0 * _EPS * hi:
-            return z
-    return z
-
-
-@njit(cache=True)
-def soil_rubber_split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, delay):
-    """Soil sinkage, rubber deflection and common pressure of one point in contact (MODEL.md §8.2).
-
-    Solves dZ + dl cos_theta = sigma, max(0, S(dZ)) = max(0, R(dl)) for dZ in [0, sigma] with the rule of
-    the module docstring (root of S = R if P >= 0 there, else the previous split scaled to sigma, projected
-    onto the interval where both brackets are <= 0).
-
-    Args:
-        sigma: vertical penetration [m], > 0.
-        cos_theta: cosine of the element tilt [-], in [1e-6, 1].
-        k: Bekker stiffness kc/w_e + kphi [N/m^(n+2)], >= 0.
-        n: sinkage exponent [-], > 0.
-        kv: soil damping [Pa s/m], >= 0.
-        dz_delay: sinkage at t - delay [m], >= 0.
-        kr: rubber stiffness [Pa/m], > 0.
-        kvr: rubber damping [Pa s/m], >= 0.
-        dl_delay: rubber deflection at t - delay [m], >= 0.
-        delay: rate delay [s], > 0.
-
-    Returns:
-        (dZ [m], dl [m], P [Pa]) with 0 <= dZ <= sigma, dl = (sigma - dZ)/cos_theta, P >= 0.
-    """
-    inv_delay = 1.0 / delay
-    g0, _d0, _s0, _n0 = _split_eval(
-        0.0, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-    )
-    gs, _ds, s_sig, _ns = _split_eval(
-        sigma, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-    )
-    if g0 <= 0.0 and gs >= 0.0:
-        if g0 == 0.0:
-            z = 0.0
-        elif gs == 0.0:
-            z = sigma
-        else:
-            z = _solve_increasing(
-                0.0, sigma, g0, gs, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-            )
-        _g, _dg, s, _nz = _split_eval(
-            z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-        )
-        if s >= 0.0:
-            return z, (sigma - z) / cos_theta, s
-    # P = 0: previous split scaled to sigma, projected onto {S <= 0} ∩ {R <= 0} ∩ [0, sigma].
-    den = dz_delay + cos_theta * dl_delay
-    z = sigma * (dz_delay / den) if den > 0.0 else sigma
-    c_r = kvr * inv_delay
-    dl_r = c_r * dl_delay / (kr + c_r)  # deflection where the rubber bracket vanishes
-    z_lo = max(0.0, sigma - cos_theta * dl_r)
-    z = min(max(z, z_lo), sigma)
-    _g, _dg, s, _nz = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 0.0)
-    if s > 0.0:
-        s0 = -kv * dz_delay * inv_delay
-        if s0 >= 0.0:
-            z_hi = 0.0
-        else:
-            z_hi = _solve_increasing(
-                0.0, z, s0, s, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 0.0
-            )
-        z = max(z_lo, z_hi)
-    return z, (sigma - z) / cos_theta, 0.0
 
 
 @njit(cache=True)
@@ -629,40 +495,84 @@ def _soil(soil, k, col):
     return _clean(x, 0.0, 0.0, _GUARD_PARAM)
 
 
+@njit(cache=True)
+def patch_centre(w_e, n_z, m):
+    """Lateral position z_S of the centre of patch m = 0 ... n_z - 1: w_e (m + 1/2)/n_z [m] (MODEL.md §8.1).
+
+    Args:
+        w_e: element (track) width [m].
+        n_z: number of lateral patches [-] (a float, as in the consts vector).
+        m: patch index (0: the patch at the -z edge).
+    """
+    return w_e * (m + 0.5) / n_z
+
+
+@njit(cache=True)
+def _face_bulldozing(dz, k, cth, depth_max, soil, nphi, length, thr, vz, v_ramp, w_step, toward_plus):
+    """Signed lateral bulldozing force of one face from the sinkage dz[k] of point k (MODEL.md §8.4) [N].
+
+    The face at the +z edge (``toward_plus``) pushes soil only while the element moves towards +z, the
+    one at the -z edge only towards -z: F = +-F_b min(|vz|/v_ramp, 1) H(+-vz).
+    """
+    f = bulldozing_force(
+        dz[k] / cth,
+        depth_max,
+        _soil(soil, k, SOIL_GAMMA),
+        _soil(soil, k, SOIL_C),
+        nphi,
+        length,
+        thr,
+    )
+    v = _clean(vz[k], 0.0, -_GUARD_V, _GUARD_V)
+    if toward_plus:
+        return f * speed_ramp(v, v_ramp) * smooth_step(v, w_step)
+    return -f * speed_ramp(v, v_ramp) * smooth_step(-v, w_step)
+
+
 # ---------------------------------------------------------------------------------------------------------
 # The element law
 # ---------------------------------------------------------------------------------------------------------
 
+GrouserPiece = namedtuple("GrouserPiece", "present base_x tip_x length face_plus face_minus")
+"""The grouser piece an element carries (MODEL.md Appendix A), in its S frame.
+
+Attributes:
+    present: whether the element carries (part of) a grouser; without one the O2 points are inactive.
+    base_x: x_S of the base points O1 [m] (l_e/2 when there is no grouser).
+    tip_x: x_S of the grouser points O2 [m] (ignored without grouser).
+    length: length of the grouser part in the element [m] (ignored without grouser).
+    face_plus: the grouser face at the larger-x end lies in the element (traction F_gr acts).
+    face_minus: the grouser face at the smaller-x end lies in the element (traction F_gl acts).
+"""
+
+ShearState = namedtuple("ShearState", "shear_x shear_z vel_x vel_z")
+"""Committed shear state of the four points, (4,) arrays each: shear displacement along x_S and z_S [m]
+and the point velocity along x_S and z_S [m/s] (the latter for the trapezoidal shear scheme only)."""
+
+DelayedState = namedtuple("DelayedState", "sinkage deflection")
+"""The four points' soil sinkage dZ and rubber deflection dl at t - delay [m], (4,) arrays."""
+
+LawOutput = namedtuple("LawOutput", "cut shear_x shear_z sinkage deflection pressure")
+"""Outputs of :func:`element_terrain_load`, written in place.
+
+Attributes:
+    cut: (6,) code cut vector (Qx, Qy, Qz [N], Mx, My, Mz [N m]) in S components about the S origin. The
+        LOAD ON THE ELEMENT is -cut.
+    shear_x, shear_z: (4,) shear displacement along x_S, z_S at t [m].
+    sinkage: (4,) soil sinkage dZ [m] (0 out of contact).
+    deflection: (4,) rubber deflection dl [m] (0 out of contact).
+    pressure: (4,) normal pressure P >= 0 [Pa].
+"""
+
+
+def law_output() -> LawOutput:
+    """Zeroed output arrays of :func:`element_terrain_load`."""
+    return LawOutput(np.zeros(6), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4))
+
 
 @njit(cache=True)
-def element_terrain_load(
-    sigma,
-    cos_theta,
-    vx,
-    vz,
-    soil,
-    has_grouser,
-    cm1,
-    cm2,
-    lg,
-    fr,
-    fl,
-    consts,
-    h,
-    jx_n,
-    jz_n,
-    vx_n,
-    vz_n,
-    dZ_delay,
-    dl_delay,
-    QM_out,
-    jx_out,
-    jz_out,
-    dZ_out,
-    dl_out,
-    P_out,
-):
-    """Track-terrain load of one element (MODEL.md §8), in the S frame; writes into the ``*_out`` arrays.
+def element_terrain_load(sigma, cos_theta, vel_x, vel_z, soil, grouser, consts, h, committed, delayed, out):
+    """Track-terrain load of one element (MODEL.md §8), in the S frame; writes ``out`` (a :data:`LawOutput`).
 
     Per-point arrays have length 4 in the order O1,1, O1,2, O2,1, O2,2 (``PT_*``). Frame: S of the element
     (x along the track, y inner normal, z lateral; origin at the x = 0 end, outer surface, -z edge).
@@ -671,31 +581,16 @@ def element_terrain_load(
         sigma: (4,) vertical penetration [m] = terrain elevation below the point minus the point's vertical
             coordinate; > 0 means below the surface (in contact). NaN = not in contact.
         cos_theta: cosine between the element normal y_S and the world vertical [-] (floored at 1e-6).
-        vx: (4,) material velocity of the point along x_S [m/s].
-        vz: (4,) material velocity of the point along z_S [m/s].
-        soil: (4, 9) soil parameters at the points, columns ``SOIL_*`` (mu [-], kc [N/m^(n+1)],
-            kphi [N/m^(n+2)], kv [Pa s/m], n [-], c [Pa], tanphi [-], K [m], gamma_s [N/m^3]).
-        has_grouser: whether the element carries (part of) a grouser; without one O2 points are inactive.
-        cm1: x_S of the base points O1 [m] (l_e/2 when there is no grouser).
-        cm2: x_S of the grouser points O2 [m] (ignored without grouser).
-        lg: length of the grouser part in the element [m] (ignored without grouser).
-        fr: the grouser face at the larger-x end lies in the element (traction F_gr acts).
-        fl: the grouser face at the smaller-x end lies in the element (traction F_gl acts).
+        vel_x: (4,) material velocity of the point along x_S [m/s].
+        vel_z: (4,) material velocity of the point along z_S [m/s].
+        soil: (4, N_SOIL) soil table rows of the points, columns ``SOIL_*`` (mu [-], kc [N/m^(n+1)],
+            kphi [N/m^(n+2)], kv [Pa s/m], n [-], c [Pa], tanphi [-], K [m], gamma_s [N/m^3], law code).
+        grouser: the element's :data:`GrouserPiece` (scalars).
         consts: (N_CONSTS,) float64 vector from :func:`terrain_consts` (``C_*``).
         h: time since the committed state [s] (>= 0).
-        jx_n: (4,) committed shear displacement along x_S [m].
-        jz_n: (4,) committed shear displacement along z_S [m].
-        vx_n: (4,) committed velocity along x_S [m/s] (trapezoidal shear scheme only).
-        vz_n: (4,) committed velocity along z_S [m/s] (trapezoidal shear scheme only).
-        dZ_delay: (4,) soil sinkage at t - delay [m].
-        dl_delay: (4,) rubber deflection at t - delay [m].
-        QM_out: (6,) output: code cut vector (Qx, Qy, Qz [N], Mx, My, Mz [N m]) in S components about the
-            S origin. The LOAD ON THE ELEMENT is -QM.
-        jx_out: (4,) output: shear displacement along x_S at t [m].
-        jz_out: (4,) output: shear displacement along z_S at t [m].
-        dZ_out: (4,) output: soil sinkage [m] (0 out of contact).
-        dl_out: (4,) output: rubber deflection [m] (0 out of contact).
-        P_out: (4,) output: normal pressure P >= 0 [Pa].
+        committed: :data:`ShearState` of the four points at the committed time.
+        delayed: :data:`DelayedState` (sinkage, rubber deflection at t - delay).
+        out: :data:`LawOutput`, overwritten.
     """
     l_e = consts[C_LE]
     w_e = consts[C_WE]
@@ -711,14 +606,19 @@ def element_terrain_load(
     w_step = consts[C_W_STEP]
     thr = consts[C_RIGID_THRESHOLD]
     scheme = int(consts[C_SHEAR_SCHEME])
+    jx_out = out.shear_x
+    jz_out = out.shear_z
+    dZ_out = out.sinkage
+    dl_out = out.deflection
+    P_out = out.pressure
 
-    grouser = bool(has_grouser)
+    has = bool(grouser.present)
     cth = _clean(cos_theta, 1.0, _COS_FLOOR, 1.0)
     hs = _clean(h, 0.0, 0.0, _GUARD_H)
-    x1 = _clean(cm1, 0.5 * l_e, 0.0, l_e)
-    if grouser:
-        lgc = _clean(lg, 0.0, 0.0, l_e)
-        x2 = _clean(cm2, 0.5 * l_e, 0.0, l_e)
+    x1 = _clean(grouser.base_x, 0.5 * l_e, 0.0, l_e)
+    if has:
+        lgc = _clean(grouser.length, 0.0, 0.0, l_e)
+        x2 = _clean(grouser.tip_x, 0.5 * l_e, 0.0, l_e)
     else:
         lgc = 0.0
         x2 = 0.0
@@ -739,13 +639,13 @@ def element_terrain_load(
     for k in range(N_POINTS):
         on_grouser = k >= PT_O2_1
         m = k - PT_O2_1 if on_grouser else k
-        z_m = w_e * (m + 0.5) / n_z
-        vxk = _clean(vx[k], 0.0, -_GUARD_V, _GUARD_V)
-        vzk = _clean(vz[k], 0.0, -_GUARD_V, _GUARD_V)
-        jxn = _clean(jx_n[k], 0.0, -_GUARD_J, _GUARD_J)
-        jzn = _clean(jz_n[k], 0.0, -_GUARD_J, _GUARD_J)
+        z_m = patch_centre(w_e, n_z, m)
+        vxk = _clean(vel_x[k], 0.0, -_GUARD_V, _GUARD_V)
+        vzk = _clean(vel_z[k], 0.0, -_GUARD_V, _GUARD_V)
+        jxn = _clean(committed.shear_x[k], 0.0, -_GUARD_J, _GUARD_J)
+        jzn = _clean(committed.shear_z[k], 0.0, -_GUARD_J, _GUARD_J)
         sig = sigma[k]
-        active = sig > 0.0 and (grouser or not on_grouser)
+        active = sig > 0.0 and (has or not on_grouser)
         dz = 0.0
         dl = 0.0
         p = 0.0
@@ -754,13 +654,23 @@ def element_terrain_load(
             sig = min(sig, _GUARD_SIGMA)
             kb = _soil(soil, k, SOIL_KC) / w_e + _soil(soil, k, SOIL_KPHI)
             kr = kr_grouser if on_grouser else kr_base
-            zd = _clean(dZ_delay[k], 0.0, 0.0, _GUARD_SIGMA)
-            dld = _clean(dl_delay[k], 0.0, 0.0, _GUARD_DL)
-            dz, dl, p = soil_rubber_split(
-                sig, cth, kb, _soil(soil, k, SOIL_N), _soil(soil, k, SOIL_KV), zd, kr, k_vr, dld, delay
+            zd = _clean(delayed.sinkage[k], 0.0, 0.0, _GUARD_SIGMA)
+            dld = _clean(delayed.deflection[k], 0.0, 0.0, _GUARD_DL)
+            dz, dl, p = sl.normal_pressure(
+                soil[k, SOIL_LAW],
+                sig,
+                cth,
+                kb,
+                _soil(soil, k, SOIL_N),
+                _soil(soil, k, SOIL_KV),
+                zd,
+                kr,
+                k_vr,
+                dld,
+                delay,
             )
-            vxnk = _clean(vx_n[k], 0.0, -_GUARD_V, _GUARD_V)
-            vznk = _clean(vz_n[k], 0.0, -_GUARD_V, _GUARD_V)
+            vxnk = _clean(committed.vel_x[k], 0.0, -_GUARD_V, _GUARD_V)
+            vznk = _clean(committed.vel_z[k], 0.0, -_GUARD_V, _GUARD_V)
             jx = shear_update(jxn, vxk, vxnk, hs, True, kappa_j, scheme)
             jz = shear_update(jzn, vzk, vznk, hs, True, kappa_j, scheme)
             jx = _clean(jx, 0.0, -_GUARD_J, _GUARD_J)
@@ -810,68 +720,26 @@ def element_terrain_load(
     np3 = np0 if tp == tp0 else n_phi(tp)
 
     # Lateral bulldozing on the element side faces (§8.4): F1 at the +z edge (patch 2), F2 at the -z edge.
-    d12 = dZ_out[PT_O1_2] / cth
-    d11 = dZ_out[PT_O1_1] / cth
-    h1 = min(d12, h_e)
-    h2 = min(d11, h_e)
-    f1 = bulldozing_force(
-        d12,
-        h_e,
-        _soil(soil, PT_O1_2, SOIL_GAMMA),
-        _soil(soil, PT_O1_2, SOIL_C),
-        np1,
-        l_e,
-        thr,
-    )
-    f2 = bulldozing_force(
-        d11,
-        h_e,
-        _soil(soil, PT_O1_1, SOIL_GAMMA),
-        _soil(soil, PT_O1_1, SOIL_C),
-        np0,
-        l_e,
-        thr,
-    )
-    vz12 = _clean(vz[PT_O1_2], 0.0, -_GUARD_V, _GUARD_V)
-    vz11 = _clean(vz[PT_O1_1], 0.0, -_GUARD_V, _GUARD_V)
-    f_br = f1 * speed_ramp(vz12, v_ramp) * smooth_step(vz12, w_step)
-    f_bl = -f2 * speed_ramp(vz11, v_ramp) * smooth_step(-vz11, w_step)
+    h1 = min(dZ_out[PT_O1_2] / cth, h_e)
+    h2 = min(dZ_out[PT_O1_1] / cth, h_e)
+    f_br = _face_bulldozing(dZ_out, PT_O1_2, cth, h_e, soil, np1, l_e, thr, vel_z, v_ramp, w_step, True)
+    f_bl = _face_bulldozing(dZ_out, PT_O1_1, cth, h_e, soil, np0, l_e, thr, vel_z, v_ramp, w_step, False)
 
     fg_br = 0.0
     fg_bl = 0.0
     b1 = 0.0
     b2 = 0.0
-    if grouser:
+    if has:
         # Grouser levers b_m (§8.5) and end-face bulldozing F3 (patch 2), F4 (patch 1).
         b1 = h_g - dl_out[PT_O2_1] - 0.5 * min(dZ_out[PT_O2_1] / cth, h_g - dl_out[PT_O2_1])
         b2 = h_g - dl_out[PT_O2_2] - 0.5 * min(dZ_out[PT_O2_2] / cth, h_g - dl_out[PT_O2_2])
-        f3 = bulldozing_force(
-            dZ_out[PT_O2_2] / cth,
-            h_g,
-            _soil(soil, PT_O2_2, SOIL_GAMMA),
-            _soil(soil, PT_O2_2, SOIL_C),
-            np3,
-            lgc,
-            thr,
-        )
-        f4 = bulldozing_force(
-            dZ_out[PT_O2_1] / cth,
-            h_g,
-            _soil(soil, PT_O2_1, SOIL_GAMMA),
-            _soil(soil, PT_O2_1, SOIL_C),
-            np2,
-            lgc,
-            thr,
-        )
-        vz22 = _clean(vz[PT_O2_2], 0.0, -_GUARD_V, _GUARD_V)
-        vz21 = _clean(vz[PT_O2_1], 0.0, -_GUARD_V, _GUARD_V)
-        fg_br = f3 * speed_ramp(vz22, v_ramp) * smooth_step(vz22, w_step)
-        fg_bl = -f4 * speed_ramp(vz21, v_ramp) * smooth_step(-vz21, w_step)
+        fg_br = _face_bulldozing(dZ_out, PT_O2_2, cth, h_g, soil, np3, lgc, thr, vel_z, v_ramp, w_step, True)
+        fg_bl = _face_bulldozing(dZ_out, PT_O2_1, cth, h_g, soil, np2, lgc, thr, vel_z, v_ramp, w_step, False)
 
         # Longitudinal grouser traction per patch, applied at (x2, -b_m, z_m).
         for m in range(2):
             k = PT_O2_1 + m
-            z_m = w_e * (m + 0.5) / n_z
+            z_m = patch_centre(w_e, n_z, m)
             b_m = b1 if m == 0 else b2
             ft = grouser_traction(
                 dZ_out[k] / cth,
@@ -885,11 +753,11 @@ def element_terrain_load(
                 w_e / n_z,
                 thr,
             )
-            vxk = _clean(vx[k], 0.0, -_GUARD_V, _GUARD_V)
+            vxk = _clean(vel_x[k], 0.0, -_GUARD_V, _GUARD_V)
             f_t = 0.0
-            if fr:
+            if grouser.face_plus:
                 f_t += ft * smooth_step(vxk, w_step)
-            if fl:
+            if grouser.face_minus:
                 f_t -= ft * smooth_step(-vxk, w_step)
             qx += f_t
             my += f_t * z_m
@@ -899,9 +767,10 @@ def element_terrain_load(
     mx += -fg_br * b2 - fg_bl * b1 + 0.5 * (f_br * h1 + f_bl * h2)
     my += -x1 * (f_br + f_bl) - x2 * (fg_br + fg_bl)
 
-    QM_out[QM_QX] = qx
-    QM_out[QM_QY] = qy
-    QM_out[QM_QZ] = qz
-    QM_out[QM_MX] = mx
-    QM_out[QM_MY] = my
-    QM_out[QM_MZ] = mz
+    cut = out.cut
+    cut[QM_QX] = qx
+    cut[QM_QY] = qy
+    cut[QM_QZ] = qz
+    cut[QM_MX] = mx
+    cut[QM_MY] = my
+    cut[QM_MZ] = mz

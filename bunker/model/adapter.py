@@ -22,22 +22,61 @@ from __future__ import annotations
 
 import math
 import time
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 
+from bunker.conventions import M_AUTHORS
 from bunker.forces import roller as rl
-from bunker.forces import surface as sf
 from bunker.forces import terrain_contact as tc
+from bunker.forces import track_element as te
 
 NC = 7  # coordinates per Euler-parameter node
 HIST = 64  # length of the committed-state history for the delayed rates
 
-# geometry vector indices
-G_LE, G_HALF, G_KAPPA, G_NX, G_NY, G_NZ, G_SX, G_SY, G_SZ, G_HG = range(10)
-N_GEO = 10
+PairGeometry = namedtuple("PairGeometry", "roller_frame half_length window_kappa reach_margin")
+"""Roller-element pair geometry shared by all pairs.
 
-M_AUTH = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+Attributes:
+    roller_frame: (3,) origin of the element's roller-contact frame N in its node frame [m].
+    half_length: l_e / 2 [m].
+    window_kappa: sharpness of the contact window [1/m].
+    reach_margin: WINDOW_REACH / kappa [m]: the window is zero (to rounding) farther than this outside
+        its edges, so a pair whose roller centre is farther than R + l_e/2 + reach_margin is skipped.
+"""
+
+Rollers = namedtuple("Rollers", "radius contact friction")
+"""The rollers of a side: contact radius (n_rollers,) [m], contact-type parameters (n_rollers, N_RC)
+(:func:`bunker.forces.roller.contact_params`) and the friction-curve coefficients
+(:func:`bunker.forces.roller.friction_params`)."""
+
+KernelModel = namedtuple("KernelModel", "n_sides n_elements n_rollers reference pair rollers track law")
+"""The static description the kernels evaluate.
+
+Attributes:
+    n_sides, n_elements, n_rollers: tracks, elements per track, rollers per side.
+    reference: reference ODE2 coordinates of the GenericODE2's nodes (local order) [m, -].
+    pair: :data:`PairGeometry`; rollers: :data:`Rollers`.
+    track: :data:`bunker.forces.track_element.TrackContact` (element geometry, grousers, surface).
+    law: the terrain law's consts vector (:func:`bunker.forces.terrain_contact.terrain_consts`).
+"""
+
+History = namedtuple("History", "time sinkage deflection head_count")
+"""Ring buffer of committed states for the delayed rates: times (HIST,) [s], sinkage and rubber deflection
+(HIST, n_sides n_elements, 4) [m], and (head, count) (2,) int64."""
+
+KernelState = namedtuple("KernelState", "committed_time committed trial history pair_active element_active")
+"""The evolving state: committed time (1,) [s], committed and trial
+:data:`bunker.forces.track_element.PointStates`, the :data:`History`, and the active pairs
+(n_sides, n_elements, n_rollers) and elements (n_sides, n_elements) of the last residual (bool)."""
+
+JacobianSteps = namedtuple("JacobianSteps", "position velocity terrain_velocity")
+"""Difference steps of the contact Jacobian: positions [m, -], velocities [m/s] (roller pairs) and the
+chord of the terrain block's velocity columns [m/s]."""
+
+Triplets = namedtuple("Triplets", "rows cols vals")
+"""Output buffers of the sparse Jacobian (int64, int64, float64; same capacity)."""
 
 
 @njit(cache=True)
@@ -81,14 +120,11 @@ def _frame(q, qt, A, Aa, G, w):
         for j in range(3):
             s = 0.0
             for k in range(3):
-                s += A[i, k] * M_AUTH_NB[k, j]
+                s += A[i, k] * M_AUTHORS[k, j]
             Aa[i, j] = s
     ep_G(q[3:7], G)
     for i in range(3):
         w[i] = G[i, 0] * qt[3] + G[i, 1] * qt[4] + G[i, 2] * qt[5] + G[i, 3] * qt[6]
-
-
-M_AUTH_NB = M_AUTH.copy()
 
 
 @njit(cache=True)
@@ -113,40 +149,87 @@ def _add_load(G, r_node, r_pt, F, T, out, off):
         out[off + 3 + j] += G[0, j] * m0 + G[1, j] * m1 + G[2, j] * m2
 
 
+NodeFrames = namedtuple("NodeFrames", "pos vel rot axes G omega")
+"""Kinematics of a set of nodes (first index: node): coordinates (n, 7) and their rates (n, 7), the
+rotation A (n, 3, 3), the authors' axes A M (n, 3, 3), the Euler-parameter matrix G (n, 3, 4) and the
+world angular velocity (n, 3)."""
+
+PairWork = namedtuple("PairWork", "vec mat")
+"""Scratch of :func:`_pair_core`: vectors (64,) and matrices (2, 3, 3)."""
+
+
+def node_frames(n: int) -> NodeFrames:
+    """Uninitialised :data:`NodeFrames` for n nodes."""
+    e = np.empty
+    return NodeFrames(e((n, NC)), e((n, NC)), e((n, 3, 3)), e((n, 3, 3)), e((n, 3, 4)), e((n, 3)))
+
+
 @njit(cache=True)
-def _pair(qe, qte, qr, qtr, geo, R, rc, fr, out, lin, pw, pm, fm, fv):
+def _node_frames(n):
+    e = np.empty
+    return NodeFrames(e((n, NC)), e((n, NC)), e((n, 3, 3)), e((n, 3, 3)), e((n, 3, 4)), e((n, 3)))
+
+
+@njit(cache=True)
+def _set_frame(frames, i, x, xt):
+    """Node i of ``frames`` from its coordinates x (7,) and rates xt (7,)."""
+    for c in range(NC):
+        frames.pos[i, c] = x[c]
+        frames.vel[i, c] = xt[c]
+    _frame(frames.pos[i], frames.vel[i], frames.rot[i], frames.axes[i], frames.G[i], frames.omega[i])
+
+
+@njit(cache=True)
+def _n_point(frames, i, pair, rN):
+    """World position of the roller-contact point N of element node i into rN (3,)."""
+    A = frames.rot[i]
+    x = frames.pos[i]
+    o = pair.roller_frame
+    for j in range(3):
+        rN[j] = x[j] + A[j, 0] * o[0] + A[j, 1] * o[1] + A[j, 2] * o[2]
+
+
+@njit(cache=True)
+def _pair(x, xt, frames, pair, rollers, r, out, lin, work, rN):
     """Generalized forces (14: element then roller) of one roller-element pair; returns the window s.
 
-    lin: friction linearisation control, see :func:`bunker.forces.roller.roller_contact`.
-    pw, pm: pair scratch; fm (4, 3, 3), fv (4, 3) and the G blocks in fm-sized scratch: frame scratch.
+    x, xt: (14,) coordinates and rates of the element node then the roller node; frames: a 2-node
+    :data:`NodeFrames` scratch; rN: (3,) scratch; lin: friction linearisation control, see
+    :func:`bunker.forces.roller.roller_contact`.
     """
-    Ae = fm[0]
-    Ne = fm[1]
-    Ar = fm[2]
-    Cr = fm[3]
-    Ge = fv[0:3, :]
-    Gr = fv[3:6, :]
-    we = fv[6, 0:3]
-    wr = fv[7, 0:3]
-    rN = fv[8, 0:3]
-    _frame(qe, qte, Ae, Ne, Ge, we)
-    _frame(qr, qtr, Ar, Cr, Gr, wr)
-    for i in range(3):
-        rN[i] = qe[i] + Ae[i, 0] * geo[G_NX] + Ae[i, 1] * geo[G_NY] + Ae[i, 2] * geo[G_NZ]
-    return _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm, lin)
+    _set_frame(frames, 0, x[:NC], xt[:NC])
+    _set_frame(frames, 1, x[NC:], xt[NC:])
+    _n_point(frames, 0, pair, rN)
+    return _pair_core(frames, 0, 1, rN, pair, rollers, r, out, work, lin)
 
 
 @njit(cache=True)
-def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out, pw, pm, lin):
-    """Pair load from precomputed frames (element: N axes Ne, G, omega, N point; roller: axes Cr, G, omega).
+def _pair_core(frames, ie, ir, rN, pair, rollers, r, out, work, lin):
+    """Load of the pair (element node ie, roller node ir of ``frames``, roller r of ``rollers``) from the
+    precomputed frames and the N point rN; adds the 14 generalized forces to ``out``; returns the window s.
 
-    pw (64,) and pm (2, 3, 3) are scratch.
+    work: :data:`PairWork` scratch.
     """
+    qe = frames.pos[ie]
+    qte = frames.vel[ie]
+    Ne = frames.axes[ie]
+    Ge = frames.G[ie]
+    we = frames.omega[ie]
+    qr = frames.pos[ir]
+    qtr = frames.vel[ir]
+    Cr = frames.axes[ir]
+    Gr = frames.G[ir]
+    wr = frames.omega[ir]
+    R = rollers.radius[r]
+    rc = rollers.contact[r]
+    fr = rollers.friction
+    pw = work.vec
+    pm = work.mat
     rel = pw[0:3]
     for i in range(3):
         rel[i] = qr[i] - rN[i]
     dist2 = rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]
-    reach = R + geo[G_HALF] + 0.02
+    reach = R + pair.half_length + pair.reach_margin
     if dist2 > reach * reach:
         return 0.0
     lev = pw[3:6]
@@ -164,8 +247,8 @@ def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out
         d[j] = Ne[0, j] * rel[0] + Ne[1, j] * rel[1] + Ne[2, j] * rel[2]
         dd[j] = Ne[0, j] * dv[0] + Ne[1, j] * dv[1] + Ne[2, j] * dv[2]
     # quick rejection: outside both windows by > 20/kappa, or clearly above the roller
-    kap = geo[G_KAPPA]
-    if abs(d[0]) - geo[G_HALF] > 20.0 / kap or d[1] - R > 20.0 / kap:
+    kap = pair.window_kappa
+    if abs(d[0]) - pair.half_length > pair.reach_margin or d[1] - R > pair.reach_margin:
         return 0.0
     Omega = wr[0] * Cr[0, 2] + wr[1] * Cr[1, 2] + wr[2] * Cr[2, 2]
     # relative rotation roller vs N: Rrel = Ne^T Cr = Rx(p1) Ry(p2) Rz(p3)
@@ -199,7 +282,9 @@ def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out
     bdot = E[1, 0] * wt[0] + E[1, 1] * wt[1] + E[1, 2] * wt[2]
     F = pw[27:30]
     tau = pw[30:33]
-    s = rl.roller_contact(d, dd, Omega, R, alpha, beta, adot, bdot, geo[G_HALF], kap, rc, fr, F, tau, lin)
+    s = rl.roller_contact(
+        d, dd, Omega, R, alpha, beta, adot, bdot, pair.half_length, kap, rc, fr, F, tau, lin
+    )
     if s == 0.0:
         return 0.0
     # loads, N components -> world
@@ -227,210 +312,32 @@ def _pair_core(qe, qte, Ne, Ge, we, rN, qr, qtr, Cr, Gr, wr, geo, R, rc, fr, out
 
 
 @njit(cache=True)
-def _element_terrain(
-    qe,
-    qte,
-    geo,
-    gr,
-    tcon,
-    tf,
-    soils,
-    h,
-    jx_n,
-    jz_n,
-    vx_n,
-    vz_n,
-    dZd,
-    dld,
-    out,
-    jx_o,
-    jz_o,
-    vx_o,
-    vz_o,
-    dZ_o,
-    dl_o,
-    P_o,
-    fm,
-    fv,
-    wk,
-    soil,
-):
-    """Generalized forces (7) of the terrain load on one element; writes the trial states (4 points).
+def _element_terrain(x, xt, model, e, consts, h, committed, delayed, k, trial, frames, work, out):
+    """Generalized forces (7, added to ``out``) of the terrain load on element e (row k) at the node
+    coordinates x and rates xt; writes row k of ``trial``; returns whether a point is in contact.
 
-    fm (4, 3, 3), fv (9, 4), wk (48,), soil (4, 9): scratch (no allocation per call).
+    frames: a 1-node :data:`NodeFrames` scratch; work: :data:`bunker.forces.track_element.ElementWork`.
     """
-    Ae = fm[0]
-    Sa = fm[1]
-    Ge = fv[0:3, :]
-    we = fv[6, 0:3]
-    _frame(qe, qte, Ae, Sa, Ge, we)
-    return _element_terrain_core_inl(
-        qe,
-        qte,
-        Ae,
-        Sa,
-        Ge,
-        we,
-        geo,
-        gr,
-        tcon,
-        tf,
-        soils,
-        h,
-        jx_n,
-        jz_n,
-        vx_n,
-        vz_n,
-        dZd,
-        dld,
-        out,
-        jx_o,
-        jz_o,
-        vx_o,
-        vz_o,
-        dZ_o,
-        dl_o,
-        P_o,
-        wk,
-        soil,
-    )
+    _set_frame(frames, 0, x, xt)
+    motion = te.ElementMotion(x, xt, frames.rot[0], frames.axes[0], frames.omega[0])
+    load = te.element_contact(motion, model.track, e, consts, h, committed, delayed, k, trial, work)
+    if load.in_contact:
+        _add_load(frames.G[0], x, load.origin, load.force, load.torque, out, 0)
+    return load.in_contact
 
 
 @njit(cache=True)
-def _element_terrain_core(
-    qe,
-    qte,
-    Ae,
-    Sa,
-    Ge,
-    we,
-    geo,
-    gr,
-    tcon,
-    tf,
-    soils,
-    h,
-    jx_n,
-    jz_n,
-    vx_n,
-    vz_n,
-    dZd,
-    dld,
-    out,
-    jx_o,
-    jz_o,
-    vx_o,
-    vz_o,
-    dZ_o,
-    dl_o,
-    P_o,
-    wk,
-    soil,
-):
-    """Terrain load from precomputed frames; wk (48,) and soil (4, 9) are scratch."""
-    rS = wk[36:39]
-    for i in range(3):
-        rS[i] = qe[i] + Ae[i, 0] * geo[G_SX] + Ae[i, 1] * geo[G_SY] + Ae[i, 2] * geo[G_SZ]
-    # quick rejection: S origin far above the ground (the points are within 0.2 m of it)
-    zg, _ = sf.query(rS[0], rS[1], tf, soils)
-    has = gr[0] > 0.5
-    sigma = wk[0:4]
-    vx = wk[4:8]
-    vz = wk[8:12]
-    cos_theta = Sa[2, 1]
-    if cos_theta < 1e-6:
-        cos_theta = 1e-6
-    hg = geo[G_HG]
-    any_contact = False
-    far = rS[2] - zg > 0.25
-    o = wk[12:15]
-    P = wk[15:18]
-    lev = wk[18:21]
-    vP = wk[21:24]
-    for k in range(4):
-        m = k % 2
-        zm = 0.0375 if m == 0 else 0.1125
-        if k < 2:
-            o[0] = gr[1]
-            o[1] = 0.0
-        else:
-            o[0] = gr[2]
-            o[1] = -hg
-        o[2] = zm
-        for i in range(3):
-            P[i] = rS[i] + Sa[i, 0] * o[0] + Sa[i, 1] * o[1] + Sa[i, 2] * o[2]
-            lev[i] = P[i] - qe[i]
-        _cross(we, lev, vP)
-        for i in range(3):
-            vP[i] += qte[i]
-        vx[k] = vP[0] * Sa[0, 0] + vP[1] * Sa[1, 0] + vP[2] * Sa[2, 0]
-        vz[k] = vP[0] * Sa[0, 2] + vP[1] * Sa[1, 2] + vP[2] * Sa[2, 2]
-        if far:
-            sigma[k] = -1.0
-            soil[k, :] = soils[soils.shape[0] - 1, :]
-            continue
-        z, isoil = sf.query(P[0], P[1], tf, soils)
-        sigma[k] = z - P[2]
-        for c in range(9):
-            soil[k, c] = soils[isoil, c]
-        if sigma[k] > 0.0 and (k < 2 or has):
-            any_contact = True
-    if not any_contact:
-        # no point below the surface: the law reduces to the exact decay of the shear state (MODEL.md §8.3)
-        decay = math.exp(-tcon[tc.C_KAPPA_J] * h)
-        for k in range(4):
-            jx_o[k] = jx_n[k] * decay
-            jz_o[k] = jz_n[k] * decay
-            vx_o[k] = vx[k]
-            vz_o[k] = vz[k]
-            dZ_o[k] = 0.0
-            dl_o[k] = 0.0
-            P_o[k] = 0.0
-        return False
-    QM = wk[24:30]
-    QM[:] = 0.0
-    tc.element_terrain_load(
-        sigma,
-        cos_theta,
-        vx,
-        vz,
-        soil,
-        has,
-        gr[1],
-        gr[2],
-        gr[3],
-        gr[4] > 0.5,
-        gr[5] > 0.5,
-        tcon,
-        h,
-        jx_n,
-        jz_n,
-        vx_n,
-        vz_n,
-        dZd,
-        dld,
-        QM,
-        jx_o,
-        jz_o,
-        dZ_o,
-        dl_o,
-        P_o,
-    )
-    for k in range(4):
-        vx_o[k] = vx[k]
-        vz_o[k] = vz[k]
-    F = wk[30:33]
-    T = wk[33:36]
-    for i in range(3):
-        F[i] = -(Sa[i, 0] * QM[0] + Sa[i, 1] * QM[1] + Sa[i, 2] * QM[2])
-        T[i] = -(Sa[i, 0] * QM[3] + Sa[i, 1] * QM[4] + Sa[i, 2] * QM[5])
-    _add_load(Ge, qe, rS, F, T, out, 0)
-    return True
-
-
-@njit(cache=True)
-def _delayed(tq, hist_t, hist_dZ, hist_dl, head, count, dZd, dld):
-    """Committed sinkage and rubber deflection at time tq (linear interpolation in the history)."""
+def _delayed(tq, history, delayed):
+    """Committed sinkage and rubber deflection at time tq into ``delayed`` (a
+    :data:`bunker.forces.terrain_contact.DelayedState` of (n, 4) arrays; linear interpolation in the
+    :data:`History`)."""
+    hist_t = history.time
+    hist_dZ = history.sinkage
+    hist_dl = history.deflection
+    head = history.head_count[0]
+    count = history.head_count[1]
+    dZd = delayed.sinkage
+    dld = delayed.deflection
     # newest entry index = head - 1; walk back
     n = count
     idx_new = (head - 1) % HIST
@@ -477,158 +384,90 @@ def _effective_consts(tcon, h):
     return out
 
 
-# Inlined copies (same source) of the per-pair and per-element functions for the kernels below: a call
-# of the non-inlined versions, with their ~20-30 array arguments, costs about as much as a far-away
-# element's whole evaluation (measured 0.44 -> 0.2 us per element).
+# Inlined copy (same source) of the per-pair function for the residual kernel below; the element's is
+# :data:`bunker.forces.track_element.element_contact_inline`. A call of the non-inlined versions, with
+# their many array arguments, costs about as much as a far-away element's whole evaluation (measured
+# 0.44 -> 0.2 us per element).
 _pair_core_inl = njit(inline="always")(_pair_core.py_func)
-_element_terrain_core_inl = njit(inline="always")(_element_terrain_core.py_func)
 
 
 @njit(cache=True)
-def kernel_force(
-    t,
-    q,
-    qt,
-    ref,
-    nsides,
-    ne,
-    nr,
-    geo,
-    R,
-    rc,
-    fr,
-    gr,
-    tcon,
-    tf,
-    soils,
-    st_t,
-    jx_c,
-    jz_c,
-    vx_c,
-    vz_c,
-    hist_t,
-    hist_dZ,
-    hist_dl,
-    hist_hc,
-    jx_tr,
-    jz_tr,
-    vx_tr,
-    vz_tr,
-    dZ_tr,
-    dl_tr,
-    P_tr,
-    pair_active,
-    elem_active,
-    out,
-):
-    """Residual generalized forces of all contacts; writes trial states and the active sets."""
-    out[:] = 0.0
-    nn = ne + nr
-    h = t - st_t[0]
+def _step_setup(t, model, state):
+    """Time since the committed state h [s], the law's consts for it and the delayed states at t - delay."""
+    h = t - state.committed_time[0]
     if h < 0.0:
         h = 0.0
-    dZd_all = np.empty((nsides * ne, 4))
-    dld_all = np.empty((nsides * ne, 4))
-    tcon = _effective_consts(tcon, h)
-    _delayed(t - tcon[tc.C_DELAY], hist_t, hist_dZ, hist_dl, hist_hc[0], hist_hc[1], dZd_all, dld_all)
+    n = model.n_sides * model.n_elements
+    delayed = tc.DelayedState(np.empty((n, tc.N_POINTS)), np.empty((n, tc.N_POINTS)))
+    consts = _effective_consts(model.law, h)
+    _delayed(t - consts[tc.C_DELAY], state.history, delayed)
+    return h, consts, delayed
+
+
+@njit(cache=True)
+def kernel_force(t, q, qt, model, state, out):
+    """Residual generalized forces of all contacts into ``out``; writes the trial states and active sets.
+
+    Args:
+        t: time [s]; q, qt: ODE2 coordinates (relative to ``model.reference``) and their rates.
+        model: :data:`KernelModel`; state: :data:`KernelState` (trial states and active sets written).
+        out: (n_coordinates,) generalized forces, overwritten.
+    """
+    out[:] = 0.0
+    ne = model.n_elements
+    nr = model.n_rollers
+    nn = ne + nr
+    ref = model.reference
+    pair = model.pair
+    h, consts, delayed = _step_setup(t, model, state)
     loc = np.empty(2 * NC)
     loc7 = np.empty(NC)
-    wk = np.empty(48)
-    soilw = np.empty((4, 9))
-    pw = np.empty(64)
-    pm = np.empty((2, 3, 3))
+    work = te.element_work()
+    pwork = PairWork(np.empty(64), np.empty((2, 3, 3)))
     lin0 = np.zeros(3)
-    ntot = nsides * nn
-    X = np.empty((ntot, NC))
-    XT = np.empty((ntot, NC))
-    A = np.empty((ntot, 3, 3))
-    Aa = np.empty((ntot, 3, 3))
-    GG = np.empty((ntot, 3, 4))
-    W = np.empty((ntot, 3))
+    ntot = model.n_sides * nn
+    frames = _node_frames(ntot)
     for n in range(ntot):
         for c in range(NC):
-            X[n, c] = q[n * NC + c] + ref[n * NC + c]
-            XT[n, c] = qt[n * NC + c]
-        _frame(X[n], XT[n], A[n], Aa[n], GG[n], W[n])
+            frames.pos[n, c] = q[n * NC + c] + ref[n * NC + c]
+            frames.vel[n, c] = qt[n * NC + c]
+        _frame(frames.pos[n], frames.vel[n], frames.rot[n], frames.axes[n], frames.G[n], frames.omega[n])
+    X = frames.pos
     rN = np.empty(3)
-    pair_active[:, :, :] = False
-    for s in range(nsides):
+    state.pair_active[:, :, :] = False
+    for s in range(model.n_sides):
         base = s * nn
         for e in range(ne):
             ie = base + e
             oe = ie * NC
-            for i in range(3):
-                rN[i] = X[ie, i] + A[ie, i, 0] * geo[G_NX] + A[ie, i, 1] * geo[G_NY] + A[ie, i, 2] * geo[G_NZ]
+            _n_point(frames, ie, pair, rN)
             for r in range(nr):
                 ir = base + ne + r
                 dx = X[ir, 0] - rN[0]
                 dy = X[ir, 1] - rN[1]
                 dz = X[ir, 2] - rN[2]
-                reach = R[r] + geo[G_HALF] + 0.02
+                reach = model.rollers.radius[r] + pair.half_length + pair.reach_margin
                 if dx * dx + dy * dy + dz * dz > reach * reach:
                     continue
                 orr = ir * NC
                 loc[:] = 0.0
-                sw = _pair_core_inl(
-                    X[ie],
-                    XT[ie],
-                    Aa[ie],
-                    GG[ie],
-                    W[ie],
-                    rN,
-                    X[ir],
-                    XT[ir],
-                    Aa[ir],
-                    GG[ir],
-                    W[ir],
-                    geo,
-                    R[r],
-                    rc[r],
-                    fr,
-                    loc,
-                    pw,
-                    pm,
-                    lin0,
-                )
-                pair_active[s, e, r] = sw != 0.0
+                sw = _pair_core_inl(frames, ie, ir, rN, pair, model.rollers, r, loc, pwork, lin0)
+                state.pair_active[s, e, r] = sw != 0.0
                 if sw != 0.0:
                     for c in range(NC):
                         out[oe + c] += loc[c]
                         out[orr + c] += loc[NC + c]
-            loc7[:] = 0.0
             k = s * ne + e
-            act = _element_terrain_core_inl(
-                X[ie],
-                XT[ie],
-                A[ie],
-                Aa[ie],
-                GG[ie],
-                W[ie],
-                geo,
-                gr[e],
-                tcon,
-                tf,
-                soils,
-                h,
-                jx_c[k],
-                jz_c[k],
-                vx_c[k],
-                vz_c[k],
-                dZd_all[k],
-                dld_all[k],
-                loc7,
-                jx_tr[k],
-                jz_tr[k],
-                vx_tr[k],
-                vz_tr[k],
-                dZ_tr[k],
-                dl_tr[k],
-                P_tr[k],
-                wk,
-                soilw,
+            motion = te.ElementMotion(
+                frames.pos[ie], frames.vel[ie], frames.rot[ie], frames.axes[ie], frames.omega[ie]
             )
-            elem_active[s, e] = act
-            if act:
+            load = te.element_contact_inline(
+                motion, model.track, e, consts, h, state.committed, delayed, k, state.trial, work
+            )
+            state.element_active[s, e] = load.in_contact
+            if load.in_contact:
+                loc7[:] = 0.0
+                _add_load(frames.G[ie], frames.pos[ie], load.origin, load.force, load.torque, loc7, 0)
                 for c in range(NC):
                     out[oe + c] += loc7[c]
     # guard: never hand NaN/inf to Exudyn (EXUDYN_NOTES pitfall 13): a huge finite residual instead
@@ -638,75 +477,52 @@ def kernel_force(
 
 
 @njit(cache=True)
-def kernel_jacobian(
-    t,
-    q,
-    qt,
-    ref,
-    fq,
-    fqt,
-    nsides,
-    ne,
-    nr,
-    geo,
-    R,
-    rc,
-    fr,
-    gr,
-    tcon,
-    tf,
-    soils,
-    st_t,
-    jx_c,
-    jz_c,
-    vx_c,
-    vz_c,
-    hist_t,
-    hist_dZ,
-    hist_dl,
-    hist_hc,
-    pair_active,
-    elem_active,
-    eps_q,
-    eps_v,
-    eps_vt,
-    rows,
-    cols,
-    vals,
-):
+def kernel_jacobian(t, q, qt, fq, fqt, model, state, steps, triplets):
     """Sparse LHS Jacobian fq*K + fqt*D (K = -df/dq, D = -df/dq_t) of the contact forces, as triplets.
 
-    Forward differences of the local pair / element functions over their own 14 / 7 coordinates.
-    Returns the number of triplets written.
+    Forward differences of the local pair / element functions over their own 14 / 7 coordinates, on the
+    pairs and elements active in the last residual (``state``).
+
+    Args:
+        t: time [s]; q, qt: ODE2 coordinates (relative to ``model.reference``) and their rates.
+        fq, fqt: Exudyn's factors of the position and velocity parts.
+        model: :data:`KernelModel`; state: :data:`KernelState` (its trial states are not touched).
+        steps: :data:`JacobianSteps`; triplets: :data:`Triplets` output buffers.
+
+    Returns:
+        the number of triplets written.
     """
+    ne = model.n_elements
+    nr = model.n_rollers
     nn = ne + nr
-    h = t - st_t[0]
-    if h < 0.0:
-        h = 0.0
-    dZd_all = np.empty((nsides * ne, 4))
-    dld_all = np.empty((nsides * ne, 4))
-    tcon = _effective_consts(tcon, h)
-    _delayed(t - tcon[tc.C_DELAY], hist_t, hist_dZ, hist_dl, hist_hc[0], hist_hc[1], dZd_all, dld_all)
+    ref = model.reference
+    rows = triplets.rows
+    cols = triplets.cols
+    vals = triplets.vals
+    h, consts, delayed = _step_setup(t, model, state)
     cnt = 0
     x = np.empty(2 * NC)
     xt = np.empty(2 * NC)
     f0 = np.empty(2 * NC)
     f1 = np.empty(2 * NC)
     idx = np.empty(2 * NC, np.int64)
-    s4 = np.empty((7, 4))  # scratch states
+    n = model.n_sides * ne
+    scratch = te.PointStates(
+        np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
+        np.empty((n, 4)), np.empty((n, 4)),
+    )  # fmt: skip
     lin = np.zeros(3)
-    pw = np.empty(64)
-    pm = np.empty((2, 3, 3))
-    fm = np.empty((4, 3, 3))
-    fv = np.empty((9, 4))
-    wk = np.empty(48)
-    soilw = np.empty((4, 9))
-    for s in range(nsides):
+    pwork = PairWork(np.empty(64), np.empty((2, 3, 3)))
+    frames = _node_frames(2)
+    rN = np.empty(3)
+    work = te.element_work()
+    fr = model.rollers.friction
+    for s in range(model.n_sides):
         base = s * nn
         for e in range(ne):
             oe = (base + e) * NC
             for r in range(nr):
-                if not pair_active[s, e, r]:
+                if not state.pair_active[s, e, r]:
                     continue
                 orr = (base + ne + r) * NC
                 for c in range(NC):
@@ -718,20 +534,20 @@ def kernel_jacobian(
                     idx[NC + c] = orr + c
                 f0[:] = 0.0
                 lin[0] = 0.0
-                _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f0, lin, pw, pm, fm, fv)
-                if rc[r, rl.RC_VISCOUS] < 0.5:  # friction: iteration slope max(tangent, secant)
+                _pair(x, xt, frames, model.pair, model.rollers, r, f0, lin, pwork, rN)
+                if model.rollers.contact[r, rl.RC_VISCOUS] < 0.5:  # friction: slope max(tangent, secant)
                     lin[2] = rl.stribeck_iteration_slope(lin[1], fr)
                     lin[0] = 1.0
                 # one evaluation per column: perturb q by fq*eps and q_t by fqt*eps together, so that
                 # (f1 - f0)/eps = fq df/dq + fqt df/dq_t (the combination Exudyn asks for)
-                eps = eps_v / fqt if fqt > 0.0 else eps_q / fq
+                eps = steps.velocity / fqt if fqt > 0.0 else steps.position / fq
                 for j in range(2 * NC):
                     keep = x[j]
                     keepv = xt[j]
                     x[j] = keep + fq * eps
                     xt[j] = keepv + fqt * eps
                     f1[:] = 0.0
-                    _pair(x[:NC], xt[:NC], x[NC:], xt[NC:], geo, R[r], rc[r], fr, f1, lin, pw, pm, fm, fv)
+                    _pair(x, xt, frames, model.pair, model.rollers, r, f1, lin, pwork, rN)
                     x[j] = keep
                     xt[j] = keepv
                     for i in range(2 * NC):
@@ -741,7 +557,7 @@ def kernel_jacobian(
                             cols[cnt] = idx[j]
                             vals[cnt] = v
                             cnt += 1
-            if not elem_active[s, e]:
+            if not state.element_active[s, e]:
                 continue
             k = s * ne + e
             for c in range(NC):
@@ -749,34 +565,10 @@ def kernel_jacobian(
                 xt[c] = qt[oe + c]
             f0[:NC] = 0.0
             _element_terrain(
-                x[:NC],
-                xt[:NC],
-                geo,
-                gr[e],
-                tcon,
-                tf,
-                soils,
-                h,
-                jx_c[k],
-                jz_c[k],
-                vx_c[k],
-                vz_c[k],
-                dZd_all[k],
-                dld_all[k],
+                x[:NC], xt[:NC], model, e, consts, h, state.committed, delayed, k, scratch, frames, work,
                 f0[:NC],
-                s4[0],
-                s4[1],
-                s4[2],
-                s4[3],
-                s4[4],
-                s4[5],
-                s4[6],
-                fm,
-                fv,
-                wk,
-                soilw,
-            )
-            eps = eps_vt / fqt if fqt > 0.0 else eps_q / fq
+            )  # fmt: skip
+            eps = steps.terrain_velocity / fqt if fqt > 0.0 else steps.position / fq
             for j in range(NC):
                 keep = x[j]
                 keepv = xt[j]
@@ -784,33 +576,9 @@ def kernel_jacobian(
                 xt[j] = keepv + fqt * eps
                 f1[:NC] = 0.0
                 _element_terrain(
-                    x[:NC],
-                    xt[:NC],
-                    geo,
-                    gr[e],
-                    tcon,
-                    tf,
-                    soils,
-                    h,
-                    jx_c[k],
-                    jz_c[k],
-                    vx_c[k],
-                    vz_c[k],
-                    dZd_all[k],
-                    dld_all[k],
-                    f1[:NC],
-                    s4[0],
-                    s4[1],
-                    s4[2],
-                    s4[3],
-                    s4[4],
-                    s4[5],
-                    s4[6],
-                    fm,
-                    fv,
-                    wk,
-                    soilw,
-                )
+                    x[:NC], xt[:NC], model, e, consts, h, state.committed, delayed, k, scratch, frames,
+                    work, f1[:NC],
+                )  # fmt: skip
                 x[j] = keep
                 xt[j] = keepv
                 for i in range(NC):
@@ -824,7 +592,7 @@ def kernel_jacobian(
 
 
 class ContactKernel:
-    """Holds the kernel constants and states; its methods are the GenericODE2 user functions.
+    """Holds the kernel's model and states; its methods are the GenericODE2 user functions.
 
     Args:
         vehicle: the :class:`bunker.spec.VehicleSpec`.
@@ -833,6 +601,9 @@ class ContactKernel:
         n_sides: number of tracks (2; 1 for a single-track rig).
 
     Attributes:
+        model: the :data:`KernelModel` (static); state: the :data:`KernelState` (committed and trial
+            contact states, history, active sets).
+        steps: the Jacobian's :data:`JacobianSteps`.
         n_force, n_jac: calls of :meth:`force` and :meth:`jacobian`.
         t_force, t_jac: wall time in the numba kernels :func:`kernel_force`, :func:`kernel_jacobian` [s].
         t_force_call, t_jac_call: wall time of the whole callbacks (Python side, kernel included) [s].
@@ -840,70 +611,30 @@ class ContactKernel:
     """
 
     def __init__(self, vehicle, terrain, ref: np.ndarray, n_sides: int = 2):
-        tr = vehicle.track
-        self.nsides = n_sides
-        self.ne = tr.n
-        self.nr = len(vehicle.rollers)
-        self.ref = np.ascontiguousarray(ref, dtype=float)
-        geo = np.zeros(N_GEO)
-        geo[G_LE] = tr.element_length
-        geo[G_HALF] = tr.element_length / 2
-        geo[G_KAPPA] = vehicle.roller_window_kappa
-        geo[G_NX : G_NZ + 1] = tr.roller_frame_N
-        geo[G_SX : G_SZ + 1] = tr.ground_frame_S
-        geo[G_HG] = tr.grouser_height
-        self.geo = geo
-        self.R = np.array([r.radius for r in vehicle.rollers])
-        self.rc = np.stack(
-            [rl.contact_params(vehicle.roller_contact_types[r.contact]) for r in vehicle.rollers]
+        self.model = kernel_model(vehicle, terrain, ref, n_sides)
+        npt = n_sides * vehicle.track.n
+        self.state = KernelState(
+            committed_time=np.zeros(1),
+            committed=te.point_states(npt),
+            trial=te.point_states(npt),
+            history=History(
+                time=np.zeros(HIST),
+                sinkage=np.zeros((HIST, npt, tc.N_POINTS)),
+                deflection=np.zeros((HIST, npt, tc.N_POINTS)),
+                head_count=np.array([1, 1], dtype=np.int64),  # entry 0: t = 0, all zero
+            ),
+            pair_active=np.zeros((n_sides, self.model.n_elements, self.model.n_rollers), dtype=np.bool_),
+            element_active=np.zeros((n_sides, self.model.n_elements), dtype=np.bool_),
         )
-        self.fr = rl.friction_params(vehicle.friction)
-        self.gr = np.stack(
-            [tr.grouser_has, tr.grouser_cm1, tr.grouser_cm2, tr.grouser_lg, tr.grouser_fr, tr.grouser_fl],
-            axis=1,
-        ).astype(float)
-        t = vehicle.terrain_contact
-        self.tcon = tc.terrain_consts(
-            l_e=tr.element_length,
-            w_e=tr.width,
-            h_e=tr.thickness,
-            h_g=tr.grouser_height,
-            E_r=t.E_rubber,
-            k_vr=t.rubber_damping,
-            n_z=t.n_lateral,
-            delay=t.rate_delay,
-            kappa_j=t.shear_reset_rate,
-            v_floor=t.direction_speed_floor,
-            v_ramp=t.bulldozing_speed_ramp,
-            w_step=t.step_sharpness,
-            rigid_threshold=t.rigid_threshold,
-            shear_scheme=t.shear_scheme,
-        )
-        self.tf, self.soils = sf.terrain_arrays(terrain)
-        npt = n_sides * self.ne
-        z = lambda: np.zeros((npt, 4))  # noqa: E731
-        self.st_t = np.zeros(1)
-        self.jx_c, self.jz_c, self.vx_c, self.vz_c = z(), z(), z(), z()
-        self.jx_tr, self.jz_tr, self.vx_tr, self.vz_tr = z(), z(), z(), z()
-        self.dZ_tr, self.dl_tr, self.P_tr = z(), z(), z()
-        self.dZ_c, self.dl_c, self.P_c = z(), z(), z()
-        self.hist_t = np.zeros(HIST)
-        self.hist_dZ = np.zeros((HIST, npt, 4))
-        self.hist_dl = np.zeros((HIST, npt, 4))
-        self.hist_hc = np.array([1, 1], dtype=np.int64)  # entry 0: t = 0, all zero
-        self.pair_active = np.zeros((n_sides, self.ne, self.nr), dtype=np.bool_)
-        self.elem_active = np.zeros((n_sides, self.ne), dtype=np.bool_)
-        self.ncoord = n_sides * (self.ne + self.nr) * NC
+        self.ncoord = n_sides * (self.model.n_elements + self.model.n_rollers) * NC
         self._f = np.zeros(self.ncoord)
         cap = 200_000
-        self._rows = np.zeros(cap, np.int64)
-        self._cols = np.zeros(cap, np.int64)
-        self._vals = np.zeros(cap)
-        self.eps_q = 1e-8
-        self.eps_v = 1e-7
-        # chord (not tangent) in the velocity columns of the terrain block: the shear direction is
-        # regularised below 1 cm/s, and a chord keeps Newton from overshooting (iteration matrix only)
-        self.eps_vt = 5e-3
+        self._triplets = Triplets(np.zeros(cap, np.int64), np.zeros(cap, np.int64), np.zeros(cap))
+        self.steps = JacobianSteps(
+            position=1e-8,
+            velocity=1e-7,
+            terrain_velocity=vehicle.terrain_contact.jacobian_velocity_chord,
+        )
         self.n_force = 0
         self.n_jac = 0
         # wall-clock accumulators [s] (time.perf_counter; about 0.1 us per reading, cheap next to the
@@ -915,6 +646,16 @@ class ContactKernel:
         self.t_jac_call = 0.0
         self.t_matrix = 0.0
 
+    @property
+    def P_c(self) -> np.ndarray:
+        """Committed pressure of every point (n_sides n_elements, 4) [Pa]."""
+        return self.state.committed.pressure
+
+    @property
+    def dZ_c(self) -> np.ndarray:
+        """Committed soil sinkage of every point (n_sides n_elements, 4) [m]."""
+        return self.state.committed.sinkage
+
     # Exudyn user functions -------------------------------------------------------------------
     def force(self, mbs, t, itemNumber, q, q_t):  # noqa: N803 (Exudyn's argument names)
         t_in = time.perf_counter()
@@ -922,42 +663,7 @@ class ContactKernel:
         q = np.asarray(q)
         q_t = np.asarray(q_t)
         t_k = time.perf_counter()
-        kernel_force(
-            t,
-            q,
-            q_t,
-            self.ref,
-            self.nsides,
-            self.ne,
-            self.nr,
-            self.geo,
-            self.R,
-            self.rc,
-            self.fr,
-            self.gr,
-            self.tcon,
-            self.tf,
-            self.soils,
-            self.st_t,
-            self.jx_c,
-            self.jz_c,
-            self.vx_c,
-            self.vz_c,
-            self.hist_t,
-            self.hist_dZ,
-            self.hist_dl,
-            self.hist_hc,
-            self.jx_tr,
-            self.jz_tr,
-            self.vx_tr,
-            self.vz_tr,
-            self.dZ_tr,
-            self.dl_tr,
-            self.P_tr,
-            self.pair_active,
-            self.elem_active,
-            self._f,
-        )
+        kernel_force(t, q, q_t, self.model, self.state, self._f)
         t_out = time.perf_counter()
         self.t_force += t_out - t_k
         self.t_force_call += t_out - t_in
@@ -971,49 +677,14 @@ class ContactKernel:
         q = np.asarray(q)
         q_t = np.asarray(q_t)
         t_k = time.perf_counter()
-        n = kernel_jacobian(
-            t,
-            q,
-            q_t,
-            self.ref,
-            fODE2,
-            fODE2_t,
-            self.nsides,
-            self.ne,
-            self.nr,
-            self.geo,
-            self.R,
-            self.rc,
-            self.fr,
-            self.gr,
-            self.tcon,
-            self.tf,
-            self.soils,
-            self.st_t,
-            self.jx_c,
-            self.jz_c,
-            self.vx_c,
-            self.vz_c,
-            self.hist_t,
-            self.hist_dZ,
-            self.hist_dl,
-            self.hist_hc,
-            self.pair_active,
-            self.elem_active,
-            self.eps_q,
-            self.eps_v,
-            self.eps_vt,
-            self._rows,
-            self._cols,
-            self._vals,
-        )
+        n = kernel_jacobian(t, q, q_t, fODE2, fODE2_t, self.model, self.state, self.steps, self._triplets)
         t_m = time.perf_counter()
         mc = exu.MatrixContainer()
         trip = np.empty((max(n, 1), 3))
         if n:
-            trip[:, 0] = self._rows[:n]
-            trip[:, 1] = self._cols[:n]
-            trip[:, 2] = self._vals[:n]
+            trip[:, 0] = self._triplets.rows[:n]
+            trip[:, 1] = self._triplets.cols[:n]
+            trip[:, 2] = self._triplets.vals[:n]
         else:
             trip[0] = (0.0, 0.0, 0.0)
         mc.SetWithSparseMatrix(trip, self.ncoord, self.ncoord, False)
@@ -1025,22 +696,52 @@ class ContactKernel:
 
     def commit(self, t: float) -> None:
         """Accept the trial states of the last residual (called once per accepted step)."""
-        self.st_t[0] = t
-        self.jx_c[:] = self.jx_tr
-        self.jz_c[:] = self.jz_tr
-        self.vx_c[:] = self.vx_tr
-        self.vz_c[:] = self.vz_tr
-        self.dZ_c[:] = self.dZ_tr
-        self.dl_c[:] = self.dl_tr
-        self.P_c[:] = self.P_tr
-        head, count = int(self.hist_hc[0]), int(self.hist_hc[1])
-        self.hist_t[head] = t
-        self.hist_dZ[head] = self.dZ_tr
-        self.hist_dl[head] = self.dl_tr
-        self.hist_hc[0] = (head + 1) % HIST
-        self.hist_hc[1] = min(count + 1, HIST)
+        st = self.state
+        st.committed_time[0] = t
+        for c, tr in zip(st.committed, st.trial, strict=True):
+            c[:] = tr
+        hist = st.history
+        head, count = int(hist.head_count[0]), int(hist.head_count[1])
+        hist.time[head] = t
+        hist.sinkage[head] = st.trial.sinkage
+        hist.deflection[head] = st.trial.deflection
+        hist.head_count[0] = (head + 1) % HIST
+        hist.head_count[1] = min(count + 1, HIST)
 
     def grouser_sinkage(self, side: int, element: int) -> float:
         """Mean committed soil sinkage at the grouser points of one element [m]."""
-        k = side * self.ne + element
+        k = side * self.model.n_elements + element
         return float(0.5 * (self.dZ_c[k, 2] + self.dZ_c[k, 3]))
+
+
+def kernel_model(vehicle, terrain, ref: np.ndarray, n_sides: int = 2) -> KernelModel:
+    """The :data:`KernelModel` of a vehicle on a terrain (the contact constants both models use).
+
+    Args:
+        vehicle: the :class:`bunker.spec.VehicleSpec`; terrain: the :class:`bunker.spec.TerrainSpec`.
+        ref: reference ODE2 coordinates of the GenericODE2's nodes (local order) [m, -].
+        n_sides: number of tracks.
+    """
+    tr = vehicle.track
+    kappa = float(vehicle.roller_window_kappa)
+    return KernelModel(
+        n_sides=int(n_sides),
+        n_elements=int(tr.n),
+        n_rollers=len(vehicle.rollers),
+        reference=np.ascontiguousarray(ref, dtype=float),
+        pair=PairGeometry(
+            roller_frame=np.ascontiguousarray(tr.roller_frame_N, dtype=float),
+            half_length=tr.element_length / 2,
+            window_kappa=kappa,
+            reach_margin=rl.WINDOW_REACH / kappa,
+        ),
+        rollers=Rollers(
+            radius=np.array([r.radius for r in vehicle.rollers]),
+            contact=np.stack(
+                [rl.contact_params(vehicle.roller_contact_types[r.contact]) for r in vehicle.rollers]
+            ),
+            friction=rl.friction_params(vehicle.friction),
+        ),
+        track=te.track_contact(vehicle, terrain),
+        law=te.law_consts(vehicle),
+    )

@@ -6,8 +6,9 @@ its closed path at the sprocket's pitch speed; the path is fixed relative to the
 travel): by default the full model's own track shape at rest under load (:mod:`bunker.reduced.belt`),
 or its initial layout. The belt is still made of the N material elements of the full model, each carrying its
 own grouser piece and its own shear-displacement and sinkage states, and each element's contact with the
-soil is evaluated by the SAME law as in the full model (:func:`bunker.model.adapter._element_terrain_core`
-calling :func:`bunker.forces.terrain_contact.element_terrain_load`: Bekker sinkage with rubber in
+soil is evaluated by the SAME function as in the full model
+(:func:`bunker.forces.track_element.element_contact` calling
+:func:`bunker.forces.terrain_contact.element_terrain_load`: Bekker sinkage with rubber in
 series, Janosi-Hanamoto shear, the friction cap, bulldozing and grouser traction, nz = 2 lateral patches,
 per-face soils and the terrain surface of :mod:`bunker.forces.surface`).
 
@@ -27,43 +28,17 @@ function: no Python per step, no allocation per step.
 from __future__ import annotations
 
 import math
-import types
 from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from bunker.forces import surface as sf
+from bunker.conventions import M_AUTHORS, rot_y
 from bunker.forces import terrain_contact as tc
+from bunker.forces import track_element as te
 from bunker.model import adapter as ad
 from bunker.spec import SIDES
-
-# integer option indices
-O_MAX_IT, O_JAC_IT, O_BROYDEN = 0, 1, 2
-# float option indices
-F_TOL_V, F_TOL_W, F_EPS_V, F_EPS_W, F_ERR_V, F_ERR_W = 0, 1, 2, 3, 4, 5
-
-
-def _inline_clone(dispatcher, **globals_update):
-    """An ``inline='always'`` numba function with the SAME Python source as ``dispatcher`` (globals
-    optionally redirected, e.g. to inlined callees)."""
-    py = dispatcher.py_func
-    g = dict(py.__globals__)
-    g.update(globals_update)
-    fn = types.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
-    return njit(inline="always")(fn)
-
-
-# The full model's per-element terrain law, same source, inlined into the element loop below: a
-# non-inlined call with its ~30 array arguments costs more than the law's arithmetic.
-_tc_inline = types.ModuleType("bunker.forces.terrain_contact_inline")
-_tc_inline.__dict__.update({k: v for k, v in vars(tc).items() if not k.startswith("__")})
-_tc_inline.element_terrain_load = _inline_clone(tc.element_terrain_load)
-_element_terrain = _inline_clone(ad._element_terrain_core, tc=_tc_inline)
-
-FAR_M = 0.25
-"""Quick rejection height of an element's S origin above the ground [m] (the full model's own test)."""
 
 N_OUT = 26
 """Columns of one recorded sample (layout of bunker.sim.run._signals' input)."""
@@ -102,11 +77,6 @@ class ReducedVehicle:
     drive_ratio: float
 
 
-def _rot_y(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
 def lumped_vehicle(vehicle, path=None) -> ReducedVehicle:
     """Composite rigid body (initial configuration) and belt paths of a :class:`bunker.spec.VehicleSpec`.
 
@@ -124,7 +94,7 @@ def lumped_vehicle(vehicle, path=None) -> ReducedVehicle:
         for pos in vehicle.link_positions().values():
             bodies.append((vehicle.suspension.link_mass, np.array([pos[0], off, pos[1]]), link_inertia))
         for i in range(tr.n):
-            R = _rot_y(tr.layout_pitch[i])
+            R = rot_y(tr.layout_pitch[i])
             p0 = np.array([tr.layout_xz[i, 0], off, tr.layout_xz[i, 1]])
             bodies.append(
                 (float(tr.element_mass[i]), p0 + R @ tr.element_com[i], R @ tr.element_inertia[i] @ R.T)
@@ -219,66 +189,78 @@ def _config(r_n, R_n, nu, h, r, R, dR):
     _matmul3(R_n, dR, R)
 
 
+BeltModel = namedtuple("BeltModel", "com slot_p slot_d slot_th slot_dth element_length track law")
+"""The constants of the compiled core (:func:`bunker.reduced.run._consts`).
+
+Attributes:
+    com: centre of mass in C [m] (3,).
+    slot_p, slot_d, slot_th, slot_dth: the belt path (:class:`ReducedVehicle`).
+    element_length: l_e [m], the unit of the belt coordinate.
+    track: :data:`bunker.forces.track_element.TrackContact` (element geometry, grousers, surface).
+    law: the terrain law's consts vector (its delay adapted per step size in :func:`integrate`).
+"""
+
+Body = namedtuple("Body", "mass inertia gravity")
+"""The lumped rigid body: mass [kg], inertia about the CoM in C axes [kg m^2] (3, 3), gravity (world)
+[m/s^2] (3,)."""
+
+Step = namedtuple("Step", "h nu_n r_n R_n belt_pos belt_speed")
+"""One implicit-Euler step: length h [s], the committed velocities nu_n (6,) (world CoM velocity [m/s],
+body angular velocity [rad/s]), CoM position r_n (3,) [m] and rotation R_n (3, 3), and the belt
+coordinates [m] and speeds [m/s] per side at the end of the step (2,)."""
+
+Settings = namedtuple(
+    "Settings",
+    "max_iterations iterations_before_refresh broyden tolerance_velocity tolerance_angular fd_velocity "
+    "fd_angular error_velocity error_angular",
+)
+"""Newton and step-size settings (``params/reduced``): iterations (int), Broyden updates (bool),
+Newton tolerances [m/s], [rad/s], forward-difference steps [m/s], [rad/s], local error tolerances [m/s],
+[rad/s]."""
+
+Grid = namedtuple("Grid", "hmin levels ticks stride")
+"""Time grid of :func:`integrate`: the smallest step hmin [s], steps hmin 2^j for j = 0 ... levels,
+ticks of hmin to integrate, record every stride-th tick."""
+
+Drive = namedtuple("Drive", "belt_pos belt_speed sprocket")
+"""Belt coordinate [m] and speed [m/s] per side at the ticks (2, ticks + 1), and the sprocket speeds
+(right, left) for the outputs [rad/s] (2, ticks + 1)."""
+
+Recording = namedtuple("Recording", "reference_point sinkage_element")
+"""What the samples report: the reference point RP in C [m] (3,), the element whose grouser sinkage is
+recorded."""
+
+_element_contact = te.element_contact_law_inline
+
+
 @njit(cache=True)
-def _loads_side(
-    s,
-    r,
-    R,
-    nu,
-    s_belt,
-    u_belt,
-    com,
-    slot_p,
-    slot_d,
-    slot_th,
-    slot_dth,
-    le,
-    geo,
-    gr,
-    tcon,
-    tf,
-    soils,
-    h,
-    jx_c,
-    jz_c,
-    vx_c,
-    vz_c,
-    dZ_c,
-    dl_c,
-    jx_t,
-    jz_t,
-    vx_t,
-    vz_t,
-    dZ_t,
-    dl_t,
-    P_t,
-    F,
-    Tw,
-    sc,
-):
+def _loads_track(s, r, R, nu, step, model, committed, trial, sc):
     """Terrain force and torque about the CoM (both world) of the elements of track s at (r, R, nu).
 
-    Writes the trial contact states (*_t) of that track's elements. ``sc`` is this track's scratch
-    (:func:`scratch`); F and Tw are overwritten.
+    Writes the trial contact states of that track's elements; the force and torque go to ``sc.Fp``,
+    ``sc.Tp`` (``sc``: this track's :data:`Scratch`).
     """
+    slot_p = model.slot_p
+    slot_d = model.slot_d
+    slot_th = model.slot_th
+    slot_dth = model.slot_dth
+    com = model.com
+    le = model.element_length
     ne = slot_p.shape[1]
     qe = sc.qe
     qte = sc.qte
     Ae = sc.Ae
     Sa = sc.Sa
-    Ge = sc.Ge
     we = sc.we
     Ry = sc.Ry
-    wk = sc.wk
-    soilw = sc.soilw
-    loc7 = sc.loc7
     pc = sc.pc
     dp = sc.dp
     wloc = sc.wloc
     tmp = sc.tmp
-    rs = sc.rs
-    flat = tf[sf.H_KIND] == sf.KIND_FLAT
-    decay = math.exp(-tcon[tc.C_KAPPA_J] * h)
+    F = sc.Fp
+    Tw = sc.Tp
+    delayed = tc.DelayedState(committed.sinkage, committed.deflection)
+    motion = te.ElementMotion(qe, qte, Ae, Sa, we)
     for i in range(3):
         F[i] = 0.0
         Tw[i] = 0.0
@@ -286,148 +268,70 @@ def _loads_side(
     for i in range(3):
         org[i] = r[i] - (R[i, 0] * com[0] + R[i, 1] * com[1] + R[i, 2] * com[2])
     wb = nu[3:6]
-    if True:
-        shift = s_belt[s] / le
-        sdot = u_belt[s]
-        for e in range(ne):
-            sig = e + shift
-            fl = math.floor(sig)
-            f = sig - fl
-            k = int(fl) % ne
-            if k < 0:
-                k += ne
-            for i in range(3):
-                pc[i] = slot_p[s, k, i] + f * slot_d[s, k, i]
-            th = slot_th[s, k] + f * slot_dth[s, k]
-            c, sn = math.cos(th), math.sin(th)
-            kk = s * ne + e
-            # quick rejection as in the full model (S origin far above the ground): exact shear decay.
-            # S origin in C: pc + Ry(th) S_E
-            sx = pc[0] + c * geo[ad.G_SX] + sn * geo[ad.G_SZ]
-            sy = pc[1] + geo[ad.G_SY]
-            sz = pc[2] - sn * geo[ad.G_SX] + c * geo[ad.G_SZ]
-            for i in range(3):
-                rs[i] = org[i] + R[i, 0] * sx + R[i, 1] * sy + R[i, 2] * sz
-            zg, _row = sf.query(rs[0], rs[1], tf, soils)
-            if rs[2] - zg > FAR_M:
-                for p in range(4):
-                    jx_t[kk, p] = jx_c[kk, p] * decay
-                    jz_t[kk, p] = jz_c[kk, p] * decay
-                    dZ_t[kk, p] = 0.0
-                    dl_t[kk, p] = 0.0
-                    P_t[kk, p] = 0.0
-                    vx_t[kk, p] = 0.0
-                    vz_t[kk, p] = 0.0
-                continue
-            for i in range(3):
-                dp[i] = slot_d[s, k, i] / le * sdot  # belt velocity in C
-            thd = slot_dth[s, k] / le * sdot
-            Ry[0, 0] = c
-            Ry[0, 1] = 0.0
-            Ry[0, 2] = sn
-            Ry[1, 0] = 0.0
-            Ry[1, 1] = 1.0
-            Ry[1, 2] = 0.0
-            Ry[2, 0] = -sn
-            Ry[2, 1] = 0.0
-            Ry[2, 2] = c
-            _matmul3(R, Ry, Ae)
-            _matmul3(Ae, ad.M_AUTH_NB, Sa)
-            # lever from the CoM in C, and the element's velocity / angular velocity (C then world)
-            for i in range(3):
-                tmp[i] = pc[i] - com[i]
-            wloc[0] = wb[0]
-            wloc[1] = wb[1] + thd
-            wloc[2] = wb[2]
-            # v_C = w_b x lever + belt velocity
-            vc0 = wb[1] * tmp[2] - wb[2] * tmp[1] + dp[0]
-            vc1 = wb[2] * tmp[0] - wb[0] * tmp[2] + dp[1]
-            vc2 = wb[0] * tmp[1] - wb[1] * tmp[0] + dp[2]
-            for i in range(3):
-                qe[i] = org[i] + R[i, 0] * pc[0] + R[i, 1] * pc[1] + R[i, 2] * pc[2]
-                qte[i] = nu[i] + R[i, 0] * vc0 + R[i, 1] * vc1 + R[i, 2] * vc2
-                we[i] = R[i, 0] * wloc[0] + R[i, 1] * wloc[1] + R[i, 2] * wloc[2]
-            if flat:
-                # flat ground z = 0 (surface kind "flat"): no active point below it means no contact;
-                # the same branch as the law's (exact shear decay, point velocities kept)
-                below = False
-                has = gr[e, 0] > 0.5
-                for p in range(4):
-                    if p >= 2 and not has:
-                        continue
-                    o0 = gr[e, 1] if p < 2 else gr[e, 2]
-                    o1 = 0.0 if p < 2 else -geo[ad.G_HG]
-                    o2 = 0.0375 if p % 2 == 0 else 0.1125
-                    if rs[2] + Sa[2, 0] * o0 + Sa[2, 1] * o1 + Sa[2, 2] * o2 < 0.0:
-                        below = True
-                        break
-                if not below:
-                    for p in range(4):
-                        o0 = gr[e, 1] if p < 2 else gr[e, 2]
-                        o1 = 0.0 if p < 2 else -geo[ad.G_HG]
-                        o2 = 0.0375 if p % 2 == 0 else 0.1125
-                        l0 = rs[0] + Sa[0, 0] * o0 + Sa[0, 1] * o1 + Sa[0, 2] * o2 - qe[0]
-                        l1 = rs[1] + Sa[1, 0] * o0 + Sa[1, 1] * o1 + Sa[1, 2] * o2 - qe[1]
-                        l2 = rs[2] + Sa[2, 0] * o0 + Sa[2, 1] * o1 + Sa[2, 2] * o2 - qe[2]
-                        v0 = qte[0] + we[1] * l2 - we[2] * l1
-                        v1 = qte[1] + we[2] * l0 - we[0] * l2
-                        v2 = qte[2] + we[0] * l1 - we[1] * l0
-                        jx_t[kk, p] = jx_c[kk, p] * decay
-                        jz_t[kk, p] = jz_c[kk, p] * decay
-                        dZ_t[kk, p] = 0.0
-                        dl_t[kk, p] = 0.0
-                        P_t[kk, p] = 0.0
-                        vx_t[kk, p] = v0 * Sa[0, 0] + v1 * Sa[1, 0] + v2 * Sa[2, 0]
-                        vz_t[kk, p] = v0 * Sa[0, 2] + v1 * Sa[1, 2] + v2 * Sa[2, 2]
-                    continue
-            act = _element_terrain(
-                qe,
-                qte,
-                Ae,
-                Sa,
-                Ge,
-                we,
-                geo,
-                gr[e],
-                tcon,
-                tf,
-                soils,
-                h,
-                jx_c[kk],
-                jz_c[kk],
-                vx_c[kk],
-                vz_c[kk],
-                dZ_c[kk],
-                dl_c[kk],
-                loc7,
-                jx_t[kk],
-                jz_t[kk],
-                vx_t[kk],
-                vz_t[kk],
-                dZ_t[kk],
-                dl_t[kk],
-                P_t[kk],
-                wk,
-                soilw,
-            )
-            if act:
-                # force wk[30:33] at the S origin wk[36:39], torque wk[33:36] (world)
-                l0 = wk[36] - r[0]
-                l1 = wk[37] - r[1]
-                l2 = wk[38] - r[2]
-                F[0] += wk[30]
-                F[1] += wk[31]
-                F[2] += wk[32]
-                Tw[0] += l1 * wk[32] - l2 * wk[31] + wk[33]
-                Tw[1] += l2 * wk[30] - l0 * wk[32] + wk[34]
-                Tw[2] += l0 * wk[31] - l1 * wk[30] + wk[35]
+    shift = step.belt_pos[s] / le
+    sdot = step.belt_speed[s]
+    for e in range(ne):
+        sig = e + shift
+        fl = math.floor(sig)
+        f = sig - fl
+        k = int(fl) % ne
+        if k < 0:
+            k += ne
+        for i in range(3):
+            pc[i] = slot_p[s, k, i] + f * slot_d[s, k, i]
+        th = slot_th[s, k] + f * slot_dth[s, k]
+        c, sn = math.cos(th), math.sin(th)
+        for i in range(3):
+            dp[i] = slot_d[s, k, i] / le * sdot  # belt velocity in C
+        thd = slot_dth[s, k] / le * sdot
+        Ry[0, 0] = c
+        Ry[0, 1] = 0.0
+        Ry[0, 2] = sn
+        Ry[1, 0] = 0.0
+        Ry[1, 1] = 1.0
+        Ry[1, 2] = 0.0
+        Ry[2, 0] = -sn
+        Ry[2, 1] = 0.0
+        Ry[2, 2] = c
+        _matmul3(R, Ry, Ae)
+        _matmul3(Ae, M_AUTHORS, Sa)
+        # lever from the CoM in C, and the element's velocity / angular velocity (C then world)
+        for i in range(3):
+            tmp[i] = pc[i] - com[i]
+        wloc[0] = wb[0]
+        wloc[1] = wb[1] + thd
+        wloc[2] = wb[2]
+        # v_C = w_b x lever + belt velocity
+        vc0 = wb[1] * tmp[2] - wb[2] * tmp[1] + dp[0]
+        vc1 = wb[2] * tmp[0] - wb[0] * tmp[2] + dp[1]
+        vc2 = wb[0] * tmp[1] - wb[1] * tmp[0] + dp[2]
+        for i in range(3):
+            qe[i] = org[i] + R[i, 0] * pc[0] + R[i, 1] * pc[1] + R[i, 2] * pc[2]
+            qte[i] = nu[i] + R[i, 0] * vc0 + R[i, 1] * vc1 + R[i, 2] * vc2
+            we[i] = R[i, 0] * wloc[0] + R[i, 1] * wloc[1] + R[i, 2] * wloc[2]
+        load = _element_contact(
+            motion, model.track, e, model.law, step.h, committed, delayed, s * ne + e, trial, sc.element
+        )
+        if load.in_contact:
+            # force at the S origin, torque about it (world)
+            fw = load.force
+            tw = load.torque
+            l0 = load.origin[0] - r[0]
+            l1 = load.origin[1] - r[1]
+            l2 = load.origin[2] - r[2]
+            F[0] += fw[0]
+            F[1] += fw[1]
+            F[2] += fw[2]
+            Tw[0] += l1 * fw[2] - l2 * fw[1] + tw[0]
+            Tw[1] += l2 * fw[0] - l0 * fw[2] + tw[1]
+            Tw[2] += l0 * fw[1] - l1 * fw[0] + tw[2]
 
 
 Scratch = namedtuple(
-    "Scratch",
-    "qe qte Ae Sa Ge we Ry wk soilw loc7 pc dp wloc tmp Tw org rs r R dR F Tb res dnu res_old dx Fp Tp",
+    "Scratch", "qe qte Ae Sa we Ry element pc dp wloc tmp Tw org r R dR F Tb res dnu res_old dx Fp Tp"
 )
-"""Work arrays of :func:`_loads` / :func:`_residual` (allocated once per run by :func:`scratch`)."""
+"""Work arrays of :func:`_loads_track` / :func:`_residual` (allocated once per run by :func:`scratch`);
+``element`` is the :data:`bunker.forces.track_element.ElementWork` of the element law."""
 
 
 def scratch() -> tuple[Scratch, Scratch]:
@@ -442,19 +346,15 @@ def _scratch1() -> Scratch:
         qte=z(7),
         Ae=z((3, 3)),
         Sa=z((3, 3)),
-        Ge=z((3, 4)),
         we=z(3),
         Ry=z((3, 3)),
-        wk=z(48),
-        soilw=z((4, 9)),
-        loc7=z(7),
+        element=te.element_work(),
         pc=z(3),
         dp=z(3),
         wloc=z(3),
         tmp=z(3),
         Tw=z(3),
         org=z(3),
-        rs=z(3),
         r=z(3),
         R=np.eye(3),
         dR=np.eye(3),
@@ -469,68 +369,33 @@ def _scratch1() -> Scratch:
     )
 
 
-@njit(inline="always")
-def _loads_track(s, r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h):
-    com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf, soils, le = P
-    _loads_side(
-        s,
-        r,
-        R,
-        nu,
-        s_belt,
-        u_belt,
-        com,
-        slot_p,
-        slot_d,
-        slot_th,
-        slot_dth,
-        le[0],
-        geo,
-        gr,
-        tcon,
-        tf,
-        soils,
-        h,
-        st_c[0],
-        st_c[1],
-        st_c[2],
-        st_c[3],
-        st_c[4],
-        st_c[5],
-        st_t[0],
-        st_t[1],
-        st_t[2],
-        st_t[3],
-        st_t[4],
-        st_t[5],
-        st_t[6],
-        sc[s].Fp,
-        sc[s].Tp,
-        sc[s],
-    )
-
-
 @njit(cache=True)
-def _loads_serial(r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h):
+def _loads_serial(r, R, nu, step, model, committed, trial, sc):
     """Both tracks, one after the other (partial sums in sc[s].Fp, sc[s].Tp)."""
     for s in range(2):
-        _loads_track(s, r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h)
+        _loads_track(s, r, R, nu, step, model, committed, trial, sc[s])
 
 
 @njit(cache=True)
-def _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, res):
-    """Implicit-Euler residual G(nu) = M (nu - nu_n)/h + gyroscopic - loads - gravity (6,).
+def _residual(nu, step, body, model, committed, trial, sc, res):
+    """Implicit-Euler residual G(nu) = M (nu - nu_n)/h + gyroscopic - loads - gravity (6,) into res.
 
-    ``P`` is the tuple of constant arrays (com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf,
-    soils, le) built by :func:`_consts`.
+    Args:
+        nu: end-of-step velocities (6,); step: :data:`Step`; body: :data:`Body`; model: :data:`BeltModel`
+            (its law consts for this step length); committed, trial:
+            :data:`bunker.forces.track_element.PointStates` (trial written); sc: both tracks' scratch.
     """
-    com, slot_p, slot_d, slot_th, slot_dth, geo, gr, tcon, tf, soils, le = P
+    h = step.h
+    nu_n = step.nu_n
+    mass = body.mass
+    Ib = body.inertia
+    grav = body.gravity
     r = sc[0].r
     R = sc[0].R
-    _config(r_n, R_n, nu, h, r, R, sc[0].dR)
+    _config(step.r_n, step.R_n, nu, h, r, R, sc[0].dR)
     F = sc[0].F
     Tb = sc[0].Tb
-    _loads_serial(r, R, nu, s_belt, u_belt, P, st_c, st_t, sc, h)
+    _loads_serial(r, R, nu, step, model, committed, trial, sc)
     # per-track partial sums added in a fixed order
     for i in range(3):
         F[i] = sc[0].Fp[i] + sc[1].Fp[i]
@@ -554,14 +419,14 @@ def _residual(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st
 
 
 @njit(cache=True)
-def _iteration_matrix(nu, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, res0, W, eps):
+def _iteration_matrix(nu, step, body, model, committed, trial, sc, res0, W, eps):
     """Forward-difference dG/dnu (6 x 6) at nu; res0 is G(nu). The trial states are overwritten."""
     nup = nu.copy()
     rp = np.empty(6)
     for j in range(6):
         nup[:] = nu
         nup[j] += eps[j]
-        _residual(nup, nu_n, r_n, R_n, h, mass, Ib, grav, s_belt, u_belt, P, st_c, st_t, sc, rp)
+        _residual(nup, step, body, model, committed, trial, sc, rp)
         for i in range(6):
             W[i, j] = (rp[i] - res0[i]) / eps[j]
 
@@ -597,26 +462,25 @@ def _solve6(W, b, x):
 
 
 @njit(cache=True)
-def _newton(
-    nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, W, wstate, eps, opt_i, opt_f, stats
-):
-    """Modified Newton for one implicit-Euler step of length hs from nu (the predictor, overwritten).
+def _newton(nu, step, body, model, committed, trial, sc, W, wstate, eps, settings, stats):
+    """Modified Newton for one implicit-Euler :data:`Step` from nu (the predictor, overwritten).
 
     ``wstate`` = (step length the iteration matrix W belongs to, 1 if W must be refreshed first).
-    Returns True when converged; the trial states st_t then belong to the accepted velocities.
+    Returns True when converged; the trial states then belong to the accepted velocities.
     """
+    hs = step.h
     res = sc[0].res
     dnu = sc[0].dnu
-    tol_v = opt_f[F_TOL_V]
-    tol_w = opt_f[F_TOL_W]
+    tol_v = settings.tolerance_velocity
+    tol_w = settings.tolerance_angular
     its_since_W = 0
     last = math.inf
     res_old = sc[0].res_old
     dx = sc[0].dx
-    for it in range(opt_i[O_MAX_IT]):
-        _residual(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
+    for it in range(settings.max_iterations):
+        _residual(nu, step, body, model, committed, trial, sc, res)
         stats[0] += 1
-        if it > 0 and opt_i[O_BROYDEN] > 0:
+        if it > 0 and settings.broyden:
             # Broyden's rank-one update of the iteration matrix with the secant of the last correction
             # (dx = -dnu of the previous iteration), so later iterations converge faster
             xx = 0.0
@@ -630,15 +494,15 @@ def _newton(
                         u -= W[i, j] * dx[j]
                     for j in range(6):
                         W[i, j] += u * dx[j] / xx
-        if wstate[1] > 0.5 or wstate[0] != hs or its_since_W >= opt_i[O_JAC_IT]:
+        if wstate[1] > 0.5 or wstate[0] != hs or its_since_W >= settings.iterations_before_refresh:
             # iteration matrix at this iterate (its trial states are recomputed below)
-            _iteration_matrix(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res, W, eps)
+            _iteration_matrix(nu, step, body, model, committed, trial, sc, res, W, eps)
             stats[0] += 6
             stats[1] += 1
             wstate[0] = hs
             wstate[1] = 0.0
             its_since_W = 0
-            _residual(nu, nu_n, r_n, R_n, hs, mass, Ib, grav, sb, ub, Ph, st_c, st_t, sc, res)
+            _residual(nu, step, body, model, committed, trial, sc, res)
             stats[0] += 1
         res_old[:] = res
         if not _solve6(W, res, dnu):
@@ -685,37 +549,15 @@ test, accepted steps, doublings, halvings after steps with more than SLOW_ITERAT
 
 @njit(cache=True)
 def integrate(
-    hmin,
-    nlev,
-    nticks,
-    stride,
-    r0,
-    R0,
-    nu0,
-    mass,
-    Ib,
-    grav,
-    s_belt,
-    u_belt,
-    spr_out,
-    P,
-    st_c,
-    st_t,
-    sc,
-    rp_c,
-    sink_elem,
-    opt_i,
-    opt_f,
-    out,
-    stats,
-    mem,
+    grid, r0, R0, nu0, body, drive, model, committed, trial, sc, recording, settings, out, stats, mem
 ):
-    """Integrate nticks ticks of hmin with steps of hmin 2^j, j = 0 ... nlev; record every stride-th tick.
+    """Integrate grid.ticks ticks of hmin with steps of hmin 2^j, j = 0 ... grid.levels; record every
+    grid.stride-th tick.
 
-    The step starts at the largest, hmin 2^nlev. Newton starts from the last velocities. A step is
+    The step starts at the largest, hmin 2^levels. Newton starts from the last velocities. A step is
     accepted when Newton converges and the local error estimate of implicit Euler, half the difference
     between the converged velocities and the linear extrapolation of the last two steps, is within the
-    error tolerances (opt_f[4], opt_f[5]); a step that needed more than :data:`SLOW_ITERATIONS` Newton
+    error tolerances (``settings.error_*``); a step that needed more than :data:`SLOW_ITERATIONS` Newton
     iterations halves the following ones. A step
     whose Newton iteration fails is retried once with a fresh iteration matrix; a failing or rejected
     step is halved (down to hmin, then the run fails). After :data:`HOLD_STEPS` accepted steps with an
@@ -723,25 +565,35 @@ def integrate(
     doubled step, so every step ends on the tick grid and the outputs stay on the output grid.
 
     Args:
-        s_belt, u_belt: belt coordinate [m] and speed [m/s] per side at the ticks (2, nticks + 1).
-        spr_out: sprocket speeds (right, left) at the ticks for the outputs [rad/s] (2, nticks + 1).
-        rp_c: the reference point RP in C [m]; sink_elem: element whose grouser sinkage is recorded.
-        opt_i: (max Newton iterations, iterations before the iteration matrix is refreshed, Broyden
-            updates 0/1).
-        opt_f: (Newton tolerances [m/s], [rad/s], FD steps [m/s], [rad/s], error tolerances [m/s],
-            [rad/s]).
-        out: (nticks // stride + 1, N_OUT) samples: t, RP position, velocity, acceleration (world),
+        grid: :data:`Grid`.
+        r0, R0, nu0: start: CoM position (world) [m] (3,), rotation (3, 3), velocities (6,).
+        body: :data:`Body`; drive: :data:`Drive`; model: :data:`BeltModel`.
+        committed, trial: :data:`bunker.forces.track_element.PointStates` of both tracks' elements
+            (committed: read and updated on every accepted step).
+        sc: :func:`scratch`; recording: :data:`Recording`; settings: :data:`Settings`.
+        out: (ticks // stride + 1, N_OUT) samples: t, RP position, velocity, acceleration (world),
             angular velocity (world), R (row-major), sprocket right/left, sinkage left/right.
         stats: (N_STATS,) int64 output, see :data:`N_STATS`.
         mem: (N_MEM,) the integrator's memory (``MEM_*``): read at the start when its ``MEM_HAVE`` entry
             is 1 (a continued run: last step size, previous velocities, calm count, iteration matrix),
-            written at the end of a run that reached nticks, together with the final r, R, nu.
+            written at the end of a run that reached the last tick, together with the final r, R, nu.
 
     Returns:
         number of samples written.
     """
-    com = P[0]
-    ne = P[1].shape[1]
+    hmin = grid.hmin
+    nlev = grid.levels
+    nticks = grid.ticks
+    stride = grid.stride
+    mass = body.mass
+    Ib = body.inertia
+    s_belt = drive.belt_pos
+    u_belt = drive.belt_speed
+    spr_out = drive.sprocket
+    rp_c = recording.reference_point
+    sink_elem = recording.sinkage_element
+    com = model.com
+    ne = model.slot_p.shape[1]
     r_n = r0.copy()
     R_n = R0.copy()
     nu_n = nu0.copy()
@@ -751,11 +603,11 @@ def integrate(
     W = np.zeros((6, 6))
     wstate = np.array([0.0, 1.0])
     eps = np.empty(6)
-    eps[0:3] = opt_f[F_EPS_V]
-    eps[3:6] = opt_f[F_EPS_W]
-    err_v = opt_f[F_ERR_V]
-    err_w = opt_f[F_ERR_W]
-    tcon = P[7]
+    eps[0:3] = settings.fd_velocity
+    eps[3:6] = settings.fd_angular
+    err_v = settings.error_velocity
+    err_w = settings.error_angular
+    tcon = model.law
     tc_lev = np.empty((nlev + 1, tcon.shape[0]))
     for j in range(nlev + 1):
         tc_lev[j, :] = ad._effective_consts(tcon, hmin * 2.0**j)
@@ -823,7 +675,7 @@ def integrate(
             row[22] = spr_out[0, tick]
             row[23] = spr_out[1, tick]
             # grouser-tip sinkage (points 2, 3) of the recorded element, committed; sides left, right
-            dZ = st_c[4]
+            dZ = committed.sinkage
             row[24] = 0.5 * (dZ[sink_elem, 2] + dZ[sink_elem, 3])
             row[25] = 0.5 * (dZ[ne + sink_elem, 2] + dZ[ne + sink_elem, 3])
             nsamp += 1
@@ -834,7 +686,10 @@ def integrate(
             j -= 1
         m = 1 << j
         hs = m * hmin
-        Ph = (P[0], P[1], P[2], P[3], P[4], P[5], P[6], tc_lev[j], P[8], P[9], P[10])
+        model_h = BeltModel(
+            model.com, model.slot_p, model.slot_d, model.slot_th, model.slot_dth, model.element_length,
+            model.track, tc_lev[j],
+        )  # fmt: skip
         if wstate[1] < 0.5 and wstate[0] != hs:
             # a new step size: shift the inertia part of the iteration matrix (M / h); the load part is
             # left to the Broyden updates and to the refresh when the iteration slows down
@@ -855,28 +710,8 @@ def integrate(
             pred[i] = nu_n[i] + (hs / h_prev) * (nu_n[i] - nu_prev[i]) if extrapolate else nu_n[i]
             nu[i] = nu_n[i]
         its0 = stats[2]
-        ok = _newton(
-            nu,
-            nu_n,
-            r_n,
-            R_n,
-            hs,
-            mass,
-            Ib,
-            grav,
-            sb,
-            ub,
-            Ph,
-            st_c,
-            st_t,
-            sc,
-            W,
-            wstate,
-            eps,
-            opt_i,
-            opt_f,
-            stats,
-        )
+        step = Step(hs, nu_n, r_n, R_n, sb, ub)
+        ok = _newton(nu, step, body, model_h, committed, trial, sc, W, wstate, eps, settings, stats)
         if not ok:
             failed = True
             if not retried:
@@ -911,8 +746,8 @@ def integrate(
         _config(r_n, R_n, nu, hs, sc[0].r, sc[0].R, sc[0].dR)
         r_n[:] = sc[0].r
         R_n[:, :] = sc[0].R
-        for a in range(6):
-            st_c[a][:, :] = st_t[a]
+        for a in range(7):
+            committed[a][:, :] = trial[a]
         for i in range(3):
             acc[i] = (nu[i] - nu_n[i]) / hs
         for i in range(3):  # world angular acceleration

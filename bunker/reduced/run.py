@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker.conventions import GRAVITY_W
+from bunker.forces import track_element as te
 from bunker.reduced import model as rm
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.sim.run import Result, SimulationError, _signals, _versions, terrain_extent_check
@@ -103,25 +104,18 @@ def _check_state(state: ReducedState, setup: Setup) -> None:
         raise ValueError(f"initial_state.yaw: expected a finite angle, got {state.yaw!r}")
 
 
-def _consts(setup: Setup, rv: rm.ReducedVehicle) -> tuple:
-    """Constant arrays of the compiled core (the full model's contact kernel supplies the law constants)."""
-    from bunker.model.adapter import ContactKernel
-
-    # the full model's kernel object holds exactly the law constants the full model uses
-    k = ContactKernel.__new__(ContactKernel)
-    ContactKernel.__init__(k, setup.vehicle, setup.terrain, np.zeros(2 * (setup.vehicle.track.n + 8) * 7))
-    return (
-        np.ascontiguousarray(rv.com),
-        np.ascontiguousarray(rv.slot_p),
-        np.ascontiguousarray(rv.slot_d),
-        np.ascontiguousarray(rv.slot_th),
-        np.ascontiguousarray(rv.slot_dth),
-        k.geo,
-        np.ascontiguousarray(k.gr),
-        k.tcon,
-        k.tf,
-        k.soils,
-        np.array([setup.vehicle.track.element_length]),
+def _consts(setup: Setup, rv: rm.ReducedVehicle) -> rm.BeltModel:
+    """Constants of the compiled core (:data:`bunker.reduced.model.BeltModel`): the belt path and the
+    same contact constants the full model's kernel uses (:func:`bunker.model.adapter.kernel_model`)."""
+    return rm.BeltModel(
+        com=np.ascontiguousarray(rv.com),
+        slot_p=np.ascontiguousarray(rv.slot_p),
+        slot_d=np.ascontiguousarray(rv.slot_d),
+        slot_th=np.ascontiguousarray(rv.slot_th),
+        slot_dth=np.ascontiguousarray(rv.slot_dth),
+        element_length=float(setup.vehicle.track.element_length),
+        track=te.track_contact(setup.vehicle, setup.terrain),
+        law=te.law_consts(setup.vehicle),
     )
 
 
@@ -234,24 +228,35 @@ def run(
         st_c = tuple(np.array(a, float) for a in st0.contact)
         mem[:] = st0.memory
         t_start = float(st0.t)
-    st_t = tuple(np.zeros((2 * ne, 4)) for _ in range(7))
+    trial = te.point_states(2 * ne)
+    committed = te.PointStates(*st_c, np.zeros((2 * ne, 4)))
     out = np.zeros((nticks // stride + 2, rm.N_OUT))
     stats = np.zeros(rm.N_STATS, np.int64)
-    opt_i = np.array([cfg.max_iterations, cfg.iterations_before_refresh, int(cfg.broyden)], np.int64)
-    opt_f = np.array(
-        [cfg.tolerance_velocity, cfg.tolerance_angular, cfg.fd_velocity, cfg.fd_angular]
-        + [cfg.error_velocity, cfg.error_angular]
+    settings = rm.Settings(
+        max_iterations=int(cfg.max_iterations),
+        iterations_before_refresh=int(cfg.iterations_before_refresh),
+        broyden=bool(cfg.broyden),
+        tolerance_velocity=float(cfg.tolerance_velocity),
+        tolerance_angular=float(cfg.tolerance_angular),
+        fd_velocity=float(cfg.fd_velocity),
+        fd_angular=float(cfg.fd_angular),
+        error_velocity=float(cfg.error_velocity),
+        error_angular=float(cfg.error_angular),
     )
-    head = (r0, np.ascontiguousarray(R0), nu0, rv.mass, np.ascontiguousarray(rv.inertia))
-    head += (np.asarray(GRAVITY_W, float), s_belt, u_belt, spr, P, st_c, st_t, rm.scratch())
-    head += (np.asarray(setup.vehicle.chassis.reference_point, float), SINKAGE_ELEMENT, opt_i, opt_f)
+    body = rm.Body(float(rv.mass), np.ascontiguousarray(rv.inertia), np.asarray(GRAVITY_W, float))
+    drive = rm.Drive(s_belt, u_belt, spr)
+    recording = rm.Recording(np.asarray(setup.vehicle.chassis.reference_point, float), SINKAGE_ELEMENT)
+    start = (r0, np.ascontiguousarray(R0), nu0, body, drive, P, committed, trial, rm.scratch(), recording)
     # load (or compile) the numba core outside the timed solve: a zero-step run of the same types
     t_c = time.perf_counter()
-    rm.integrate(hmin, nlev, 0, stride, *head, np.zeros((2, rm.N_OUT)), np.zeros_like(stats), mem.copy())
+    rm.integrate(
+        rm.Grid(hmin, nlev, 0, stride), *start, settings, np.zeros((2, rm.N_OUT)), np.zeros_like(stats),
+        mem.copy(),
+    )  # fmt: skip
     t_compile = time.perf_counter() - t_c
     t_build = time.perf_counter() - wall0 - t_compile - t_belt
     t0 = time.perf_counter()
-    nsamp = rm.integrate(hmin, nlev, nticks, stride, *head, out, stats, mem)
+    nsamp = rm.integrate(rm.Grid(hmin, nlev, nticks, stride), *start, settings, out, stats, mem)
     wall_solve = time.perf_counter() - t0
     if stats[3] >= 0:
         raise SimulationError(
@@ -274,7 +279,7 @@ def run(
         nu=mem[rm.MEM_NU : rm.MEM_NU + 6].copy(),
         belt=s_belt[:, nticks].copy(),
         motor_speed=motor_end,
-        contact=tuple(a.copy() for a in st_c),
+        contact=tuple(a.copy() for a in committed[:6]),
         memory=mem.copy(),
         setup_key=_setup_key(setup),
         yaw=float(signals["yaw"].iloc[-1]),

@@ -232,6 +232,9 @@ class TerrainContactSpec:
         E_rubber: [Pa]; rubber_damping: k_vr [Pa s/m]; rate_delay: delay of the rate estimate [s].
         shear_reset_rate: kappa_j [1/s]; direction_speed_floor, bulldozing_speed_ramp [m/s];
         step_sharpness: w of H(v) [s/m]; rigid_threshold: [m]; shear_scheme: 0 backward Euler, 1 trapezoidal.
+        far_height: quick rejection: an element whose S origin is this far above the ground has no point
+            in contact [m]; jacobian_velocity_chord: chord of the velocity columns of the terrain
+            Jacobian [m/s].
     """
 
     n_lateral: int
@@ -244,6 +247,8 @@ class TerrainContactSpec:
     step_sharpness: float
     rigid_threshold: float
     shear_scheme: int
+    far_height: float
+    jacobian_velocity_chord: float
 
 
 @dataclass(frozen=True)
@@ -695,6 +700,8 @@ def build_vehicle(data: dict, source: str, layout: dict, layout_source: str) -> 
         shear_scheme={"backward_euler": 0, "trapezoidal": 1}[
             tc.str("shear_scheme", choices=("backward_euler", "trapezoidal"))
         ],
+        far_height=tc.float("far_height_m", positive=True, max=10.0),
+        jacobian_velocity_chord=tc.float("jacobian_velocity_chord_m_s", positive=True, max=1.0),
     )
     if tcs.n_lateral != 2:
         raise SpecError(

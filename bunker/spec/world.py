@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from bunker.forces import soil_laws
 from bunker.spec._reader import Section, SpecError
 
-SOIL_KEYS = ("mu", "kc", "kphi", "kv", "n", "c", "tanphi", "K", "gamma_s")
-"""Order of the soil parameter vector used by the force laws (MODEL.md §9.2)."""
+SOIL_KEYS = soil_laws.PARAMETERS
+"""Order of the soil parameter vector used by the force laws (MODEL.md §9.2; defined once in
+:mod:`bunker.forces.soil_laws`)."""
 
 
 @dataclass(frozen=True)
@@ -22,6 +24,8 @@ class SoilSpec:
         name: soil set name.
         mu: friction cap [-]; kc [N/m^(n+1)]; kphi [N/m^(n+2)]; kv [Pa s/m]; n [-]; c [Pa];
         tanphi: tangent of the internal friction angle [-]; K: Janosi shear modulus [m]; gamma_s [N/m^3].
+        law: the soil law (YAML ``law``, :data:`bunker.forces.soil_laws.LAW_NAMES`; default the authors'
+            ``bekker_rubber``).
     """
 
     name: str
@@ -34,10 +38,12 @@ class SoilSpec:
     tanphi: float
     K: float
     gamma_s: float
+    law: str = soil_laws.DEFAULT_LAW
 
     def vector(self) -> np.ndarray:
-        """The parameters in SOIL_KEYS order."""
-        return np.array([getattr(self, k) for k in SOIL_KEYS])
+        """The kernel's soil-table row: the parameters in SOIL_KEYS order, then the law's code
+        (:data:`bunker.forces.soil_laws.COLUMNS`)."""
+        return np.array([*(getattr(self, k) for k in SOIL_KEYS), soil_laws.law_code(self.law)], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -224,6 +230,7 @@ def build_soil(name: str, data: dict, source: str) -> SoilSpec:
         tanphi=math.tan(math.radians(s.float("phi_deg", min=0.0, max=89.0))),
         K=s.float("K", positive=True),
         gamma_s=s.float("gamma_s", min=0.0),
+        law=s.str("law", soil_laws.DEFAULT_LAW, choices=soil_laws.LAW_NAMES),
     )
     s.done()
     if soil.kc <= 0 and soil.kphi <= 0:

@@ -2,6 +2,8 @@
 #   mu: friction cap mu_s [-]; kc [N/m^(n+1)]; kphi [N/m^(n+2)]; kv: soil damping [Pa s/m]; n [-];
 #   c: cohesion [Pa]; phi_deg: internal friction angle [deg]; K: shear modulus (Janosi) [m];
 #   gamma_s: soil weight density [N/m^3].
+#   law (optional): the soil law of the normal pressure (bunker/forces/soil_laws): bekker_rubber (default, the
+#   authors' Bekker sinkage in series with the track rubber) or bekker_rigid (Bekker sinkage, no rubber).
 rigid_default:            # Surface_base built-in defaults ("rigid"); linoleum (Fig 15/16) and outside every area
   mu: 0.7
   kc: 0.0
@@ -12,7 +14,7 @@ rigid_default:            # Surface_base built-in defaults ("rigid"); linoleum (
   phi_deg: 44.5
   K: 0.0002
   gamma_s: 14126.4
-sandy_loam:               # Fig 18/20 (Wong's sandy loam; the paper's Table 1 prints kN-based values)
+sandy_loam: &sandy_loam   # Fig 18/20 (Wong's sandy loam; the paper's Table 1 prints kN-based values)
   mu: 0.9
   kc: 52530.0
   kphi: 1127970.0
@@ -45,3 +47,6 @@ lete_sand:                # a firmer soil for the multi-soil example terrains (b
   phi_deg: 31.1
   K: 0.012
   gamma_s: 15700.0
+sandy_loam_rigid_track:   # sandy loam under the bekker_rigid law (no rubber in series): the law registry's example; not used by the paper
+  <<: *sandy_loam         # every parameter of sandy_loam (YAML merge key) ...
+  law: bekker_rigid       # ... with the other soil law

@@ -9,6 +9,7 @@ import pytest
 from numba import njit
 
 from bunker.forces import surface as sf
+from bunker.forces import terrain_contact as tc
 from bunker.spec import load_terrain
 from bunker.spec._reader import load_yaml
 from bunker.spec.world import build_terrain
@@ -219,7 +220,7 @@ def _kernel_probe(x, y, tf, soils):
 def test_kernel_query_matches_numpy_functions(name):
     t = load_terrain(name)
     tf, soils = sf.terrain_arrays(t)
-    assert soils.shape == (len(t.soils), 9) and soils.shape[0] >= 2
+    assert soils.shape == (len(t.soils), tc.N_SOIL) and soils.shape[0] >= 2
     np.testing.assert_array_equal(soils[-1], t.soil_outside.vector())
     rng = np.random.default_rng(4)
     x0, x1, y0, y1 = t.area
@@ -246,4 +247,4 @@ def test_tf_layout():
     f = int(tf[sf.H_OFF_FACE])
     assert f == o + 3 * n and tf.size == f + 24
     np.testing.assert_array_equal(tf[f:].reshape(4, 6), t.face_soil)
-    assert soils.shape == (3, 9) and t.soil_names == ("sandy_loam", "lete_sand", "rigid_default")
+    assert soils.shape == (3, tc.N_SOIL) and t.soil_names == ("sandy_loam", "lete_sand", "rigid_default")

@@ -105,26 +105,12 @@ def run(
         _four(vx),
         _four(vz),
         _soil(soil),
-        element["has_grouser"],
-        element["cm1"],
-        element["cm2"],
-        element["lg"],
-        element["fr"],
-        element["fl"],
+        tc.GrouserPiece(*(element[k] for k in ("has_grouser", "cm1", "cm2", "lg", "fr", "fl"))),
         consts,
         float(h),
-        _four(jx_n),
-        _four(jz_n),
-        _four(vx_n),
-        _four(vz_n),
-        _four(dZ_delay),
-        _four(dl_delay),
-        out.QM,
-        out.jx,
-        out.jz,
-        out.dZ,
-        out.dl,
-        out.P,
+        tc.ShearState(_four(jx_n), _four(jz_n), _four(vx_n), _four(vz_n)),
+        tc.DelayedState(_four(dZ_delay), _four(dl_delay)),
+        tc.LawOutput(out.QM, out.jx, out.jz, out.dZ, out.dl, out.P),
     )
     return out
 
@@ -697,6 +683,7 @@ def test_callable_from_a_numba_kernel_with_array_views():
 
     @njit
     def kernel(sigma, vx, soil, consts, state, out_qm, out_pts):
+        piece = tc.GrouserPiece(True, 0.019573828, 0.00879, 0.0146, True, True)
         for e in range(sigma.shape[0]):
             tc.element_terrain_load(
                 sigma[e],
@@ -704,26 +691,14 @@ def test_callable_from_a_numba_kernel_with_array_views():
                 vx[e],
                 vx[e],
                 soil[e],
-                True,
-                0.019573828,
-                0.00879,
-                0.0146,
-                True,
-                True,
+                piece,
                 consts,
                 1e-3,
-                state[e, 0],
-                state[e, 1],
-                state[e, 2],
-                state[e, 3],
-                state[e, 4],
-                state[e, 5],
-                out_qm[e],
-                out_pts[e, 0],
-                out_pts[e, 1],
-                out_pts[e, 2],
-                out_pts[e, 3],
-                out_pts[e, 4],
+                tc.ShearState(state[e, 0], state[e, 1], state[e, 2], state[e, 3]),
+                tc.DelayedState(state[e, 4], state[e, 5]),
+                tc.LawOutput(
+                    out_qm[e], out_pts[e, 0], out_pts[e, 1], out_pts[e, 2], out_pts[e, 3], out_pts[e, 4]
+                ),
             )
 
     n_el = 3

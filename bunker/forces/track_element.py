@@ -1,0 +1,308 @@
+"""One track element against the terrain: its contact points, the out-of-contact branch and the law call.
+
+The one home of the per-element track-terrain contact used by both models: the full model
+(:mod:`bunker.model.adapter`, elements are Exudyn nodes) and the reduced model
+(:mod:`bunker.reduced.model`, elements ride on a rigid belt path). The caller supplies the element's
+pose and motion; :func:`element_contact` finds the contact points, asks the terrain for the elevation
+and the soil under each of them, evaluates the law :func:`bunker.forces.terrain_contact.element_terrain_load`
+when a point is below the surface, and returns the load.
+
+Frames (MODEL.md §6.1): world W (z up). The element's node frame E (position ``node_pos``, rotation
+``node_rot``: W from E) and the authors' S frame of the element (axes ``s_axes`` = ``node_rot`` times
+:data:`bunker.conventions.M_AUTHORS`, columns x_S along the track, y_S the inner normal, z_S lateral;
+origin at ``ground_origin`` in E: the x = 0 end, outer surface, -z edge).
+
+Contact points (index ``k``, the law's order ``PT_*``), in S coordinates::
+
+    0: O1,1  (base_x, 0,    z_1)     2: O2,1  (tip_x, -h_g, z_1)
+    1: O1,2  (base_x, 0,    z_2)     3: O2,2  (tip_x, -h_g, z_2)
+
+with the patch centres ``z_m`` = :func:`bunker.forces.terrain_contact.patch_centre` of the track width and
+n_z (0.0375, 0.1125 m for the 0.15 m track), ``base_x``, ``tip_x`` the element's grouser data
+(:data:`Grousers`) and ``h_g`` the grouser height. Elements without a grouser have no active O2 points.
+
+Signs: the returned :data:`ElementLoad` is the load ON the element (world components): the force at
+the S origin and the torque about it (the law's code cut vector QM with the sign flipped).
+
+Out of contact (no active point below the surface) the load is zero, sinkage, deflection and pressure
+are zero, the shear displacements decay exactly, j = j_n exp(-kappa_j h) (MODEL.md §8.3), and the
+points' velocities ARE recorded: the committed velocity is the v_n of the trapezoidal shear update of
+the first step in contact, and a point's velocity does not depend on whether it touches the ground.
+When the S origin is more than ``far_height`` above the ground below it, no point can touch and the
+terrain is not asked under the points (quick rejection; the same results as asking).
+
+Non-smooth places: the contact switch of each point (sigma = 0), the quick rejection (exact, no effect on
+the results) and those of the law (see :mod:`bunker.forces.terrain_contact`).
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from bunker.forces import surface as sf
+from bunker.forces import terrain_contact as tc
+
+ElementGeometry = namedtuple("ElementGeometry", "ground_origin grouser_height patch_z far_height")
+"""Geometry shared by the elements of a track.
+
+Attributes:
+    ground_origin: (3,) S origin in the element's node frame E [m].
+    grouser_height: h_g [m].
+    patch_z: (n_z,) lateral positions z_S of the patch centres [m] (:func:`patch_centres`).
+    far_height: quick-rejection height of the S origin above the ground [m]
+        (``vehicle.terrain_contact.far_height_m``).
+"""
+
+ElementMotion = namedtuple("ElementMotion", "pos vel rot axes omega")
+"""Pose and motion of one element (world components): node position (>= 3,) [m] and velocity (>= 3,)
+[m/s], node rotation (3, 3) (world from E), S axes (3, 3) (world from S: ``rot`` times
+:data:`bunker.conventions.M_AUTHORS`), angular velocity (3,) [rad/s]."""
+
+Grousers = namedtuple("Grousers", "present base_x tip_x length face_plus face_minus")
+"""The grouser piece of each element of a track ((n,) arrays; fields as
+:data:`bunker.forces.terrain_contact.GrouserPiece`)."""
+
+Surface = namedtuple("Surface", "elevation soils")
+"""The terrain for the kernels: the packed surface ``tf`` and the soil table
+(:func:`bunker.forces.surface.terrain_arrays`)."""
+
+TrackContact = namedtuple("TrackContact", "element grousers surface")
+"""What the contact of a track's elements needs besides the law's constants: the
+:data:`ElementGeometry`, the :data:`Grousers` and the :data:`Surface`."""
+
+PointStates = namedtuple("PointStates", "shear_x shear_z vel_x vel_z sinkage deflection pressure")
+"""Contact states of the four points of every element, (n_elements, 4) arrays: shear displacements
+along x_S, z_S [m], point velocities along x_S, z_S [m/s], soil sinkage [m], rubber deflection [m],
+pressure [Pa]. One bundle holds the committed states, another the trial states of the last residual."""
+
+ElementWork = namedtuple("ElementWork", "origin sigma vel_x vel_z soil cut")
+"""Scratch of :func:`element_contact` (allocated once per kernel call, :func:`element_work`): S origin
+(3,), penetration, velocities along x_S and z_S of the points (4,), their soil rows (4, N_SOIL), the
+law's cut vector (6,)."""
+
+ElementLoad = namedtuple("ElementLoad", "in_contact force torque origin")
+"""Result of :func:`element_contact`: whether a point is in contact, the force [N] and the torque about
+the S origin [N m] on the element and the S origin itself [m], world components (3-tuples)."""
+
+
+def patch_centres(width: float, n_z: int) -> np.ndarray:
+    """Lateral positions z_S of the patch centres, w_e (m + 1/2)/n_z, m = 0 ... n_z - 1 [m].
+
+    The same expression as the law's (:func:`bunker.forces.terrain_contact.patch_centre`), so the points
+    and the law's moment arms agree for any track width.
+    """
+    return np.array([tc.patch_centre(float(width), float(n_z), m) for m in range(int(n_z))])
+
+
+def element_geometry(vehicle) -> ElementGeometry:
+    """The :data:`ElementGeometry` of a :class:`bunker.spec.VehicleSpec`'s track."""
+    tr = vehicle.track
+    t = vehicle.terrain_contact
+    return ElementGeometry(
+        ground_origin=np.ascontiguousarray(tr.ground_frame_S, dtype=float),
+        grouser_height=float(tr.grouser_height),
+        patch_z=patch_centres(tr.width, t.n_lateral),
+        far_height=float(t.far_height),
+    )
+
+
+def grousers(track) -> Grousers:
+    """The :data:`Grousers` of a :class:`bunker.spec.TrackSpec` (one entry per element)."""
+    b = lambda a: np.ascontiguousarray(a, dtype=np.bool_)  # noqa: E731
+    f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+    return Grousers(
+        present=b(track.grouser_has),
+        base_x=f(track.grouser_cm1),
+        tip_x=f(track.grouser_cm2),
+        length=f(track.grouser_lg),
+        face_plus=b(track.grouser_fr),
+        face_minus=b(track.grouser_fl),
+    )
+
+
+def law_consts(vehicle) -> np.ndarray:
+    """The law's consts vector (:func:`bunker.forces.terrain_contact.terrain_consts`) of a vehicle."""
+    tr = vehicle.track
+    t = vehicle.terrain_contact
+    return tc.terrain_consts(
+        l_e=tr.element_length,
+        w_e=tr.width,
+        h_e=tr.thickness,
+        h_g=tr.grouser_height,
+        E_r=t.E_rubber,
+        k_vr=t.rubber_damping,
+        n_z=t.n_lateral,
+        delay=t.rate_delay,
+        kappa_j=t.shear_reset_rate,
+        v_floor=t.direction_speed_floor,
+        v_ramp=t.bulldozing_speed_ramp,
+        w_step=t.step_sharpness,
+        rigid_threshold=t.rigid_threshold,
+        shear_scheme=t.shear_scheme,
+    )
+
+
+def surface(terrain) -> Surface:
+    """The :data:`Surface` of a :class:`bunker.spec.TerrainSpec`."""
+    return Surface(*sf.terrain_arrays(terrain))
+
+
+def track_contact(vehicle, terrain) -> TrackContact:
+    """The :data:`TrackContact` of a vehicle's track on a terrain."""
+    return TrackContact(element_geometry(vehicle), grousers(vehicle.track), surface(terrain))
+
+
+def point_states(n_elements: int) -> PointStates:
+    """Zeroed :data:`PointStates` for ``n_elements`` elements."""
+    return PointStates(*(np.zeros((n_elements, tc.N_POINTS)) for _ in PointStates._fields))
+
+
+@njit(cache=True)
+def element_work():
+    """Fresh :data:`ElementWork` scratch."""
+    return ElementWork(
+        np.zeros(3), np.zeros(tc.N_POINTS), np.zeros(tc.N_POINTS), np.zeros(tc.N_POINTS),
+        np.zeros((tc.N_POINTS, tc.N_SOIL)), np.zeros(6),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def point_offset(geometry, grousers, e, k):
+    """S coordinates (x, y, z) [m] of contact point k (``PT_*`` order) of element e."""
+    if k < 2:
+        x = grousers.base_x[e]
+        y = 0.0
+    else:
+        x = grousers.tip_x[e]
+        y = -geometry.grouser_height
+    return x, y, geometry.patch_z[k % 2]
+
+
+@njit(cache=True)
+def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, work):
+    """Terrain load on one element and its trial contact states (module docstring: frames, points, signs).
+
+    Args:
+        motion: the element's :data:`ElementMotion`.
+        track: :data:`TrackContact` (geometry, grousers, surface); e: the element's index in the track.
+        consts: the law's consts vector (:func:`bunker.forces.terrain_contact.terrain_consts`; the delay
+            already adapted to the step).
+        h: time since the committed state [s].
+        committed: :data:`PointStates` at the committed time; delayed:
+            :data:`bunker.forces.terrain_contact.DelayedState` of (n_elements, 4) arrays at t - delay.
+        k: the element's row in committed, delayed and trial.
+        trial: :data:`PointStates`, row k overwritten (shear, velocities, sinkage, deflection, pressure).
+        work: :data:`ElementWork` scratch.
+
+    Returns:
+        :data:`ElementLoad` (zero force and torque out of contact).
+    """
+    node_pos = motion.pos
+    node_vel = motion.vel
+    node_rot = motion.rot
+    s_axes = motion.axes
+    omega = motion.omega
+    geometry = track.element
+    grousers = track.grousers
+    surface = track.surface
+    so = geometry.ground_origin
+    rs = work.origin
+    for i in range(3):
+        rs[i] = node_pos[i] + node_rot[i, 0] * so[0] + node_rot[i, 1] * so[1] + node_rot[i, 2] * so[2]
+    tf = surface.elevation
+    soils = surface.soils
+    zg, _ = sf.query(rs[0], rs[1], tf, soils)
+    has = grousers.present[e]
+    sigma = work.sigma
+    vx = work.vel_x
+    vz = work.vel_z
+    soil = work.soil
+    cos_theta = s_axes[2, 1]
+    if cos_theta < 1e-6:
+        cos_theta = 1e-6
+    any_contact = False
+    far = rs[2] - zg > geometry.far_height
+    for p in range(tc.N_POINTS):
+        o0, o1, o2 = point_offset(geometry, grousers, e, p)
+        px = rs[0] + s_axes[0, 0] * o0 + s_axes[0, 1] * o1 + s_axes[0, 2] * o2
+        py = rs[1] + s_axes[1, 0] * o0 + s_axes[1, 1] * o1 + s_axes[1, 2] * o2
+        pz = rs[2] + s_axes[2, 0] * o0 + s_axes[2, 1] * o1 + s_axes[2, 2] * o2
+        l0 = px - node_pos[0]
+        l1 = py - node_pos[1]
+        l2 = pz - node_pos[2]
+        v0 = (omega[1] * l2 - omega[2] * l1) + node_vel[0]
+        v1 = (omega[2] * l0 - omega[0] * l2) + node_vel[1]
+        v2 = (omega[0] * l1 - omega[1] * l0) + node_vel[2]
+        vx[p] = v0 * s_axes[0, 0] + v1 * s_axes[1, 0] + v2 * s_axes[2, 0]
+        vz[p] = v0 * s_axes[0, 2] + v1 * s_axes[1, 2] + v2 * s_axes[2, 2]
+        if far:
+            sigma[p] = -1.0
+            soil[p, :] = soils[soils.shape[0] - 1, :]
+            continue
+        z, isoil = sf.query(px, py, tf, soils)
+        sigma[p] = z - pz
+        soil[p, :] = soils[isoil, :]
+        if sigma[p] > 0.0 and (p < 2 or has):
+            any_contact = True
+    if not any_contact:
+        # no active point below the surface: the law reduces to the exact decay of the shear state
+        decay = math.exp(-consts[tc.C_KAPPA_J] * h)
+        for p in range(tc.N_POINTS):
+            trial.shear_x[k, p] = committed.shear_x[k, p] * decay
+            trial.shear_z[k, p] = committed.shear_z[k, p] * decay
+            trial.vel_x[k, p] = vx[p]
+            trial.vel_z[k, p] = vz[p]
+            trial.sinkage[k, p] = 0.0
+            trial.deflection[k, p] = 0.0
+            trial.pressure[k, p] = 0.0
+        return ElementLoad(False, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (rs[0], rs[1], rs[2]))
+    cut = work.cut
+    cut[:] = 0.0
+    piece = tc.GrouserPiece(
+        has, grousers.base_x[e], grousers.tip_x[e], grousers.length[e], grousers.face_plus[e],
+        grousers.face_minus[e],
+    )  # fmt: skip
+    before = tc.ShearState(committed.shear_x[k], committed.shear_z[k], committed.vel_x[k], committed.vel_z[k])
+    out = tc.LawOutput(
+        cut, trial.shear_x[k], trial.shear_z[k], trial.sinkage[k], trial.deflection[k], trial.pressure[k]
+    )
+    tc.element_terrain_load(
+        sigma, cos_theta, vx, vz, soil, piece, consts, h, before,
+        tc.DelayedState(delayed.sinkage[k], delayed.deflection[k]), out,
+    )  # fmt: skip
+    for p in range(tc.N_POINTS):
+        trial.vel_x[k, p] = vx[p]
+        trial.vel_z[k, p] = vz[p]
+    f0 = -(s_axes[0, 0] * cut[0] + s_axes[0, 1] * cut[1] + s_axes[0, 2] * cut[2])
+    f1 = -(s_axes[1, 0] * cut[0] + s_axes[1, 1] * cut[1] + s_axes[1, 2] * cut[2])
+    f2 = -(s_axes[2, 0] * cut[0] + s_axes[2, 1] * cut[1] + s_axes[2, 2] * cut[2])
+    t0 = -(s_axes[0, 0] * cut[3] + s_axes[0, 1] * cut[4] + s_axes[0, 2] * cut[5])
+    t1 = -(s_axes[1, 0] * cut[3] + s_axes[1, 1] * cut[4] + s_axes[1, 2] * cut[5])
+    t2 = -(s_axes[2, 0] * cut[3] + s_axes[2, 1] * cut[4] + s_axes[2, 2] * cut[5])
+    return ElementLoad(True, (f0, f1, f2), (t0, t1, t2), (rs[0], rs[1], rs[2]))
+
+
+def inline_clone(dispatcher, **globals_update):
+    """An ``inline='always'`` numba function with the SAME Python source as ``dispatcher`` (its globals
+    optionally redirected, e.g. to inlined callees)."""
+    py = dispatcher.py_func
+    g = dict(py.__globals__)
+    g.update(globals_update)
+    fn = types.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    return njit(inline="always")(fn)
+
+
+element_contact_inline = inline_clone(element_contact)
+""":func:`element_contact` inlined into the caller (the law stays a call): a call with this many array
+arguments costs about as much as a far-away element's whole evaluation."""
+
+_tc_inline = types.ModuleType("bunker.forces.terrain_contact_inline")
+_tc_inline.__dict__.update({k: v for k, v in vars(tc).items() if not k.startswith("__")})
+_tc_inline.element_terrain_load = inline_clone(tc.element_terrain_load)
+element_contact_law_inline = inline_clone(element_contact, tc=_tc_inline)
+""":func:`element_contact` with the law inlined too (same source; the reduced model's element loop)."""
