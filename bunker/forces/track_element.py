@@ -103,10 +103,18 @@ def element_geometry(vehicle) -> ElementGeometry:
     """The :data:`ElementGeometry` of a :class:`bunker.spec.VehicleSpec`'s track."""
     tr = vehicle.track
     t = vehicle.terrain_contact
+    z = patch_centres(tr.width, t.n_lateral)
+    # the quick rejection is exact only if every contact point lies within far_height of the S origin
+    reach = math.sqrt(tr.element_length**2 + tr.grouser_height**2 + float(np.max(z)) ** 2)
+    if not t.far_height > reach:
+        raise ValueError(
+            f"{vehicle.source}: terrain_contact.far_height_m = {t.far_height} must exceed the contact "
+            f"points' distance from the S origin, {reach:.4f} m (element, grouser, patches)"
+        )
     return ElementGeometry(
         ground_origin=np.ascontiguousarray(tr.ground_frame_S, dtype=float),
         grouser_height=float(tr.grouser_height),
-        patch_z=patch_centres(tr.width, t.n_lateral),
+        patch_z=z,
         far_height=float(t.far_height),
     )
 

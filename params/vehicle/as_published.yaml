@@ -105,5 +105,5 @@ terrain_contact:                                    # MODEL §8
   step_sharpness_s_m: 1000.0
   rigid_threshold_m: 0.001
   shear_scheme: trapezoidal                         # integration of the shear displacement inside the residual (EXUDYN_NOTES §4)
-  far_height_m: 0.25                                # quick rejection: S origin this far above the ground -> no point in contact (the points lie within 0.16 m of it; exact, no effect on results; project choice)
+  far_height_m: 0.25                                # quick rejection: S origin this far above the ground -> no point in contact (the points lie within 0.12 m of it; exact, no effect on results; project choice)
   jacobian_velocity_chord_m_s: 5.0e-3               # chord (not tangent) of the terrain block's velocity columns in the contact Jacobian: the shear direction is regularised below 1 cm/s and a chord keeps Newton from overshooting (iteration matrix only; project choice, measured)

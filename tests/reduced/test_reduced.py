@@ -65,14 +65,17 @@ def test_belt_pitch_radius_is_the_firmware_wheel_radius():
 
 
 def test_the_element_law_is_the_full_models():
-    """The reduced loop calls the full model's per-element law (inlined clone of the same source)."""
+    """The reduced loop calls the full model's per-element contact (an inlined clone of the same source)."""
+    from bunker.conventions import M_AUTHORS
+    from bunker.forces import terrain_contact as tc
+    from bunker.forces import track_element as te
     from bunker.model import adapter as ad
-
-    setup = load_setup("fig20")
     from bunker.reduced.run import _consts
 
+    setup = load_setup("fig20")
     P = _consts(setup, rm.lumped_vehicle(setup.vehicle))
-    geo, gr, tcon, tf, soils = P[5], P[6], ad._effective_consts(P[7], 5e-3), P[8], P[9]
+    assert rm._element_contact is te.element_contact_law_inline
+    consts = ad._effective_consts(P.law, 5e-3)
     rng = np.random.default_rng(3)
     n_contact = 0
     for trial in range(40):
@@ -82,27 +85,23 @@ def test_the_element_law_is_the_full_models():
         Ae = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) @ np.array(
             [[math.cos(a[2]), -math.sin(a[2]), 0], [math.sin(a[2]), math.cos(a[2]), 0], [0, 0, 1]]
         )
-        Sa = Ae @ ad.M_AUTH
         qe = np.zeros(7)
         qe[:3] = [rng.uniform(-1, 1), rng.uniform(-1, 1), 0.006 + rng.uniform(-0.012, 0.004)]
         qte = np.zeros(7)
         qte[:3] = rng.normal(size=3) * 0.2
-        we = rng.normal(size=3) * 0.5
-        states = [rng.uniform(0, 1e-3, 4) for _ in range(6)]
+        motion = te.ElementMotion(qe, qte, Ae, Ae @ M_AUTHORS, rng.normal(size=3) * 0.5)
+        committed = te.PointStates(*(rng.uniform(0, 1e-3, (1, 4)) for _ in range(7)))
+        delayed = tc.DelayedState(committed.sinkage, committed.deflection)
         outs = []
-        for fn in (ad._element_terrain_core, rm._element_terrain):
-            wk = np.zeros(48)
-            o = [np.zeros(4) for _ in range(7)]
-            act = fn(
-                qe, qte, Ae, Sa, np.zeros((3, 4)), we, geo, gr[e], tcon, tf, soils, 5e-3,
-                *states, np.zeros(7), *o, wk, np.zeros((4, 9)),
-            )  # fmt: skip
-            outs.append((act, wk[30:39].copy(), [x.copy() for x in o]))
-        assert outs[0][0] == outs[1][0]
-        assert np.array_equal(outs[0][1], outs[1][1])
-        for x, y in zip(outs[0][2], outs[1][2], strict=True):
+        for fn in (te.element_contact, rm._element_contact):
+            trial_states = te.point_states(1)
+            work = te.element_work()
+            load = fn(motion, P.track, e, consts, 5e-3, committed, delayed, 0, trial_states, work)
+            outs.append((load, trial_states))
+        assert outs[0][0] == outs[1][0]  # bit-identical load (in_contact, force, torque, origin)
+        for x, y in zip(outs[0][1], outs[1][1], strict=True):
             assert np.array_equal(x, y)
-        n_contact += bool(outs[0][0])
+        n_contact += bool(outs[0][0].in_contact)
     assert 5 < n_contact < 40  # both branches exercised
 
 
