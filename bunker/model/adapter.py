@@ -8,7 +8,10 @@ Jacobian; never one Python callback per contact point.
 
 * Kinematics: node coordinates -> frames N (roller contact) and S (ground contact) in the authors'
   axis convention (x along, y inner normal, z lateral), which is what the laws in
-  :mod:`bunker.forces` expect.
+  :mod:`bunker.forces` expect. An element's terrain contact (its points, the out-of-contact branch and
+  the law call) is :func:`bunker.forces.track_element.element_contact`, shared with the reduced model.
+* Data: the static description is one :data:`KernelModel`, the evolving states one :data:`KernelState`
+  (named bundles of arrays that numba takes as they are).
 * Loads: each point load is mapped exactly (force at the contact point, torque about the node) to
   generalized forces, Q_pos = F and Q_ep = G(p)^T tau, G the world Euler-parameter matrix.
 * Jacobian: sparse, one block per active pair / element, by forward differences of the same local

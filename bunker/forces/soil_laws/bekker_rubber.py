@@ -23,6 +23,7 @@ by safeguarded Newton + bisection on the bracket.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from numba import njit
 
@@ -32,10 +33,14 @@ DESCRIPTION = "Bekker sinkage with the soil damping, in series with the track ru
 _EPS = 2.220446049250313e-16
 _MAX_IT = 60
 
+Springs = namedtuple("Springs", "sigma cos_theta k n kv dz_delay kr kvr dl_delay inv_delay")
+"""The two series springs of one point (arguments of :func:`split`, with 1/delay [1/s])."""
+
 
 @njit(cache=True)
-def _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r):
-    """g(z) = S(z) - w_r R(z), dg/dz, S(z) and a rounding-noise scale of g (see soil_rubber_split)."""
+def _split_eval(z, sp, w_r):
+    """g(z) = S(z) - w_r R(z), dg/dz, S(z) and a rounding-noise scale of g (see :func:`split`)."""
+    sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay = sp
     if z > 0.0:
         zn = z if n == 1.0 else z**n
         s = k * zn + kv * (z - dz_delay) * inv_delay
@@ -53,9 +58,7 @@ def _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_
 
 
 @njit(cache=True)
-def _solve_increasing(
-    lo, hi, f_lo, f_hi, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r
-):
+def _solve_increasing(lo, hi, f_lo, f_hi, sp, w_r):
     """Root of the increasing g on [lo, hi] (g(lo) < 0 < g(hi)): safeguarded Newton + bisection.
 
     Deterministic; stops when the Newton step is below the rounding noise of g (relative 4 eps of z, or
@@ -65,9 +68,7 @@ def _solve_increasing(
     if not (z > lo and z < hi):
         z = 0.5 * (lo + hi)
     for _ in range(_MAX_IT):
-        f, df, _s, noise = _split_eval(
-            z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, w_r
-        )
+        f, df, _s, noise = _split_eval(z, sp, w_r)
         if f == 0.0:
             return z
         if f < 0.0:
@@ -113,24 +114,17 @@ def split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, delay):
         (dZ [m], dl [m], P [Pa]) with 0 <= dZ <= sigma, dl = (sigma - dZ)/cos_theta, P >= 0.
     """
     inv_delay = 1.0 / delay
-    g0, _d0, _s0, _n0 = _split_eval(
-        0.0, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-    )
-    gs, _ds, s_sig, _ns = _split_eval(
-        sigma, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-    )
+    sp = Springs(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay)
+    g0, _d0, _s0, _n0 = _split_eval(0.0, sp, 1.0)
+    gs, _ds, s_sig, _ns = _split_eval(sigma, sp, 1.0)
     if g0 <= 0.0 and gs >= 0.0:
         if g0 == 0.0:
             z = 0.0
         elif gs == 0.0:
             z = sigma
         else:
-            z = _solve_increasing(
-                0.0, sigma, g0, gs, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-            )
-        _g, _dg, s, _nz = _split_eval(
-            z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 1.0
-        )
+            z = _solve_increasing(0.0, sigma, g0, gs, sp, 1.0)
+        _g, _dg, s, _nz = _split_eval(z, sp, 1.0)
         if s >= 0.0:
             return z, (sigma - z) / cos_theta, s
     # P = 0: previous split scaled to sigma, projected onto {S <= 0} ∩ {R <= 0} ∩ [0, sigma].
@@ -140,14 +134,12 @@ def split(sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, delay):
     dl_r = c_r * dl_delay / (kr + c_r)  # deflection where the rubber bracket vanishes
     z_lo = max(0.0, sigma - cos_theta * dl_r)
     z = min(max(z, z_lo), sigma)
-    _g, _dg, s, _nz = _split_eval(z, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 0.0)
+    _g, _dg, s, _nz = _split_eval(z, sp, 0.0)
     if s > 0.0:
         s0 = -kv * dz_delay * inv_delay
         if s0 >= 0.0:
             z_hi = 0.0
         else:
-            z_hi = _solve_increasing(
-                0.0, z, s0, s, sigma, cos_theta, k, n, kv, dz_delay, kr, kvr, dl_delay, inv_delay, 0.0
-            )
+            z_hi = _solve_increasing(0.0, z, s0, s, sp, 0.0)
         z = max(z_lo, z_hi)
     return z, (sigma - z) / cos_theta, 0.0
