@@ -3,8 +3,9 @@
 Pure functions of kinematic quantities and parameters: no Exudyn, no time stepping, no file reading.
 
 Numba's on-disk cache only notices changes to a function's own file, while the contact kernels in
-``bunker.model.adapter`` and ``bunker.reduced.model`` inline the laws of this package. Unless ``NUMBA_CACHE_DIR`` is set by the
-user, the cache therefore goes to a directory keyed by a hash of every kernel source file, so editing
+``bunker.model.adapter`` and ``bunker.reduced.model`` inline the laws of this package. Unless
+``NUMBA_CACHE_DIR`` is set by the user, the cache therefore goes to a directory keyed by a hash of every
+kernel source file (this package with its subpackages, the adapter and the reduced model), so editing
 any law recompiles the kernel instead of running stale machine code.
 """
 

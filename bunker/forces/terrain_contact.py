@@ -507,22 +507,15 @@ def patch_centre(w_e, n_z, m):
     return w_e * (m + 0.5) / n_z
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _face_bulldozing(dz, k, cth, depth_max, soil, nphi, length, thr, vz, v_ramp, w_step, toward_plus):
     """Signed lateral bulldozing force of one face from the sinkage dz[k] of point k (MODEL.md §8.4) [N].
 
     The face at the +z edge (``toward_plus``) pushes soil only while the element moves towards +z, the
     one at the -z edge only towards -z: F = +-F_b min(|vz|/v_ramp, 1) H(+-vz).
     """
-    f = bulldozing_force(
-        dz[k] / cth,
-        depth_max,
-        _soil(soil, k, SOIL_GAMMA),
-        _soil(soil, k, SOIL_C),
-        nphi,
-        length,
-        thr,
-    )
+    gamma = _soil(soil, k, SOIL_GAMMA)
+    f = bulldozing_force(dz[k] / cth, depth_max, gamma, _soil(soil, k, SOIL_C), nphi, length, thr)
     v = _clean(vz[k], 0.0, -_GUARD_V, _GUARD_V)
     if toward_plus:
         return f * speed_ramp(v, v_ramp) * smooth_step(v, w_step)
@@ -656,19 +649,10 @@ def element_terrain_load(sigma, cos_theta, vel_x, vel_z, soil, grouser, consts, 
             kr = kr_grouser if on_grouser else kr_base
             zd = _clean(delayed.sinkage[k], 0.0, 0.0, _GUARD_SIGMA)
             dld = _clean(delayed.deflection[k], 0.0, 0.0, _GUARD_DL)
-            dz, dl, p = sl.normal_pressure(
-                soil[k, SOIL_LAW],
-                sig,
-                cth,
-                kb,
-                _soil(soil, k, SOIL_N),
-                _soil(soil, k, SOIL_KV),
-                zd,
-                kr,
-                k_vr,
-                dld,
-                delay,
-            )
+            n_k = _soil(soil, k, SOIL_N)
+            kv_k = _soil(soil, k, SOIL_KV)
+            law = soil[k, SOIL_LAW]
+            dz, dl, p = sl.normal_pressure(law, sig, cth, kb, n_k, kv_k, zd, kr, k_vr, dld, delay)
             vxnk = _clean(committed.vel_x[k], 0.0, -_GUARD_V, _GUARD_V)
             vznk = _clean(committed.vel_z[k], 0.0, -_GUARD_V, _GUARD_V)
             jx = shear_update(jxn, vxk, vxnk, hs, True, kappa_j, scheme)

@@ -29,7 +29,8 @@ are zero, the shear displacements decay exactly, j = j_n exp(-kappa_j h) (MODEL.
 points' velocities ARE recorded: the committed velocity is the v_n of the trapezoidal shear update of
 the first step in contact, and a point's velocity does not depend on whether it touches the ground.
 When the S origin is more than ``far_height`` above the ground below it, no point can touch and the
-terrain is not asked under the points (quick rejection; the same results as asking).
+terrain is not asked under the points (quick rejection; the same results as asking). On flat ground
+(z = 0) the elevation needs no lookup and the soils are looked up only for an element in contact.
 
 Non-smooth places: the contact switch of each point (sigma = 0), the quick rejection (exact, no effect on
 the results) and those of the law (see :mod:`bunker.forces.terrain_contact`).
@@ -80,10 +81,11 @@ PointStates = namedtuple("PointStates", "shear_x shear_z vel_x vel_z sinkage def
 along x_S, z_S [m], point velocities along x_S, z_S [m/s], soil sinkage [m], rubber deflection [m],
 pressure [Pa]. One bundle holds the committed states, another the trial states of the last residual."""
 
-ElementWork = namedtuple("ElementWork", "origin sigma vel_x vel_z soil cut")
+ElementWork = namedtuple("ElementWork", "origin points sigma vel_x vel_z soil cut")
 """Scratch of :func:`element_contact` (allocated once per kernel call, :func:`element_work`): S origin
-(3,), penetration, velocities along x_S and z_S of the points (4,), their soil rows (4, N_SOIL), the
-law's cut vector (6,)."""
+(3,) and contact points (4, 3) (world) [m], penetration [m], velocities along x_S and z_S [m/s] of the
+points (4,), their soil rows (4, N_SOIL) (filled when a point is in contact), the law's cut vector
+(6,)."""
 
 ElementLoad = namedtuple("ElementLoad", "in_contact force torque origin")
 """Result of :func:`element_contact`: whether a point is in contact, the force [N] and the torque about
@@ -173,13 +175,14 @@ def point_states(n_elements: int) -> PointStates:
 @njit(cache=True)
 def element_work():
     """Fresh :data:`ElementWork` scratch."""
+    n = tc.N_POINTS
     return ElementWork(
-        np.zeros(3), np.zeros(tc.N_POINTS), np.zeros(tc.N_POINTS), np.zeros(tc.N_POINTS),
-        np.zeros((tc.N_POINTS, tc.N_SOIL)), np.zeros(6),
+        np.zeros(3), np.zeros((n, 3)), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, tc.N_SOIL)),
+        np.zeros(6),
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def point_offset(geometry, grousers, e, k):
     """S coordinates (x, y, z) [m] of contact point k (``PT_*`` order) of element e."""
     if k < 2:
@@ -224,8 +227,13 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
         rs[i] = node_pos[i] + node_rot[i, 0] * so[0] + node_rot[i, 1] * so[1] + node_rot[i, 2] * so[2]
     tf = surface.elevation
     soils = surface.soils
-    zg, _ = sf.query(rs[0], rs[1], tf, soils)
+    # flat ground (z = 0 everywhere): the elevation needs no lookup, the soil rows only under contact
+    flat = tf[sf.H_KIND] == sf.KIND_FLAT
+    zg = 0.0
+    if not flat:
+        zg, _ = sf.query(rs[0], rs[1], tf, soils)
     has = grousers.present[e]
+    pts = work.points
     sigma = work.sigma
     vx = work.vel_x
     vz = work.vel_z
@@ -234,12 +242,33 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
     if cos_theta < 1e-6:
         cos_theta = 1e-6
     any_contact = False
-    far = rs[2] - zg > geometry.far_height
+    if rs[2] - zg > geometry.far_height:
+        # quick rejection: no point can touch; the points' velocities are still recorded
+        decay = math.exp(-consts[tc.C_KAPPA_J] * h)
+        for p in range(tc.N_POINTS):
+            o0, o1, o2 = point_offset(geometry, grousers, e, p)
+            l0 = (rs[0] + s_axes[0, 0] * o0 + s_axes[0, 1] * o1 + s_axes[0, 2] * o2) - node_pos[0]
+            l1 = (rs[1] + s_axes[1, 0] * o0 + s_axes[1, 1] * o1 + s_axes[1, 2] * o2) - node_pos[1]
+            l2 = (rs[2] + s_axes[2, 0] * o0 + s_axes[2, 1] * o1 + s_axes[2, 2] * o2) - node_pos[2]
+            v0 = (omega[1] * l2 - omega[2] * l1) + node_vel[0]
+            v1 = (omega[2] * l0 - omega[0] * l2) + node_vel[1]
+            v2 = (omega[0] * l1 - omega[1] * l0) + node_vel[2]
+            trial.shear_x[k, p] = committed.shear_x[k, p] * decay
+            trial.shear_z[k, p] = committed.shear_z[k, p] * decay
+            trial.vel_x[k, p] = v0 * s_axes[0, 0] + v1 * s_axes[1, 0] + v2 * s_axes[2, 0]
+            trial.vel_z[k, p] = v0 * s_axes[0, 2] + v1 * s_axes[1, 2] + v2 * s_axes[2, 2]
+            trial.sinkage[k, p] = 0.0
+            trial.deflection[k, p] = 0.0
+            trial.pressure[k, p] = 0.0
+        return ElementLoad(False, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (rs[0], rs[1], rs[2]))
     for p in range(tc.N_POINTS):
         o0, o1, o2 = point_offset(geometry, grousers, e, p)
         px = rs[0] + s_axes[0, 0] * o0 + s_axes[0, 1] * o1 + s_axes[0, 2] * o2
         py = rs[1] + s_axes[1, 0] * o0 + s_axes[1, 1] * o1 + s_axes[1, 2] * o2
         pz = rs[2] + s_axes[2, 0] * o0 + s_axes[2, 1] * o1 + s_axes[2, 2] * o2
+        pts[p, 0] = px
+        pts[p, 1] = py
+        pts[p, 2] = pz
         l0 = px - node_pos[0]
         l1 = py - node_pos[1]
         l2 = pz - node_pos[2]
@@ -248,15 +277,18 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
         v2 = (omega[0] * l1 - omega[1] * l0) + node_vel[2]
         vx[p] = v0 * s_axes[0, 0] + v1 * s_axes[1, 0] + v2 * s_axes[2, 0]
         vz[p] = v0 * s_axes[0, 2] + v1 * s_axes[1, 2] + v2 * s_axes[2, 2]
-        if far:
-            sigma[p] = -1.0
-            soil[p, :] = soils[soils.shape[0] - 1, :]
-            continue
-        z, isoil = sf.query(px, py, tf, soils)
-        sigma[p] = z - pz
-        soil[p, :] = soils[isoil, :]
+        if flat:
+            sigma[p] = 0.0 - pz
+        else:
+            z, isoil = sf.query(px, py, tf, soils)
+            sigma[p] = z - pz
+            soil[p, :] = soils[isoil, :]
         if sigma[p] > 0.0 and (p < 2 or has):
             any_contact = True
+    if any_contact and flat:
+        for p in range(tc.N_POINTS):
+            _, isoil = sf.query(pts[p, 0], pts[p, 1], tf, soils)
+            soil[p, :] = soils[isoil, :]
     if not any_contact:
         # no active point below the surface: the law reduces to the exact decay of the shear state
         decay = math.exp(-consts[tc.C_KAPPA_J] * h)
