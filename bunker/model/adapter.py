@@ -173,7 +173,7 @@ def _node_frames(n):
     return NodeFrames(e((n, NC)), e((n, NC)), e((n, 3, 3)), e((n, 3, 3)), e((n, 3, 4)), e((n, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _set_frame(frames, i, x, xt):
     """Node i of ``frames`` from its coordinates x (7,) and rates xt (7,)."""
     for c in range(NC):
@@ -182,7 +182,7 @@ def _set_frame(frames, i, x, xt):
     _frame(frames.pos[i], frames.vel[i], frames.rot[i], frames.axes[i], frames.G[i], frames.omega[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _n_point(frames, i, pair, rN):
     """World position of the roller-contact point N of element node i into rN (3,)."""
     A = frames.rot[i]
