@@ -5,6 +5,8 @@ site_description: Open, validated simulator of the AgileX Bunker Pro tracked rob
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  hooks/
 theme:
   name: material
   features:
@@ -16,6 +18,9 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
   - pymdownx.arithmatex:
       generic: true
 plugins:
@@ -33,7 +38,14 @@ plugins:
             heading_level: 3
 extra_javascript:
   - https://unpkg.com/mathjax@3/es5/tex-mml-chtml.js
+hooks:
+  - docs/hooks/cli_reference.py
 nav:
-  - Install and parameters: install.md
+  - Getting started: index.md
+  - Install and your own parameters: install.md
   - The model: model.md
+  - Parameters and provenance: parameters.md
+  - Command line: cli.md
+  - Pipeline and config: pipeline.md
+  - Benchmarks: benchmarks.md
   - API reference: reference.md
