@@ -64,6 +64,53 @@ _COLUMNS = [
         "-",
         "soil sinkage at the grouser points of element 13, right track (mean of patches)",
     ),
+    # ground truth for estimators (issue 12): every run, batch or stepped, full or reduced model
+    Column(
+        "slip_left",
+        "-",
+        "B",
+        "left track longitudinal slip ratio (v_k - v_g) / max(|v_k|, |v_g|): v_k = pitch radius x sprocket "
+        "speed, v_g = ground speed of the track centre line along body x; positive driving, 0 below 1 mm/s",
+    ),
+    Column("slip_right", "-", "B", "right track longitudinal slip ratio (as slip_left)"),
+    Column(
+        "sideslip", "rad", "B", "chassis side-slip angle atan2(vy, vx) of RP's body velocity; 0 below 1 mm/s"
+    ),
+    Column(
+        "icr_x",
+        "m",
+        "B",
+        "x of the instantaneous centres of rotation (common to tracks and chassis), body frame from RP: "
+        "-vy / wz; +-100 m (sign of -vy) when |wz| < 1e-6 rad/s, clipped to +-100 m",
+    ),
+    Column(
+        "icr_y_left",
+        "m",
+        "B",
+        "y of the left track's ICR (its ground contact at rest), body frame from RP: (vx - v_k) / wz; "
+        "limits as icr_x",
+    ),
+    Column("icr_y_right", "m", "B", "y of the right track's ICR: (vx - v_k) / wz; limits as icr_x"),
+    Column("icr_y_vehicle", "m", "B", "y of the chassis ICR: vx / wz; limits as icr_x"),
+    *(
+        Column(
+            f"track_force_{side}_{axis}",
+            "N",
+            "B",
+            f"total track-soil force on the {side} track along body {axis} (reduced model: an approximation, "
+            "see bunker.reduced.run.track_soil_approximation)",
+        )
+        for side in ("left", "right")
+        for axis in "xyz"
+    ),
+    Column(
+        "sinkage_left",
+        "m",
+        "-",
+        "mean sinkage of the left track's loaded elements (reduced model: the sensor element's, see "
+        "bunker.reduced.run.track_soil_approximation)",
+    ),
+    Column("sinkage_right", "m", "-", "mean sinkage of the right track's loaded elements (as sinkage_left)"),
     Column("long_accel", "m/s^2", "B", "longitudinal acceleration (measured: derived; simulated: imu_ax)"),
 ]
 

@@ -26,6 +26,7 @@ from bunker.sim.run import (
     sinkage_element,
     stop_time_of,
     terrain_extent_check,
+    track_geometry,
 )
 from bunker.spec import Setup, SpecError
 
@@ -266,7 +267,9 @@ def run(
     data = out[:nsamp]
     if not np.all(np.isfinite(data)):
         raise SimulationError(f"experiment {exp.name} (reduced model): non-finite state in the outputs")
-    signals = signals_table(data[:, 0], data[:, 1:], sin, dt_out, t_end)
+    geometry = track_geometry(setup.vehicle, rv.pitch_radius)
+    rows = np.concatenate([data[:, 1:], track_soil_approximation(data[:, 1:], setup.vehicle, rv)], axis=1)
+    signals = signals_table(data[:, 0], rows, sin, dt_out, t_end, geometry=geometry)
     if st0 is not None:
         signals["t"] = np.round(signals["t"].to_numpy() + t_start, 10)
         # continue the unwrapped yaw of the run this one continues
@@ -325,6 +328,40 @@ def run(
     if record_scene:
         scene = _scene(setup, rv, data, s_belt, stride, t_start)
     return Result(signals=signals, info=info, state=state, scene=scene)
+
+
+def track_soil_approximation(d: np.ndarray, vehicle, rv: rm.ReducedVehicle) -> np.ndarray:
+    """Track-soil forces and sinkage of the reduced model's samples, as the signals' last 8 values.
+
+    The compiled core does not output its contact forces (:mod:`bunker.reduced.model`), so they are
+    rebuilt from the rigid body's motion, where soil and gravity are the only external forces: the
+    total soil force is m (a - g) (with RP's acceleration for the centre of mass's, which differ by
+    the rotation terms only). It is split between the tracks equally along body x and y (an
+    approximation: in a turn the tracks' x forces differ), and along body z by the quasi-static roll
+    balance about the centre of mass with the forces at the track centre lines on the ground. The
+    sinkage of each track is the sensor element's grouser sinkage (the only sinkage the core
+    outputs), not the mean over the loaded elements as in the full model.
+
+    Args:
+        d: samples (n, 25) in the layout of :func:`bunker.sim.run.signals_table` (without the time).
+        vehicle: the vehicle spec; rv: its lumped reduced vehicle.
+
+    Returns:
+        (n, 8): left force x, y, z, right force x, y, z (world) [N]; sinkage left, right [m].
+    """
+    R = d[:, 12:21].reshape(-1, 3, 3)
+    F = rv.mass * (d[:, 6:9] - np.asarray(GRAVITY_W, float))
+    Fb = np.einsum("nji,nj->ni", R, F)
+    tr = vehicle.track
+    y_l = vehicle.side_offset("left") - rv.com[1]
+    y_r = vehicle.side_offset("right") - rv.com[1]
+    h = rv.com[2] - (float(np.min(tr.layout_xz[:, 1])) - 0.5 * tr.thickness)
+    fz_l = (-h * Fb[:, 1] - y_r * Fb[:, 2]) / (y_l - y_r)
+    left_b = np.stack([0.5 * Fb[:, 0], 0.5 * Fb[:, 1], fz_l], 1)
+    right_b = Fb - left_b
+    left_w = np.einsum("nij,nj->ni", R, left_b)
+    right_w = np.einsum("nij,nj->ni", R, right_b)
+    return np.concatenate([left_w, right_w, d[:, 23:25]], axis=1)
 
 
 def _quat_xyzw(R: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ import pandas as pd
 from bunker.columns import SIGNAL_COLUMNS
 from bunker.conventions import GRAVITY_W
 from bunker.errors import ArgumentError, BunkerError
-from bunker.sim.inputs import FilteredDrive, SprocketInput, filter_drive, select_input
+from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.spec import SIDES, Setup, SpecError
 
 
@@ -88,12 +88,14 @@ def prepare(
     stop_time: float | None = None,
     assemble: bool = True,
     sprocket_input: SprocketInput | None = None,
+    drives: dict | None = None,
 ):
     """Inputs and the built model of a setup. Returns (model, sprocket_input, drives, t_end).
 
     With ``assemble=False`` the caller may add items (e.g. a test-rig constraint) and must call
     ``model.mbs.Assemble()`` before :func:`simulate`. ``sprocket_input`` replaces the experiment's
-    input (as in :func:`run`).
+    input (as in :func:`run`). ``drives`` (side -> an object with ``angle_at(t)`` [rad] and
+    ``speed_at(t)`` [rad/s], e.g. the plant's growing filter output) replaces the filtered input.
     """
     from bunker.model.build import DriveFunctions, build_model
 
@@ -102,10 +104,11 @@ def prepare(
     sinkage_element(setup)
     sin = sprocket_input if sprocket_input is not None else select_input(exp, data_dir, input_source)
     wc = setup.vehicle.drive.filter_omega
-    drives: dict[str, FilteredDrive] = {
-        "right": filter_drive(sin.t, sin.right, wc, t_end + 0.1),
-        "left": filter_drive(sin.t, sin.left, wc, t_end + 0.1),
-    }
+    if drives is None:
+        drives = {
+            "right": filter_drive(sin.t, sin.right, wc, t_end + 0.1),
+            "left": filter_drive(sin.t, sin.left, wc, t_end + 0.1),
+        }
     fns = DriveFunctions(
         angle={s: drives[s].angle_at for s in SIDES},
         speed={s: drives[s].speed_at for s in SIDES},
@@ -228,29 +231,115 @@ def simulate(
         extra_sample: called as extra_sample(mbs, t) at every output time; its dicts become
             ``result.info["extra"]`` columns (returned as ``result.extra``, a DataFrame on the same grid).
     """
-    import exudyn as exu
+    integ = Integration(
+        model,
+        setup,
+        t_end,
+        record_scene=record_scene,
+        progress=progress,
+        extra_sample=extra_sample,
+        wall0=wall0,
+    )
+    integ.solve_all()
+    return integ.result(sin)
 
-    wall0 = time.perf_counter() if wall0 is None else wall0
-    mbs = model.mbs
-    exp = setup.experiment
-    extra_rows: list[dict] = []
-    extra_t: list[float] = []
-    kernel = model.kernel
-    dt_out = exp.output_interval
-    rp = setup.vehicle.chassis.reference_point
-    rec = _Recorder()
-    state = {"next": 0.0, "last_print": time.perf_counter(), "t_post": 0.0}
-    side_idx = {s: i for i, s in enumerate(SIDES)}
-    sensor = sinkage_element(setup)
-    ovt = exu.OutputVariableType
 
-    def sample(t: float) -> None:
+@dataclass(frozen=True)
+class TrackGeometry:
+    """What the ground-truth columns need of the vehicle (MODEL.md §6, §12.1).
+
+    Attributes:
+        pitch_radius: track (lower run) speed per sprocket speed [m/rad].
+        track_y: lateral position of the left and right track centre lines relative to RP, body y [m].
+    """
+
+    pitch_radius: float
+    track_y: tuple[float, float]
+
+
+def track_geometry(vehicle, pitch_radius: float | None = None) -> TrackGeometry:
+    """The :class:`TrackGeometry` of a vehicle; ``pitch_radius`` default: the initial layout's."""
+    if pitch_radius is None:
+        from bunker.reduced.model import lumped_vehicle
+
+        pitch_radius = lumped_vehicle(vehicle).pitch_radius
+    rp_y = float(vehicle.chassis.reference_point[1])
+    return TrackGeometry(
+        float(pitch_radius), (vehicle.side_offset("left") - rp_y, vehicle.side_offset("right") - rp_y)
+    )
+
+
+N_SAMPLE = 33
+"""Values per recorded sample (without the time), the layout :func:`signals_table` reads."""
+
+
+class Integration:
+    """An assembled full model under Exudyn's implicit solver: the batch run and the plant's stepping.
+
+    The post-step function commits the contact kernel's states, records a sample at every output time
+    and reports progress. :meth:`solve_all` runs ``SolveSystem`` to the end (a batch run);
+    :meth:`start` + :meth:`advance` enter the same solver again and again with a later end time, so the
+    integrator keeps its memory (step size, algorithmic accelerations) across calls.
+
+    Args:
+        model: the built and assembled model (:func:`prepare`).
+        setup: its setup.
+        t_end: the end time of a batch run, or the horizon of a stepped one (sets the step size
+            ``t_end / round(t_end / step_size)``) [s].
+        record_scene, progress, extra_sample, wall0: as in :func:`simulate`.
+    """
+
+    def __init__(
+        self,
+        model,
+        setup: Setup,
+        t_end: float,
+        record_scene: bool = False,
+        progress: Callable[[float, float, float], None] | None = None,
+        extra_sample: Callable[[object, float], dict] | None = None,
+        wall0: float | None = None,
+    ):
+        import exudyn as exu
+
+        self.wall0 = time.perf_counter() if wall0 is None else wall0
+        self.model, self.setup, self.t_end = model, setup, t_end
+        self.record_scene, self.progress, self.extra_sample = record_scene, progress, extra_sample
+        self.extra_rows: list[dict] = []
+        self.extra_t: list[float] = []
+        self.rec = _Recorder()
+        self.state = {"next": 0.0, "last_print": time.perf_counter(), "t_post": 0.0, "t_commit": -math.inf}
+        self.dt_out = setup.experiment.output_interval
+        self._ovt = exu.OutputVariableType
+        self._sensor = sinkage_element(setup)
+        self.geometry = track_geometry(setup.vehicle)
+        model.mbs.SetPostStepUserFunction(self._post_step)
+        self.ss, solver_type = _settings(setup, t_end)
+        # Exudyn's solver timers (solver.timer): compiled out of the fast module, where this costs nothing
+        self.ss.show.computationTime = True
+        self.sample(0.0)
+        self.state["next"] = self.dt_out
+        self.t_build = time.perf_counter() - self.wall0
+        self.solver = exu.MainSolverImplicitSecondOrder()
+        if solver_type == exu.DynamicSolverType.TrapezoidalIndex2:
+            ti = self.ss.timeIntegration
+            ti.generalizedAlpha.useNewmark = True
+            ti.generalizedAlpha.useIndex2Constraints = True
+            ti.generalizedAlpha.spectralRadius = 1.0
+        self.wall_solve = 0.0
+        self._k0 = kernel_clock(model.kernel)
+        self._started = False
+
+    def sample(self, t: float) -> None:
+        """Record the sample layout of :func:`signals_table` (and the scene, the extra columns) at t."""
+        mbs, model, ovt = self.model.mbs, self.model, self._ovt
+        kernel = model.kernel
+        rp = list(self.setup.vehicle.chassis.reference_point)
         R = np.asarray(
             mbs.GetObjectOutputBody(model.chassis, ovt.RotationMatrix, localPosition=[0, 0, 0])
         ).reshape(3, 3)
-        p = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Position, localPosition=list(rp)))
-        v = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Velocity, localPosition=list(rp)))
-        a = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Acceleration, localPosition=list(rp)))
+        p = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Position, localPosition=rp))
+        v = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Velocity, localPosition=rp))
+        a = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.Acceleration, localPosition=rp))
         w = np.asarray(mbs.GetObjectOutputBody(model.chassis, ovt.AngularVelocity, localPosition=[0, 0, 0]))
         spr = []
         for s in ("right", "left"):
@@ -260,95 +349,187 @@ def simulate(
                 )
             )
             spr.append(float((ws - w) @ R[:, 1]))
-        sink = [kernel.grouser_sinkage(side_idx[s], sensor) for s in ("left", "right")]
-        rec.t.append(t)
-        rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink]))
-        if record_scene:
-            rec.scene.append(_scene_sample(mbs, model))
-        if extra_sample is not None:
-            extra_t.append(t)
-            extra_rows.append(extra_sample(mbs, t))
+        side_idx = {s: i for i, s in enumerate(SIDES)}
+        sink = [kernel.grouser_sinkage(side_idx[s], self._sensor) for s in ("left", "right")]
+        self.rec.t.append(t)
+        self.rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink, track_soil_truth(kernel)]))
+        if self.record_scene:
+            self.rec.scene.append(_scene_sample(mbs, model))
+        if self.extra_sample is not None:
+            self.extra_t.append(t)
+            self.extra_rows.append(self.extra_sample(mbs, t))
 
-    def post_step(mbs_, t):
+    def _post_step(self, mbs_, t):
+        st = self.state
         t_in = time.perf_counter()
-        kernel.commit(t)
-        if t >= state["next"] - 1e-9:
-            sample(t)
-            while state["next"] <= t + 1e-9:
-                state["next"] += dt_out
+        if t == st["t_commit"]:
+            # a stepped solve calls the post-step function again at its start time: the step was
+            # committed and sampled already
+            return True
+        st["t_commit"] = t
+        self.model.kernel.commit(t)
+        if t >= st["next"] - 1e-9:
+            self.sample(t)
+            while st["next"] <= t + 1e-9:
+                st["next"] += self.dt_out
         now = time.perf_counter()
-        if progress is not None and now - state["last_print"] > 2.0:
-            state["last_print"] = now
-            progress(t, t_end, now - wall0)
-        state["t_post"] += time.perf_counter() - t_in
+        if self.progress is not None and now - st["last_print"] > 2.0:
+            st["last_print"] = now
+            self.progress(t, self.t_end, now - self.wall0)
+        st["t_post"] += time.perf_counter() - t_in
         return True
 
-    mbs.SetPostStepUserFunction(post_step)
-    ss, solver_type = _settings(setup, t_end)
-    # Exudyn's solver timers (solver.timer): compiled out of the fast module, where this costs nothing
-    ss.show.computationTime = True
-    sample(0.0)
-    state["next"] = dt_out
-    t_build = time.perf_counter() - wall0
-    solver = exu.MainSolverImplicitSecondOrder()
-    if solver_type == exu.DynamicSolverType.TrapezoidalIndex2:
-        ss.timeIntegration.generalizedAlpha.useNewmark = True
-        ss.timeIntegration.generalizedAlpha.useIndex2Constraints = True
-        ss.timeIntegration.generalizedAlpha.spectralRadius = 1.0
-    k0 = kernel_clock(kernel)
-    t0 = time.perf_counter()
-    try:
-        ok = solver.SolveSystem(mbs, ss)
-    except Exception as exc:  # Exudyn raises its own error family
-        t_fail = solver.it.currentTime
-        raise SimulationError(
-            f"experiment {exp.name}: solver failed at t = {t_fail:.4f} s ({type(exc).__name__}: {exc})"
-        ) from None
-    wall_solve = time.perf_counter() - t0
-    k_solve = {key: v - k0[key] for key, v in kernel_clock(kernel).items()}
-    t_reached = float(solver.it.currentTime)
-    if not ok or t_reached < t_end - 1e-6:
-        raise SimulationError(
-            f"experiment {exp.name}: solver stopped at t = {t_reached:.4f} s of {t_end} s "
-            f"({solver.GetErrorString() if hasattr(solver, 'GetErrorString') else 'no convergence'})"
+    def _fail(self, exc: Exception) -> SimulationError:
+        t_fail = self.solver.it.currentTime
+        return SimulationError(
+            f"experiment {self.setup.experiment.name}: solver failed at t = {t_fail:.4f} s "
+            f"({type(exc).__name__}: {exc})"
         )
-    data = np.array(rec.rows)
-    if not np.all(np.isfinite(data)):
-        raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
-    signals = signals_table(np.array(rec.t), data, sin, dt_out, t_end)
-    mass = _total_mass(model)
-    extent = terrain_extent_check(signals, setup.terrain.area, footprint_half_length(setup.vehicle))
-    info = {
-        "experiment": exp.name,
-        "variant": setup.vehicle.variant,
-        "terrain": setup.terrain.name,
-        "solver": Path(setup.solver.source).stem,
-        "input_source": sin.source,
-        "input_description": sin.description,
-        "stop_time_s": t_end,
-        "output_interval_s": dt_out,
-        "wall_time_s": time.perf_counter() - wall0,
-        "wall_time_solve_s": wall_solve,
-        "wall_time_build_s": t_build,
-        "real_time_factor": wall_solve / t_end,
-        "steps": int(solver.it.currentStepIndex),
-        "newton_iterations": int(solver.it.newtonStepsCount),
-        "jacobians": int(solver.it.newtonJacobiCount),
-        "contact_force_calls": kernel.n_force,
-        "contact_jacobian_calls": kernel.n_jac,
-        "time_split_s": time_split(solver.timer, k_solve, state["t_post"], wall_solve),
-        "total_mass_kg": mass,
-        "terrain_area_margin_m": extent,
-        "overrides": list(setup.overrides),
-        "parameter_files": [str(p) for p in setup.files],
-        "versions": _versions(),
-    }
-    scene = _scene_arrays(np.array(rec.t), rec.scene, model) if record_scene else None
-    extra = None
-    if extra_sample is not None:
-        extra = pd.DataFrame(extra_rows)
-        extra.insert(0, "t", extra_t)
-    return Result(signals=signals, info=info, scene=scene, extra=extra)
+
+    def solve_all(self) -> None:
+        """Integrate from 0 to ``t_end`` in one ``SolveSystem`` (a batch run).
+
+        Raises:
+            SimulationError: the solver failed or stopped early; the message gives the time reached.
+        """
+        t0 = time.perf_counter()
+        try:
+            ok = self.solver.SolveSystem(self.model.mbs, self.ss)
+        except Exception as exc:  # Exudyn raises its own error family
+            raise self._fail(exc) from None
+        self.wall_solve += time.perf_counter() - t0
+        self._check_reached(ok, self.t_end)
+
+    def start(self) -> None:
+        """Initialise the solver for stepping (:meth:`advance`); the model is at t = 0."""
+        if self._started:
+            raise ArgumentError("Integration.start: the solver is initialised already")
+        try:
+            self.solver.InitializeSolver(self.model.mbs, self.ss)
+        except Exception as exc:
+            raise self._fail(exc) from None
+        self._started = True
+
+    def advance(self, t_target: float) -> None:
+        """Integrate on from the current time to ``t_target`` [s] (at most ``t_end``).
+
+        Raises:
+            SimulationError: the solver failed or stopped early; the model is then unusable.
+        """
+        if not self._started:
+            raise ArgumentError("Integration.advance: call start() first")
+        self.solver.it.endTime = t_target
+        t0 = time.perf_counter()
+        try:
+            ok = self.solver.SolveSteps(self.model.mbs, self.ss)
+        except Exception as exc:
+            raise self._fail(exc) from None
+        finally:
+            self.wall_solve += time.perf_counter() - t0
+        self._check_reached(ok, t_target)
+
+    @property
+    def time(self) -> float:
+        """The solver's current time [s]."""
+        return float(self.solver.it.currentTime)
+
+    def _check_reached(self, ok: bool, t_target: float) -> None:
+        t_reached = float(self.solver.it.currentTime)
+        if not ok or t_reached < t_target - 1e-6:
+            why = self.solver.GetErrorString() if hasattr(self.solver, "GetErrorString") else "no convergence"
+            raise SimulationError(
+                f"experiment {self.setup.experiment.name}: solver stopped at t = {t_reached:.4f} s of "
+                f"{t_target} s ({why})"
+            )
+        if not np.all(np.isfinite(self.rec.rows[-1])):
+            raise SimulationError(
+                f"experiment {self.setup.experiment.name}: non-finite state in the outputs at "
+                f"t = {t_reached:.4f} s"
+            )
+
+    def samples(self, since: float = -math.inf) -> tuple[np.ndarray, np.ndarray]:
+        """The recorded samples with ``t >= since``: times (n,) [s] and rows (n, :data:`N_SAMPLE`)."""
+        t = np.array(self.rec.t)
+        k = int(np.searchsorted(t, since - 1e-9))
+        return t[k:], np.array(self.rec.rows[k:])
+
+    def result(self, sin: SprocketInput, t_end: float | None = None) -> Result:
+        """The :class:`Result` of the integration so far (to ``t_end``, default the horizon)."""
+        model, setup = self.model, self.setup
+        exp = setup.experiment
+        kernel = model.kernel
+        solver = self.solver
+        t_end = self.t_end if t_end is None else t_end
+        k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel).items()}
+        wall_solve = self.wall_solve
+        data = np.array(self.rec.rows)
+        if not np.all(np.isfinite(data)):
+            raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
+        signals = signals_table(np.array(self.rec.t), data, sin, self.dt_out, t_end, geometry=self.geometry)
+        mass = _total_mass(model)
+        extent = terrain_extent_check(signals, setup.terrain.area, footprint_half_length(setup.vehicle))
+        info = {
+            "experiment": exp.name,
+            "variant": setup.vehicle.variant,
+            "terrain": setup.terrain.name,
+            "solver": Path(setup.solver.source).stem,
+            "input_source": sin.source,
+            "input_description": sin.description,
+            "stop_time_s": t_end,
+            "output_interval_s": self.dt_out,
+            "wall_time_s": time.perf_counter() - self.wall0,
+            "wall_time_solve_s": wall_solve,
+            "wall_time_build_s": self.t_build,
+            "real_time_factor": wall_solve / t_end,
+            "steps": int(solver.it.currentStepIndex),
+            "newton_iterations": int(solver.it.newtonStepsCount),
+            "jacobians": int(solver.it.newtonJacobiCount),
+            "contact_force_calls": kernel.n_force,
+            "contact_jacobian_calls": kernel.n_jac,
+            "time_split_s": time_split(solver.timer, k_solve, self.state["t_post"], wall_solve),
+            "total_mass_kg": mass,
+            "terrain_area_margin_m": extent,
+            "overrides": list(setup.overrides),
+            "parameter_files": [str(p) for p in setup.files],
+            "versions": _versions(),
+        }
+        scene = _scene_arrays(np.array(self.rec.t), self.rec.scene, model) if self.record_scene else None
+        extra = None
+        if self.extra_sample is not None:
+            extra = pd.DataFrame(self.extra_rows)
+            extra.insert(0, "t", self.extra_t)
+        return Result(signals=signals, info=info, scene=scene, extra=extra)
+
+
+def track_soil_truth(kernel) -> np.ndarray:
+    """Total track-soil force per track (world) [N] and the mean sinkage of its loaded elements [m].
+
+    From the contact kernel's last residual (the converged Newton iterate of the step, within the
+    Newton tolerance): the translational generalized forces of one side's elements and rollers add up
+    to the soil force on that track, because each roller-element contact acts on both bodies equal and
+    opposite. The sinkage is the mean over an element's four terrain points of the committed sinkage,
+    averaged over the elements with any point below the surface (0 when none is).
+
+    Returns:
+        (8,): left force x, y, z, right force x, y, z [N]; sinkage left, right [m].
+    """
+    from bunker.model.adapter import NC
+
+    ne, nr = kernel.ne, kernel.nr
+    f = np.asarray(kernel._f).reshape(-1, NC)
+    dz = np.asarray(kernel.dZ_c)
+    out = np.zeros(8)
+    for side in ("left", "right"):
+        s = SIDES.index(side)
+        j = ("left", "right").index(side)
+        if s >= kernel.nsides:
+            continue
+        base = s * (ne + nr)
+        out[3 * j : 3 * j + 3] = f[base : base + ne + nr, :3].sum(axis=0)
+        z = np.maximum(dz[s * ne : (s + 1) * ne], 0.0)
+        loaded = np.any(z > 0.0, axis=1)
+        out[6 + j] = float(z[loaded].mean()) if np.any(loaded) else 0.0
+    return out
 
 
 TIME_SPLIT_KEYS = (
@@ -462,25 +643,39 @@ def _total_mass(model) -> float:
 
 
 def signals_table(
-    t: np.ndarray, d: np.ndarray, sin: SprocketInput, dt_out: float, t_end: float
+    t: np.ndarray,
+    d: np.ndarray,
+    sin: SprocketInput,
+    dt_out: float,
+    t_end: float,
+    *,
+    geometry: TrackGeometry,
+    t_start: float = 0.0,
 ) -> pd.DataFrame:
     """The ``signals.csv`` table on the exact output grid, interpolated from the recorded samples.
 
-    Both models record the same sample layout (:data:`bunker.reduced.model.N_OUT` minus the time).
+    Both models record the same sample layout (:data:`N_SAMPLE` values; the reduced model's
+    :data:`bunker.reduced.model.N_OUT` minus the time, plus its track-soil approximation).
 
     Args:
         t: sample times [s] (n,), any order, duplicates allowed (the first of equal times is kept).
-        d: samples (n, 25): RP position (world) [m], RP velocity [m/s], RP acceleration [m/s^2],
+        d: samples (n, 33): RP position (world) [m], RP velocity [m/s], RP acceleration [m/s^2],
             chassis angular velocity (world) [rad/s], the rotation matrix (world from chassis, row
             major), sprocket speeds relative to the chassis (right, left) [rad/s], grouser sinkage of
-            the sensor element (left, right) [m].
+            the sensor element (left, right) [m], total track-soil force (world) of the left and the
+            right track [N] (3 + 3), mean sinkage of each track's loaded elements (left, right) [m].
         sin: the run's sprocket input (its reference speeds become ``sprocket_ref_*``).
         dt_out: output interval [s]; t_end: the last output time [s].
+        geometry: the vehicle's track geometry (the slip and ICR columns).
+        t_start: the first output time [s] (a window of a stepped run; a multiple of ``dt_out``).
 
     Returns:
         The columns of :data:`bunker.columns.SIGNAL_COLUMNS`.
     """
-    grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
+    if t_start == 0.0:
+        grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
+    else:
+        grid = np.round(t_start + np.arange(0.0, t_end - t_start + 0.5 * dt_out, dt_out), 10)
     grid = grid[grid <= t_end + 1e-9]
     # unique, increasing sample times
     t, keep = np.unique(t, return_index=True)
@@ -535,7 +730,71 @@ def signals_table(
         "sinkage_grouser13_left": col(23),
         "sinkage_grouser13_right": col(24),
     }
+    vb = np.einsum("nji,nj->ni", R, v)
+    f_l = np.einsum("nji,nj->ni", R, np.stack([col(j) for j in range(25, 28)], 1))
+    f_r = np.einsum("nji,nj->ni", R, np.stack([col(j) for j in range(28, 31)], 1))
+    out.update(ground_truth(vb, wb[:, 2], col(22), col(21), geometry))
+    for j, axis in enumerate("xyz"):
+        out[f"track_force_left_{axis}"] = f_l[:, j]
+        out[f"track_force_right_{axis}"] = f_r[:, j]
+    out["sinkage_left"] = col(31)
+    out["sinkage_right"] = col(32)
     return pd.DataFrame({c: out[c] for c in SIGNAL_COLUMNS})
+
+
+ICR_LIMIT = 100.0
+"""Largest |ICR coordinate| reported [m]: straight driving puts the ICRs at infinity (MODEL.md §12)."""
+
+YAW_RATE_EPS = 1e-6
+"""Yaw rate below which the ICR coordinates are the limit :data:`ICR_LIMIT` (or 0 at rest) [rad/s]."""
+
+SPEED_EPS = 1e-3
+"""Speed below which slip ratio and side-slip angle are 0 (standing vehicle) [m/s]."""
+
+
+def _icr(num: np.ndarray, wz: np.ndarray) -> np.ndarray:
+    """num / wz clipped to +-ICR_LIMIT; where |wz| < YAW_RATE_EPS: sign(num) * ICR_LIMIT (0 if num = 0)."""
+    small = np.abs(wz) < YAW_RATE_EPS
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(small, np.sign(num) * ICR_LIMIT, num / np.where(small, 1.0, wz))
+    return np.clip(q, -ICR_LIMIT, ICR_LIMIT)
+
+
+def ground_truth(
+    vb: np.ndarray, wz: np.ndarray, spr_left: np.ndarray, spr_right: np.ndarray, geometry: TrackGeometry
+) -> dict[str, np.ndarray]:
+    """Slip ratios, side-slip angle and instantaneous centres of rotation (the estimators' truth).
+
+    A chassis point at body (x, y) moves along body x at vx - wz y; a track's belt moves backwards
+    relative to the chassis at its speed v_k = r_p w_k (pitch radius times sprocket speed), so its
+    ground contact is at rest at y = (vx - v_k) / wz (the track's ICR), and the chassis point at
+    (x, y) = (-vy / wz, vx / wz) is at rest (the chassis ICR); the ICR-based skid-steer models of
+    tracked robots estimate these (x_ICR common to all three).
+
+    Args:
+        vb: RP velocity in the body frame (n, 3) [m/s]; wz: body-z angular velocity (n,) [rad/s].
+        spr_left, spr_right: sprocket speeds relative to the chassis (n,) [rad/s], positive forward.
+        geometry: pitch radius and the track centre lines' body y relative to RP.
+
+    Returns:
+        ``slip_left``, ``slip_right``: (v_k - v_g) / max(|v_k|, |v_g|), v_g = vx - wz y_k the ground
+        speed of the track's centre line; positive when driving, negative when braking, 0 below
+        :data:`SPEED_EPS`; ``sideslip``: atan2(vy, vx) [rad] (0 below SPEED_EPS); ``icr_x``,
+        ``icr_y_left``, ``icr_y_right``, ``icr_y_vehicle`` [m], body frame from RP (see :func:`_icr`).
+    """
+    vx, vy = vb[:, 0], vb[:, 1]
+    out = {}
+    for side, spr, y in (("left", spr_left, geometry.track_y[0]), ("right", spr_right, geometry.track_y[1])):
+        vk = geometry.pitch_radius * spr
+        vg = vx - wz * y
+        den = np.maximum(np.maximum(np.abs(vk), np.abs(vg)), SPEED_EPS)
+        out[f"slip_{side}"] = np.where(np.maximum(np.abs(vk), np.abs(vg)) < SPEED_EPS, 0.0, (vk - vg) / den)
+        out[f"icr_y_{side}"] = _icr(vx - vk, wz)
+    moving = np.hypot(vx, vy) >= SPEED_EPS
+    out["sideslip"] = np.where(moving, np.arctan2(vy, vx), 0.0)
+    out["icr_x"] = _icr(-vy, wz)
+    out["icr_y_vehicle"] = _icr(vx, wz)
+    return out
 
 
 def _scene_sample(mbs, model) -> np.ndarray:

@@ -1,0 +1,385 @@
+"""The vehicle as a plant: one stepping interface for the full and the reduced model (issue 12).
+
+::
+
+    from bunker.plant import Plant
+    from bunker.spec import load_setup
+
+    plant = Plant(load_setup("fig15"), model="reduced")
+    obs = plant.reset()
+    while obs.t < 5.0:
+        obs = plant.step(0.02, v=0.5, omega=0.2)      # or right=..., left=... [rad/s]
+    table = plant.signals()                            # the ground truth so far (signals.csv columns)
+
+Commands are held over the control period ``dt`` (zero-order hold) and pass through the same 50 Hz motor
+filter as every run: the reference moves from the previous command to the new one over the filter's
+sample ``FILTER_DT`` at the start of the interval, so :meth:`Plant.sprocket_input` (the commands as a
+:class:`~bunker.sim.inputs.SprocketInput`) given to :func:`bunker.sim.run.run` replays the same run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from bunker.errors import BunkerError
+from bunker.sim.inputs import SprocketInput, _filter_response, _interp
+from bunker.sim.run import MODELS, SimulationError, signals_table
+from bunker.spec import Setup
+
+FILTER_DT = 1e-4
+"""Sample of the motor filter's output table [s] (:func:`bunker.sim.inputs.filter_drive`'s ``dt``)."""
+
+MAX_SPROCKET_SPEED = 100.0
+"""Largest |sprocket speed reference| accepted [rad/s]. params/ holds no motor limit yet: this is the
+bound the recorded-input reader applies (:func:`bunker.sim.inputs.read_recorded_speeds`)."""
+
+HORIZON = 1.0e5
+"""Longest simulated time of a full-model plant [s] (sets Exudyn's step size as horizon / steps)."""
+
+
+class PlantError(BunkerError, ValueError):
+    """A rejected plant call: bad command or period, or a plant that failed or was not reset."""
+
+
+@dataclass(frozen=True)
+class Readings:
+    """Sensor readings due in one control interval.
+
+    Attributes:
+        t: reading times (n,) [s].
+        values: readings (n, len(channels)).
+        channels: the value columns' names (units in :mod:`bunker.columns` where they are signals).
+    """
+
+    t: np.ndarray
+    values: np.ndarray
+    channels: tuple[str, ...]
+
+    @staticmethod
+    def empty(channels: tuple[str, ...]) -> Readings:
+        """No reading in the interval."""
+        return Readings(np.zeros(0), np.zeros((0, len(channels))), channels)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+IMU_CHANNELS = ("imu_ax", "imu_ay", "imu_az", "imu_gx", "imu_gy", "imu_gz")
+GNSS_CHANNELS = ("x", "y", "z")
+MOCAP_CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
+ENCODER_CHANNELS = ("sprocket_right", "sprocket_left")
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the plant returns after reset and every step.
+
+    Attributes:
+        t: simulated time at the end of the interval [s].
+        truth: the noise-free ground truth at ``t`` (the ``signals.csv`` columns, SI units).
+        imu, gnss, mocap, encoders: the sensor readings due in the interval (empty: no sensor models yet).
+    """
+
+    t: float
+    truth: Mapping[str, float]
+    imu: Readings = field(default_factory=lambda: Readings.empty(IMU_CHANNELS))
+    gnss: Readings = field(default_factory=lambda: Readings.empty(GNSS_CHANNELS))
+    mocap: Readings = field(default_factory=lambda: Readings.empty(MOCAP_CHANNELS))
+    encoders: Readings = field(default_factory=lambda: Readings.empty(ENCODER_CHANNELS))
+
+
+class _Filter:
+    """The 50 Hz motor filter of one side, extended interval by interval (same table as a batch run).
+
+    The table holds w and phi at k * FILTER_DT up to the current time; :func:`filter_drive` of the whole
+    command history gives the same numbers (the recurrence is the same, sample by sample).
+    """
+
+    def __init__(self, omega_c: float):
+        self.omega_c = omega_c
+        self.e = math.exp(-omega_c * FILTER_DT)
+        self.t = np.zeros(1)
+        self.speed = np.zeros(1)
+        self.angle = np.zeros(1)
+        self.n = 1
+
+    def extend(self, k_end: int, tp: np.ndarray, vp: np.ndarray) -> None:
+        """Extend the table to sample ``k_end`` with the reference breakpoints (tp, vp)."""
+        k0 = self.n - 1
+        tk = np.arange(k0, k_end + 1) * FILTER_DT
+        u = _interp(tk, tp, vp)
+        w = _filter_response(u, self.omega_c, FILTER_DT, self.e, self.speed[k0])
+        phi = np.cumsum(np.concatenate([[self.angle[k0]], 0.5 * (w[1:] + w[:-1]) * FILTER_DT]))
+        need = k_end + 1
+        if need > self.t.shape[0]:
+            cap = max(need, 2 * self.t.shape[0])
+            for name in ("t", "speed", "angle"):
+                a = np.zeros(cap)
+                a[: self.n] = getattr(self, name)[: self.n]
+                setattr(self, name, a)
+        self.t[k0:need] = tk
+        self.speed[k0:need] = w
+        self.angle[k0:need] = phi
+        self.n = need
+
+    def speed_at(self, t: float) -> float:
+        return float(np.interp(t, self.t[: self.n], self.speed[: self.n]))
+
+    def angle_at(self, t: float) -> float:
+        return float(np.interp(t, self.t[: self.n], self.angle[: self.n]))
+
+
+class Plant:
+    """The vehicle as a plant: it owns its state and simulated time and steps on commands.
+
+    Args:
+        setup: the experiment (:func:`bunker.spec.load_setup`): vehicle, terrain, start pose, solver
+            settings, output interval and the firmware map of ``params/firmware.yaml``.
+        model: ``"full"`` (Exudyn, 80 elements per track; its integrator goes on across calls) or
+            ``"reduced"`` (:mod:`bunker.reduced`, continued from its state at every call).
+        seed: seed of the plant's :class:`numpy.random.Generator` (for the sensor models).
+
+    Raises:
+        PlantError: unknown model.
+    """
+
+    def __init__(self, setup: Setup, model: str = "full", seed: int = 0):
+        if model not in MODELS:
+            raise PlantError(f"Plant: model {model!r} unknown; valid: {', '.join(MODELS)}")
+        self.setup = setup
+        self.model = model
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)
+        self.dt_out = float(setup.experiment.output_interval)
+        k = self.dt_out / FILTER_DT
+        if abs(k - round(k)) > 1e-6 * k:
+            raise PlantError(
+                f"{setup.experiment.source}: output_interval_s = {self.dt_out} is not a multiple of the "
+                f"motor filter's sample {FILTER_DT} s"
+            )
+        self._ticks_out = int(round(k))
+        self._ready = False
+        self.failed: str | None = None
+        """Why the plant stopped (a solver failure), or None; a failed plant only takes reset()."""
+
+    # ----------------------------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Simulated time [s]."""
+        return self._k * FILTER_DT
+
+    def reset(self) -> Observation:
+        """Start again at the experiment's start pose, at rest with zero command, t = 0."""
+        self.rng = np.random.default_rng(self.seed)
+        self._k = 0  # time in filter samples
+        self._tp = [0.0]
+        self._right = [0.0]
+        self._left = [0.0]
+        self._cmd = (0.0, 0.0)
+        self.failed = None
+        self._steps = 0
+        if self.model == "full":
+            self._reset_full()
+        else:
+            self._reset_reduced()
+        self._ready = True
+        return Observation(t=0.0, truth=self._truth_rows[-1])
+
+    def sprocket_input(self) -> SprocketInput:
+        """The commands so far as sprocket speed references (right, left) [rad/s] (replayable by ``run``)."""
+        return SprocketInput(
+            "commanded",
+            "plant commands (held over each step)",
+            np.array(self._tp),
+            np.array(self._right),
+            np.array(self._left),
+        )
+
+    def step(
+        self,
+        dt: float,
+        *,
+        v: float | None = None,
+        omega: float | None = None,
+        right: float | None = None,
+        left: float | None = None,
+    ) -> Observation:
+        """Hold a command for ``dt`` seconds and simulate; returns the observation at the interval's end.
+
+        Args:
+            dt: control period [s], a positive multiple of the experiment's output interval.
+            v, omega: commanded linear [m/s] and angular [rad/s] velocity, mapped by the firmware map
+                omega_R,L = (v +- omega B/2) / r (``params/firmware.yaml``); or
+            right, left: sprocket speed references [rad/s], positive forward.
+
+        Raises:
+            PlantError: bad period or command (the plant is unchanged), a plant not reset, or one that
+                failed before.
+            SimulationError: the solver failed in this interval; the plant is then failed (``failed``).
+        """
+        if self.failed is not None:
+            raise PlantError(f"Plant.step: the plant failed ({self.failed}); call reset()")
+        if not self._ready:
+            raise PlantError("Plant.step: call reset() first")
+        n_ticks = self._check_dt(dt)
+        r_cmd, l_cmd = self._command(v, omega, right, left)
+        k0, k1 = self._k, self._k + n_ticks
+        t0 = k0 * FILTER_DT
+        # the reference ramps from the held command to the new one over one filter sample
+        tp = self._tp + [t0, (k0 + 1) * FILTER_DT]
+        rr = self._right + [self._cmd[0], r_cmd]
+        ll = self._left + [self._cmd[1], l_cmd]
+        try:
+            if self.model == "full":
+                self._step_full(k0, k1, tp, rr, ll)
+            else:
+                self._step_reduced(k0, k1, (r_cmd, l_cmd))
+        except SimulationError as exc:
+            self.failed = str(exc)
+            raise
+        self._tp, self._right, self._left = tp, rr, ll
+        self._cmd = (r_cmd, l_cmd)
+        self._k = k1
+        self._steps += 1
+        return Observation(t=self.t, truth=self._truth_rows[-1])
+
+    def signals(self) -> pd.DataFrame:
+        """The ground truth so far at the output interval (the columns of ``signals.csv``)."""
+        if not self._ready:
+            raise PlantError("Plant.signals: call reset() first")
+        if self.model == "full":
+            t, d = self._integ.samples()
+            return signals_table(
+                t, d, self.sprocket_input(), self.dt_out, max(self.t, 0.0), geometry=self._integ.geometry
+            )
+        return pd.concat(self._tables, ignore_index=True)
+
+    # ----------------------------------------------------------------------------------------------
+    def _check_dt(self, dt) -> int:
+        try:
+            dt_f = float(dt)
+        except (TypeError, ValueError):
+            raise PlantError(f"Plant.step: dt = {dt!r} is not a number of seconds") from None
+        if not (dt_f > 0 and math.isfinite(dt_f)):
+            raise PlantError(f"Plant.step: dt = {dt!r} must be a positive number of seconds")
+        m = dt_f / self.dt_out
+        if abs(m - round(m)) > 1e-6 * max(m, 1.0) or round(m) < 1:
+            raise PlantError(
+                f"Plant.step: dt = {dt_f} s is not a multiple of the output interval {self.dt_out} s "
+                f"({self.setup.experiment.source})"
+            )
+        if self.model == "full" and self.t + dt_f > HORIZON:
+            raise PlantError(f"Plant.step: t + dt = {self.t + dt_f} s beyond the plant's horizon {HORIZON} s")
+        return int(round(m)) * self._ticks_out
+
+    def _command(self, v, omega, right, left) -> tuple[float, float]:
+        vel = v is not None or omega is not None
+        spr = right is not None or left is not None
+        if vel == spr:
+            raise PlantError("Plant.step: give either v and omega, or right and left")
+        names = ("v", "omega") if vel else ("right", "left")
+        vals = (v, omega) if vel else (right, left)
+        out = []
+        for name, x in zip(names, vals, strict=True):
+            if x is None:
+                raise PlantError(f"Plant.step: {name} is missing (give {' and '.join(names)})")
+            try:
+                xf = float(x)
+            except (TypeError, ValueError):
+                raise PlantError(f"Plant.step: {name} = {x!r} is not a number") from None
+            if not math.isfinite(xf):
+                raise PlantError(f"Plant.step: {name} = {x!r} is not finite")
+            out.append(xf)
+        if vel:
+            cm = self.setup.experiment.commanded
+            r, B = cm.wheel_radius, cm.track_base
+            out = [(out[0] + out[1] * B / 2) / r, (out[0] - out[1] * B / 2) / r]
+        for side, x in zip(("right", "left"), out, strict=True):
+            if abs(x) > MAX_SPROCKET_SPEED:
+                via = f" (from v = {v}, omega = {omega} via the firmware map)" if vel else ""
+                raise PlantError(
+                    f"Plant.step: {side} sprocket speed {x:.4g} rad/s{via} beyond the limit "
+                    f"+-{MAX_SPROCKET_SPEED} rad/s"
+                )
+        return out[0], out[1]
+
+    # ---- full model ------------------------------------------------------------------------------
+    def _reset_full(self) -> None:
+        from bunker.sim.run import Integration, prepare
+
+        wc = self.setup.vehicle.drive.filter_omega
+        self._filters = {"right": _Filter(wc), "left": _Filter(wc)}
+        built, _sin, _drives, _t = prepare(
+            self.setup,
+            None,
+            "commanded",
+            stop_time=HORIZON,
+            drives=self._filters,
+            sprocket_input=self._zero(),
+        )
+        self._integ = Integration(built, self.setup, HORIZON)
+        self._integ.start()
+        t, d = self._integ.samples()
+        self._truth_rows = [self._truth(t, d, 0.0, 0.0)]
+
+    def _zero(self) -> SprocketInput:
+        return SprocketInput("commanded", "plant", np.array([0.0]), np.array([0.0]), np.array([0.0]))
+
+    def _step_full(self, k0, k1, tp, rr, ll) -> None:
+        tpa = np.array(tp)
+        self._filters["right"].extend(k1, tpa, np.array(rr))
+        self._filters["left"].extend(k1, tpa, np.array(ll))
+        t0, t1 = k0 * FILTER_DT, k1 * FILTER_DT
+        self._integ.advance(t1)
+        t, d = self._integ.samples(since=t0)
+        self._truth_rows.append(self._truth(t, d, t0, t1, tp, rr, ll))
+
+    def _truth(self, t, d, t0, t1, tp=(0.0,), rr=(0.0,), ll=(0.0,)) -> dict:
+        sin = SprocketInput("commanded", "plant", np.array(tp), np.array(rr), np.array(ll))
+        table = signals_table(t, d, sin, self.dt_out, t1, geometry=self._integ.geometry, t_start=t0)
+        row = {c: float(x) for c, x in table.iloc[-1].items()}
+        if self._k > 0:  # the window's yaw is unwrapped on its own: go on from the last one
+            last = self._truth_rows[-1]["yaw"]
+            row["yaw"] += 2 * np.pi * np.round((last - row["yaw"]) / (2 * np.pi))
+        return row
+
+    # ---- reduced model ---------------------------------------------------------------------------
+    def _reset_reduced(self) -> None:
+        import dataclasses
+
+        from bunker.reduced.run import run as run_reduced
+
+        if self.setup.reduced is None:
+            from bunker.spec import load_reduced
+
+            self.setup = dataclasses.replace(self.setup, reduced=load_reduced())
+        self._run_reduced = run_reduced
+        self._state = None
+        # the state at t = 0: one output interval at rest gives the first row (the start, at rest)
+        self._tables: list[pd.DataFrame] = []
+        first = run_reduced(self.setup, stop_time=self.dt_out, sprocket_input=self._zero())
+        row = first.signals.iloc[[0]].reset_index(drop=True)
+        self._tables.append(row)
+        self._truth_rows = [{c: float(x) for c, x in row.iloc[0].items()}]
+
+    def _step_reduced(self, k0, k1, cmd) -> None:
+        seg = SprocketInput(
+            "commanded",
+            "plant step",
+            np.array([0.0, FILTER_DT]),
+            np.array([self._cmd[0], cmd[0]]),
+            np.array([self._cmd[1], cmd[1]]),
+        )
+        res = self._run_reduced(
+            self.setup, stop_time=(k1 - k0) * FILTER_DT, sprocket_input=seg, initial_state=self._state
+        )
+        # the first row is the state it continued from (t = 0: in the table since reset())
+        sig = res.signals.iloc[1:].reset_index(drop=True)
+        self._state = res.state
+        self._tables.append(sig)
+        self._truth_rows.append({c: float(x) for c, x in sig.iloc[-1].items()})
