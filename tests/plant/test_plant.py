@@ -1,0 +1,149 @@
+"""The plant (issue 12): stepping equals one run, the integrator goes on across calls, bad calls are named."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bunker.columns import SIGNAL_COLUMNS
+from bunker.metrics import tic
+from bunker.plant import MAX_SPROCKET_SPEED, Plant, PlantError
+from bunker.sim.inputs import select_input
+from bunker.sim.run import SimulationError, run
+from bunker.spec import load_setup
+
+LAYOUT = ["reduced.belt_path=layout"]
+
+
+def _step_recorded(plant: Plant, data_dir, t_end: float, dt: float = 0.02):
+    """Step fig15's recorded sprocket speeds, sampled at the control times, from t = 0 to t_end."""
+    rec = select_input(plant.setup.experiment, data_dir, "recorded")
+    obs = plant.reset()
+    for k in range(int(round(t_end / dt))):
+        r, l = rec.at(k * dt)
+        obs = plant.step(dt, right=float(r), left=float(l))
+    return obs
+
+
+def test_reduced_stepping_is_one_run(data_dir):
+    """Stepping fig15's recorded input in 0.02 s calls gives run()'s signals for the same commands (to
+    rounding); the observation's truth is the last signals row; fig15's recorded input starts moving
+    the vehicle within the window, so the comparison is not one of rest states."""
+    setup = load_setup("fig15", overrides=LAYOUT)
+    plant = Plant(setup, model="reduced")
+    obs = _step_recorded(plant, data_dir, 6.0)
+    stepped = plant.signals()
+    one = run(setup, sprocket_input=plant.sprocket_input(), stop_time=6.0, model="reduced").signals
+    assert obs.t == pytest.approx(6.0) and list(stepped.columns) == list(SIGNAL_COLUMNS)
+    assert len(stepped) == len(one) == 301
+    np.testing.assert_allclose(stepped.t, one.t, atol=1e-12)
+    for c in SIGNAL_COLUMNS:
+        np.testing.assert_allclose(stepped[c], one[c], rtol=1e-9, atol=1e-9, err_msg=c)
+    assert {c: obs.truth[c] for c in SIGNAL_COLUMNS} == pytest.approx(dict(one.iloc[-1]), rel=1e-9, abs=1e-9)
+    assert float(one.speed.max()) > 0.1  # it drove
+
+
+def test_full_stepping_continues_exudyn_and_is_one_run(data_dir):
+    """The full model's solver is entered again per call (not rebuilt, not restarted): 0.3 s of fig15's
+    recorded input in 0.02 s calls equals one run within TIC 1e-3 on yaw, yaw rate and speed (exactly
+    it differs only by Exudyn's step times, t_k + j h per call instead of j h from 0: rounding)."""
+    setup = load_setup("fig15")
+    plant = Plant(setup, model="full")
+    assert plant.reset().t == 0.0
+    solver = plant._integ.solver
+    rec = select_input(setup.experiment, data_dir, "recorded")
+    for k in range(15):
+        r, l = rec.at(k * 0.02)
+        obs = plant.step(0.02, right=float(r), left=float(l))
+        assert plant._integ.solver is solver and plant._integ.time == pytest.approx(obs.t)
+    stepped = plant.signals()
+    one = run(setup, sprocket_input=plant.sprocket_input(), stop_time=0.3).signals
+    assert len(stepped) == len(one) == 16
+    for c in ("yaw", "yaw_rate", "speed"):
+        assert tic(stepped[c].to_numpy(), one[c].to_numpy()) < 1e-3, c
+    np.testing.assert_allclose(stepped.x, one.x, atol=1e-8)
+    assert obs.truth["x"] == pytest.approx(float(one.x.iloc[-1]), abs=1e-8)
+
+
+def test_firmware_map_and_observation_layout():
+    """v, omega pass through params/firmware.yaml's map; sensors are empty readings with timestamps."""
+    setup = load_setup("fig15", overrides=LAYOUT)
+    cm = setup.experiment.commanded
+    a = Plant(setup, model="reduced")
+    a.reset()
+    obs = a.step(0.04, v=0.5, omega=1.0)
+    b = Plant(setup, model="reduced")
+    b.reset()
+    b.step(
+        0.04,
+        right=(0.5 + 1.0 * cm.track_base / 2) / cm.wheel_radius,
+        left=(0.5 - 1.0 * cm.track_base / 2) / cm.wheel_radius,
+    )
+    np.testing.assert_array_equal(a.sprocket_input().right, b.sprocket_input().right)
+    np.testing.assert_array_equal(a.sprocket_input().left, b.sprocket_input().left)
+    assert a.signals().equals(b.signals())
+    assert obs.t == pytest.approx(0.04) and set(obs.truth) == set(SIGNAL_COLUMNS)
+    for name in ("imu", "gnss", "mocap", "encoders"):
+        r = getattr(obs, name)
+        assert len(r) == 0 and r.t.shape == (0,) and r.values.shape == (0, len(r.channels))
+    # the command is held through the filter: the reference of the interval is the command
+    assert a.signals().sprocket_ref_right.iloc[-1] == pytest.approx((0.5 + 0.707 / 2) / 0.0866)
+
+
+def test_rejected_calls_name_the_value_and_leave_the_plant_unchanged():
+    setup = load_setup("fig15", overrides=LAYOUT)
+    plant = Plant(setup, model="reduced")
+    with pytest.raises(PlantError, match=r"call reset\(\) first"):
+        plant.step(0.02, right=1.0, left=1.0)
+    plant.reset()
+    plant.step(0.02, right=2.0, left=1.0)
+    before = (plant.t, plant.sprocket_input(), plant.signals())
+    bad = [
+        (dict(dt=0.02, right=float("nan"), left=1.0), r"right = nan is not finite"),
+        (dict(dt=0.02, v=0.5, omega=float("inf")), r"omega = inf is not finite"),
+        (dict(dt=0.02, right=MAX_SPROCKET_SPEED + 1, left=0.0), r"right sprocket speed 101 rad/s beyond"),
+        (dict(dt=0.02, v=20.0, omega=0.0), r"right sprocket speed 230.9 rad/s \(from v = 20.0, omega = 0.0"),
+        (dict(dt=0.0, right=1.0, left=1.0), r"dt = 0.0 must be a positive number"),
+        (dict(dt=-0.02, right=1.0, left=1.0), r"dt = -0.02 must be a positive"),
+        (dict(dt=0.03, right=1.0, left=1.0), r"dt = 0.03 s is not a multiple of the output interval 0.02 s"),
+        (dict(dt=0.02, v=0.5, right=1.0), r"either v and omega, or right and left"),
+        (dict(dt=0.02, v=0.5), r"omega is missing"),
+        (dict(dt=0.02, right="fast", left=1.0), r"right = 'fast' is not a number"),
+    ]
+    for kw, msg in bad:
+        with pytest.raises(PlantError, match=msg):
+            plant.step(**kw)
+    assert plant.t == before[0] and plant.failed is None
+    np.testing.assert_array_equal(plant.sprocket_input().t, before[1].t)
+    assert plant.signals().equals(before[2])
+    # and it steps on as if nothing happened
+    plant.step(0.02, right=2.0, left=1.0)
+    other = Plant(setup, model="reduced")
+    other.reset()
+    other.step(0.02, right=2.0, left=1.0)
+    other.step(0.02, right=2.0, left=1.0)
+    assert plant.signals().equals(other.signals())
+    with pytest.raises(PlantError, match="model 'rigid' unknown; valid: full, reduced"):
+        Plant(setup, model="rigid")
+
+
+def test_a_solver_failure_stops_the_plant(monkeypatch):
+    """A solver failure is raised, recorded in ``failed``, and no later step continues silently."""
+    setup = load_setup("fig15", overrides=LAYOUT)
+    plant = Plant(setup, model="reduced")
+    plant.reset()
+    plant.step(0.02, right=1.0, left=1.0)
+
+    def diverge(*args, **kwargs):
+        raise SimulationError("experiment fig15 (reduced model): Newton did not converge at t = 0.0300 s")
+
+    monkeypatch.setattr(plant, "_run_reduced", diverge)
+    with pytest.raises(SimulationError, match="Newton did not converge"):
+        plant.step(0.02, right=1.0, left=1.0)
+    assert plant.failed is not None and "Newton did not converge" in plant.failed
+    assert plant.t == pytest.approx(0.02)
+    with pytest.raises(PlantError, match=r"the plant failed \(experiment fig15.*call reset\(\)"):
+        plant.step(0.02, right=1.0, left=1.0)
+    monkeypatch.undo()
+    assert plant.reset().t == 0.0 and plant.failed is None
+    assert plant.step(0.02, right=1.0, left=1.0).t == pytest.approx(0.02)
