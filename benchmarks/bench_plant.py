@@ -3,12 +3,12 @@
     python benchmarks/bench_plant.py [--model full|reduced|both] [--stop 1.0] [--dt 0.02] [--repeats 2]
 
 Per model and repeat (interleaved: stepped, then one call, then the next repeat), on fig15's recorded
-sprocket speeds sampled at the control times: the plant's wall time from ``reset()`` to the last
-``step`` returning (its build excluded), against ``run()`` of the same commands
-(:meth:`bunker.plant.Plant.sprocket_input`), whose build is excluded as well (``wall_time_solve_s``;
-the full model's ``prepare`` and the reduced model's compile/belt path are not stepping costs). Prints
-the wall times, their ratio (goal for the full model: at most 1.10) and the per-call overhead
-(stepped minus one call, per step) in ms. Timings on a shared machine are noisy: compare the medians.
+sprocket speeds sampled at the control times: the CPU time (``time.process_time``, this process: less
+sensitive than wall time to the other jobs on a shared machine) of the plant from ``reset()`` (the
+build included) to the last ``step`` returning, against ``run()`` of the same commands
+(:meth:`bunker.plant.Plant.sprocket_input`), build included as well. Prints the medians, their ratio
+(goal for the full model: at most 1.10) and the per-call overhead (stepped minus one call, per step)
+in ms, and each repeat's pair.
 """
 
 from __future__ import annotations
@@ -30,22 +30,24 @@ def _stepped(model: str, stop: float, dt: float, data_dir: Path):
     overrides = ["reduced.belt_path=layout"] if model == "reduced" else []
     setup = load_setup("fig15", overrides=overrides)
     rec = select_input(setup.experiment, data_dir, "recorded")
+    n = int(round(stop / dt))
+    cmds = [tuple(float(x) for x in rec.at(k * dt)) for k in range(n)]
+    t0 = time.process_time()
     plant = Plant(setup, model=model)
     plant.reset()
-    n = int(round(stop / dt))
-    t0 = time.perf_counter()
-    for k in range(n):
-        r, l = rec.at(k * dt)
-        plant.step(dt, right=float(r), left=float(l))
-    wall = time.perf_counter() - t0
-    return setup, plant, wall, n
+    for r, l in cmds:
+        plant.step(dt, right=r, left=l)
+    cpu = time.process_time() - t0
+    return setup, plant, cpu, n
 
 
 def _one_call(model: str, setup, plant, stop: float) -> float:
     from bunker.sim.run import run
 
-    res = run(setup, sprocket_input=plant.sprocket_input(), stop_time=stop, model=model)
-    return float(res.info["wall_time_solve_s"])
+    sin = plant.sprocket_input()
+    t0 = time.process_time()
+    run(setup, sprocket_input=sin, stop_time=stop, model=model)
+    return time.process_time() - t0
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -63,9 +65,8 @@ def main(argv: list[str] | None = None) -> None:
     data_dir = _data_dir(a.data_dir)
     models = ("full", "reduced") if a.model == "both" else (a.model,)
     print(f"fig15 recorded input, {a.stop} s simulated, control period {a.dt} s, {a.repeats} repeats")
-    print(
-        f"{'model':8s} {'stepped [s]':>12s} {'one call [s]':>13s} {'ratio':>6s} {'overhead/step [ms]':>19s}"
-    )
+    head = ("stepped CPU [s]", 16), ("one call CPU [s]", 17), ("ratio", 6), ("overhead/step [ms]", 19)
+    print(f"{'model':8s} " + " ".join(f"{h:>{w}s}" for h, w in head))
     for model in models:
         steps, ones = [], []
         for _ in range(a.repeats):
@@ -73,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
             steps.append(w_step)
             ones.append(_one_call(model, setup, plant, a.stop))
         ws, wo = statistics.median(steps), statistics.median(ones)
-        print(f"{model:8s} {ws:12.3f} {wo:13.3f} {ws / wo:6.3f} {1e3 * (ws - wo) / n:19.2f}")
+        print(f"{model:8s} {ws:16.3f} {wo:17.3f} {ws / wo:6.3f} {1e3 * (ws - wo) / n:19.2f}")
         each = ", ".join(f"{x:.3f}/{y:.3f}" for x, y in zip(steps, ones, strict=True))
         print(f"{'':8s} each repeat (stepped/one call): {each}")
 

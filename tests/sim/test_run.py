@@ -170,4 +170,7 @@ def test_sinkage_sensor_picks_the_element():
     b = run(load_setup("fig18", overrides=other), None, "commanded", stop_time=0.4, model="reduced").signals
     sink = ["sinkage_grouser13_left", "sinkage_grouser13_right"]
     assert (a[sink].iloc[-1] > 5e-3).all() and (b[sink] == 0).all().all()
-    assert a.drop(columns=sink).equals(b.drop(columns=sink))
+    # the reduced model's per-track sinkage is the sensor element's (its documented approximation)
+    tracks = ["sinkage_left", "sinkage_right"]
+    np.testing.assert_array_equal(a[tracks].to_numpy(), a[sink].to_numpy())
+    assert a.drop(columns=sink + tracks).equals(b.drop(columns=sink + tracks))
