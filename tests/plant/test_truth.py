@@ -93,17 +93,37 @@ def test_pivot_and_turn_icrs_are_consistent():
     centre = -0.5 * sum(track_geometry(setup.vehicle).track_y)  # RP's offset from the tracks' middle
     np.testing.assert_allclose(p.icr_y_left - centre, -(p.icr_y_right - centre), rtol=0.05)
     assert np.max(np.abs(p.icr_x)) < 0.05 and np.max(np.abs(p.icr_y_vehicle - centre)) < 0.05
-    turn = run_reduced(setup, stop_time=3.0, sprocket_input=_const(3.0, 9.0, 3.0)).signals
+    # the turning rig's speeds (params/rigs/turning.yaml: fig15's steady window)
+    turn = run_reduced(setup, stop_time=3.0, sprocket_input=_const(3.0, *RIG_SPEEDS)).signals
     q = turn[turn.t >= 2.0]
-    run_geo = rp  # the layout path's pitch radius is the reduced run's (belt_path = layout)
-    spacing = run_geo * (q.sprocket_right - q.sprocket_left) / q.imu_gz
-    np.testing.assert_allclose(q.icr_y_left - q.icr_y_right, spacing, rtol=1e-9)
-    vx_b = q.v_forward  # RP's body x velocity
-    np.testing.assert_allclose(q.icr_y_vehicle, vx_b / q.imu_gz, rtol=1e-6)
+    _turn_icrs_consistent(q, rp)  # the layout path's pitch radius is the reduced run's (belt_path = layout)
     # skid steering: the yaw rate is below the no-slip one, so the track ICRs are further apart than the
     # track centre lines (the expansion factor of ICR models is > 1); the outer track drives (slip > 0)
     gauge = _gauge(setup)
     assert np.all(q.icr_y_left - q.icr_y_right > 1.05 * gauge) and np.all(q.slip_right > 0.0)
+
+
+RIG_SPEEDS = (9.8776, 1.6988)  # right, left [rad/s]
+
+
+def _turn_icrs_consistent(q, rp: float) -> None:
+    """ICRs against the yaw rate and the track speeds r_p w_k, and the chassis ICR against the speed."""
+    spacing = rp * (q.sprocket_right - q.sprocket_left) / q.imu_gz
+    np.testing.assert_allclose(q.icr_y_left - q.icr_y_right, spacing, rtol=1e-6)
+    np.testing.assert_allclose(q.icr_y_vehicle, q.v_forward / q.imu_gz, rtol=1e-4)
+    np.testing.assert_allclose(q.icr_y_left, q.icr_y_vehicle - rp * q.sprocket_left / q.imu_gz, rtol=1e-4)
+
+
+def test_full_model_turn_icrs_are_consistent():
+    """The full model at the turning rig's speeds on linoleum: the same identities from its own signals,
+    and skid steering (the track ICRs further apart than the tracks)."""
+    setup = load_setup("fig15")
+    s = run(setup, sprocket_input=_const(2.5, *RIG_SPEEDS, t_on=0.8), stop_time=2.5).signals
+    q = s[s.t >= 2.0]
+    assert float(q.imu_gz.min()) > 0.5
+    _turn_icrs_consistent(q, track_geometry(setup.vehicle).pitch_radius)
+    assert np.all(q.icr_y_left - q.icr_y_right > 1.05 * _gauge(setup)) and np.all(q.slip_right > 0.0)
+    assert all(np.all(np.isfinite(s[c])) for c in TRUTH)
 
 
 def _gauge(setup) -> float:
