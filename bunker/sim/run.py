@@ -616,7 +616,8 @@ def terrain_extent_check(
         half_length: the footprint's reach from RP [m] (:func:`footprint_half_length` of the vehicle).
     """
     x0, x1, y0, y1 = area
-    d = np.minimum.reduce([signals.x - x0, x1 - signals.x, signals.y - y0, y1 - signals.y])
+    x, y = signals["x"].to_numpy(), signals["y"].to_numpy()
+    d = np.minimum.reduce([x - x0, x1 - x, y - y0, y1 - y])
     return float(np.min(d) - half_length)
 
 
@@ -739,7 +740,8 @@ def signals_table(
         out[f"track_force_right_{axis}"] = f_r[:, j]
     out["sinkage_left"] = col(31)
     out["sinkage_right"] = col(32)
-    return pd.DataFrame({c: out[c] for c in SIGNAL_COLUMNS})
+    # one float block (a dict of columns makes pandas consolidate 41 arrays: slower, same values)
+    return pd.DataFrame(np.column_stack([out[c] for c in SIGNAL_COLUMNS]), columns=list(SIGNAL_COLUMNS))
 
 
 ICR_LIMIT = 100.0
