@@ -659,6 +659,11 @@ class ContactKernel:
         """Committed soil sinkage of every point (n_sides n_elements, 4) [m]."""
         return self.state.committed.sinkage
 
+    @property
+    def residual(self) -> np.ndarray:
+        """The contact generalized forces of the last :meth:`force` call (node order, NC per node)."""
+        return self._f
+
     # Exudyn user functions -------------------------------------------------------------------
     def force(self, mbs, t, itemNumber, q, q_t):  # noqa: N803 (Exudyn's argument names)
         t_in = time.perf_counter()
