@@ -97,3 +97,9 @@ def test_allow_short_input_holds_the_last_value_else_the_run_is_an_error(data_di
     info = json.loads((out / "run.json").read_text())
     assert "held at its last value" in info["input_description"]
     assert os.path.getsize(out / "signals.csv") > 0
+
+
+def test_params_dir_holds_for_the_command_only(tmp_path):
+    dest = _user_experiment(tmp_path)
+    assert main(["--params-dir", str(dest), "describe"]) == 0
+    assert ENV_VAR not in os.environ  # the layer does not leak into what runs after the command

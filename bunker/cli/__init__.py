@@ -50,13 +50,21 @@ def main(argv: list[str] | None = None) -> int:
     """Run one command; 0 on success, 2 with a message on stderr for bad input or a failed run."""
     args = build_parser().parse_args(argv)
     try:
-        if args.params_dir is not None:
-            from bunker.spec import ENV_VAR, params_layers
+        if args.params_dir is None:
+            return COMMANDS[args.command].run(args)
+        from bunker.spec import ENV_VAR, params_layers
 
-            params_layers(args.params_dir)  # a bad directory is an error naming it, before anything runs
-            # the command's every load (runs, rigs, the belt settling) then sees the layer
-            os.environ[ENV_VAR] = args.params_dir
-        return COMMANDS[args.command].run(args)
+        params_layers(args.params_dir)  # a bad directory is an error naming it, before anything runs
+        # for the command's every load (runs, rigs, the belt settling), and only for this command
+        before = os.environ.get(ENV_VAR)
+        os.environ[ENV_VAR] = args.params_dir
+        try:
+            return COMMANDS[args.command].run(args)
+        finally:
+            if before is None:
+                os.environ.pop(ENV_VAR, None)
+            else:
+                os.environ[ENV_VAR] = before
     except (BunkerError, OSError) as exc:
         where = f"{args.command} {args.rig}" if args.command == "rig" else args.command
         print(f"bunker {where}: error: {exc}", file=sys.stderr)
