@@ -194,6 +194,49 @@ def point_offset(geometry, grousers, e, k):
     return x, y, geometry.patch_z[k % 2]
 
 
+@njit(cache=True, inline="always")
+def far_above(x, y, z, geometry, surface):
+    """Whether the S origin at (x, y, z) (world) [m] is more than ``far_height`` above the ground below it.
+
+    Then no contact point can touch (:func:`element_geometry` checks the points' reach) and the element's
+    trial states are those of :func:`far_states`. The quick rejection of :func:`element_contact`; the
+    reduced model asks it before it builds an element's frame (its far elements are the upper run, half
+    the track), the full model's elements come with their frames and go straight to
+    :func:`element_contact`.
+    """
+    tf = surface.elevation
+    zg = 0.0
+    if tf[sf.H_KIND] != sf.KIND_FLAT:
+        zg, _ = sf.query(x, y, tf, surface.soils)
+    return z - zg > geometry.far_height
+
+
+@njit(cache=True, inline="always")
+def far_states(geometry, grousers, e, decay, v_origin, omega, committed, k, trial):
+    """Trial states (row k) of element e far above the ground (:func:`far_above`): out of contact.
+
+    The shear displacements decay exactly (``decay`` = exp(-kappa_j h)), sinkage, deflection and
+    pressure are zero, and the points' velocities along x_S, z_S are those of the rigid element,
+    v_p = v_origin + omega x o_p (o_p the point's S coordinates, :func:`point_offset`).
+
+    Args:
+        geometry, grousers, e: the track's :data:`ElementGeometry`, :data:`Grousers`, the element.
+        decay: exp(-kappa_j h) [-].
+        v_origin: velocity of the S origin [m/s], omega: angular velocity [rad/s], both S components
+            (3-tuples).
+        committed, k, trial: as :func:`element_contact`.
+    """
+    for p in range(tc.N_POINTS):
+        o0, o1, o2 = point_offset(geometry, grousers, e, p)
+        trial.shear_x[k, p] = committed.shear_x[k, p] * decay
+        trial.shear_z[k, p] = committed.shear_z[k, p] * decay
+        trial.vel_x[k, p] = v_origin[0] + (omega[1] * o2 - omega[2] * o1)
+        trial.vel_z[k, p] = v_origin[2] + (omega[0] * o1 - omega[1] * o0)
+        trial.sinkage[k, p] = 0.0
+        trial.deflection[k, p] = 0.0
+        trial.pressure[k, p] = 0.0
+
+
 @njit(cache=True)
 def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, work):
     """Terrain load on one element and its trial contact states (module docstring: frames, points, signs).
@@ -227,11 +270,25 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
         rs[i] = node_pos[i] + node_rot[i, 0] * so[0] + node_rot[i, 1] * so[1] + node_rot[i, 2] * so[2]
     tf = surface.elevation
     soils = surface.soils
+    if far_above(rs[0], rs[1], rs[2], geometry, surface):
+        # quick rejection: no point can touch; the points' velocities are still recorded
+        v0 = node_vel[0] + (omega[1] * (rs[2] - node_pos[2]) - omega[2] * (rs[1] - node_pos[1]))
+        v1 = node_vel[1] + (omega[2] * (rs[0] - node_pos[0]) - omega[0] * (rs[2] - node_pos[2]))
+        v2 = node_vel[2] + (omega[0] * (rs[1] - node_pos[1]) - omega[1] * (rs[0] - node_pos[0]))
+        vs = (
+            v0 * s_axes[0, 0] + v1 * s_axes[1, 0] + v2 * s_axes[2, 0],
+            v0 * s_axes[0, 1] + v1 * s_axes[1, 1] + v2 * s_axes[2, 1],
+            v0 * s_axes[0, 2] + v1 * s_axes[1, 2] + v2 * s_axes[2, 2],
+        )
+        ws = (
+            omega[0] * s_axes[0, 0] + omega[1] * s_axes[1, 0] + omega[2] * s_axes[2, 0],
+            omega[0] * s_axes[0, 1] + omega[1] * s_axes[1, 1] + omega[2] * s_axes[2, 1],
+            omega[0] * s_axes[0, 2] + omega[1] * s_axes[1, 2] + omega[2] * s_axes[2, 2],
+        )
+        far_states(geometry, grousers, e, math.exp(-consts[tc.C_KAPPA_J] * h), vs, ws, committed, k, trial)
+        return ElementLoad(False, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (rs[0], rs[1], rs[2]))
     # flat ground (z = 0 everywhere): the elevation needs no lookup, the soil rows only under contact
     flat = tf[sf.H_KIND] == sf.KIND_FLAT
-    zg = 0.0
-    if not flat:
-        zg, _ = sf.query(rs[0], rs[1], tf, soils)
     has = grousers.present[e]
     pts = work.points
     sigma = work.sigma
@@ -242,25 +299,6 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
     if cos_theta < 1e-6:
         cos_theta = 1e-6
     any_contact = False
-    if rs[2] - zg > geometry.far_height:
-        # quick rejection: no point can touch; the points' velocities are still recorded
-        decay = math.exp(-consts[tc.C_KAPPA_J] * h)
-        for p in range(tc.N_POINTS):
-            o0, o1, o2 = point_offset(geometry, grousers, e, p)
-            l0 = (rs[0] + s_axes[0, 0] * o0 + s_axes[0, 1] * o1 + s_axes[0, 2] * o2) - node_pos[0]
-            l1 = (rs[1] + s_axes[1, 0] * o0 + s_axes[1, 1] * o1 + s_axes[1, 2] * o2) - node_pos[1]
-            l2 = (rs[2] + s_axes[2, 0] * o0 + s_axes[2, 1] * o1 + s_axes[2, 2] * o2) - node_pos[2]
-            v0 = (omega[1] * l2 - omega[2] * l1) + node_vel[0]
-            v1 = (omega[2] * l0 - omega[0] * l2) + node_vel[1]
-            v2 = (omega[0] * l1 - omega[1] * l0) + node_vel[2]
-            trial.shear_x[k, p] = committed.shear_x[k, p] * decay
-            trial.shear_z[k, p] = committed.shear_z[k, p] * decay
-            trial.vel_x[k, p] = v0 * s_axes[0, 0] + v1 * s_axes[1, 0] + v2 * s_axes[2, 0]
-            trial.vel_z[k, p] = v0 * s_axes[0, 2] + v1 * s_axes[1, 2] + v2 * s_axes[2, 2]
-            trial.sinkage[k, p] = 0.0
-            trial.deflection[k, p] = 0.0
-            trial.pressure[k, p] = 0.0
-        return ElementLoad(False, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (rs[0], rs[1], rs[2]))
     for p in range(tc.N_POINTS):
         o0, o1, o2 = point_offset(geometry, grousers, e, p)
         px = rs[0] + s_axes[0, 0] * o0 + s_axes[0, 1] * o1 + s_axes[0, 2] * o2

@@ -270,6 +270,13 @@ def _loads_track(s, r, R, nu, step, model, committed, trial, sc):
     wb = nu[3:6]
     shift = step.belt_pos[s] / le
     sdot = step.belt_speed[s]
+    track = model.track
+    so = track.element.ground_origin
+    decay = math.exp(-model.law[tc.C_KAPPA_J] * step.h)
+    # CoM velocity in C
+    vn0 = R[0, 0] * nu[0] + R[1, 0] * nu[1] + R[2, 0] * nu[2]
+    vn1 = R[0, 1] * nu[0] + R[1, 1] * nu[1] + R[2, 1] * nu[2]
+    vn2 = R[0, 2] * nu[0] + R[1, 2] * nu[1] + R[2, 2] * nu[2]
     for e in range(ne):
         sig = e + shift
         fl = math.floor(sig)
@@ -281,6 +288,45 @@ def _loads_track(s, r, R, nu, step, model, committed, trial, sc):
             pc[i] = slot_p[s, k, i] + f * slot_d[s, k, i]
         th = slot_th[s, k] + f * slot_dth[s, k]
         c, sn = math.cos(th), math.sin(th)
+        # S origin: Ry(th) S_E (C components) from the element's position pc, then world
+        a0 = c * so[0] + sn * so[2]
+        a2 = -sn * so[0] + c * so[2]
+        sx = pc[0] + a0
+        sy = pc[1] + so[1]
+        sz = pc[2] + a2
+        if te.far_above(
+            org[0] + R[0, 0] * sx + R[0, 1] * sy + R[0, 2] * sz,
+            org[1] + R[1, 0] * sx + R[1, 1] * sy + R[1, 2] * sz,
+            org[2] + R[2, 0] * sx + R[2, 1] * sy + R[2, 2] * sz,
+            track.element,
+            track.surface,
+        ):
+            # far above the ground (the upper run): no frame needed, the S origin's velocity and the
+            # angular velocity in C, rotated to E (Ry^T) and to S (M_AUTHORS^T) give the points' velocities
+            thd = slot_dth[s, k] / le * sdot
+            l0 = sx - com[0]
+            l1 = sy - com[1]
+            l2 = sz - com[2]
+            vc0 = vn0 + (wb[1] * l2 - wb[2] * l1) + slot_d[s, k, 0] / le * sdot + thd * a2
+            vc1 = vn1 + (wb[2] * l0 - wb[0] * l2) + slot_d[s, k, 1] / le * sdot
+            vc2 = vn2 + (wb[0] * l1 - wb[1] * l0) + slot_d[s, k, 2] / le * sdot - thd * a0
+            ve0 = c * vc0 - sn * vc2
+            ve2 = sn * vc0 + c * vc2
+            oe0 = c * wb[0] - sn * wb[2]
+            oe1 = wb[1] + thd
+            oe2 = sn * wb[0] + c * wb[2]
+            vs = (
+                M_AUTHORS[0, 0] * ve0 + M_AUTHORS[1, 0] * vc1 + M_AUTHORS[2, 0] * ve2,
+                M_AUTHORS[0, 1] * ve0 + M_AUTHORS[1, 1] * vc1 + M_AUTHORS[2, 1] * ve2,
+                M_AUTHORS[0, 2] * ve0 + M_AUTHORS[1, 2] * vc1 + M_AUTHORS[2, 2] * ve2,
+            )
+            ws = (
+                M_AUTHORS[0, 0] * oe0 + M_AUTHORS[1, 0] * oe1 + M_AUTHORS[2, 0] * oe2,
+                M_AUTHORS[0, 1] * oe0 + M_AUTHORS[1, 1] * oe1 + M_AUTHORS[2, 1] * oe2,
+                M_AUTHORS[0, 2] * oe0 + M_AUTHORS[1, 2] * oe1 + M_AUTHORS[2, 2] * oe2,
+            )
+            te.far_states(track.element, track.grousers, e, decay, vs, ws, committed, s * ne + e, trial)
+            continue
         for i in range(3):
             dp[i] = slot_d[s, k, i] / le * sdot  # belt velocity in C
         thd = slot_dth[s, k] / le * sdot

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -59,6 +61,34 @@ def test_out_of_contact_keeps_the_point_velocities_far_or_near():
     # the quick rejection above far_height changes nothing: same states as asking the terrain
     for a, b in zip(near[1], far[1], strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_quick_rejection_gives_the_rigid_elements_point_velocities():
+    """A tilted, spinning element above far_height: the far branch's velocities (from the S origin's
+    velocity and the angular velocity, :func:`far_states`) are those the points get when the terrain is
+    asked (far_height out of reach)."""
+    _, track, consts = _track()
+    e = _element_with_grouser(track)
+    rng = np.random.default_rng(7)
+    never_far = track._replace(element=track.element._replace(far_height=1e9))
+    for _ in range(5):
+        a, b = rng.uniform(-0.6, 0.6, 2)
+        rot = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]]) @ np.array(
+            [[math.cos(b), 0, math.sin(b)], [0, 1, 0], [-math.sin(b), 0, math.cos(b)]]
+        )
+        pos = np.zeros(7)
+        pos[:3] = [rng.uniform(-2, 2), rng.uniform(-2, 2), track.element.far_height + 0.3]
+        vel = np.zeros(7)
+        vel[:3] = rng.normal(size=3)
+        motion = te.ElementMotion(pos, vel, rot, rot @ M_AUTHORS, rng.normal(size=3) * 3.0)
+        committed = te.point_states(1)
+        committed.shear_z[:] = rng.uniform(-1e-3, 1e-3, (1, 4))
+        far = _call(track, consts, motion, e, committed)
+        asked = _call(never_far, consts, motion, e, committed)
+        assert not far[0].in_contact and far[0] == asked[0]
+        assert np.all(far[1].vel_x != 0) and np.all(far[1].vel_z != 0)
+        for x, y in zip(far[1], asked[1], strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-14)
 
 
 def test_first_step_in_contact_integrates_the_real_velocity():

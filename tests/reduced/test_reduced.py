@@ -106,6 +106,54 @@ def test_the_element_law_is_the_full_models():
     assert 5 < n_contact < 40  # both branches exercised
 
 
+def test_far_elements_skip_the_frame_but_keep_their_velocities():
+    """The belt loop's quick rejection (:func:`bunker.forces.track_element.far_above`, before the
+    element's frame is built) gives the loads and trial states of sending every element through the
+    per-element contact: the same loads, the same states, the points' velocities to rounding."""
+    from bunker.forces import track_element as te
+    from bunker.reduced.run import _consts
+
+    setup = load_setup("fig20")
+    rv = rm.lumped_vehicle(setup.vehicle)
+    P = _consts(setup, rv)
+    ne = setup.vehicle.track.n
+    never_far = P._replace(track=P.track._replace(element=P.track.element._replace(far_height=1e9)))
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        a = rng.normal(size=3) * 0.03
+        R = np.array([[1, 0, 0], [0, math.cos(a[0]), -math.sin(a[0])], [0, math.sin(a[0]), math.cos(a[0])]])
+        R = R @ np.array(
+            [[math.cos(a[1]), 0, math.sin(a[1])], [0, 1, 0], [-math.sin(a[1]), 0, math.cos(a[1])]]
+        )
+        # the lower run of the layout path (lowest slot) 5 mm into the ground
+        low = float(np.min(rv.slot_p[:, :, 2]))
+        r = R @ rv.com + np.array([0.3, -0.2, -low - 0.005])
+        nu = np.concatenate([rng.normal(size=3) * 0.3, rng.normal(size=3) * 0.5])
+        step = rm.Step(2e-3, nu.copy(), r, R, rng.uniform(-0.5, 0.5, 2), rng.normal(size=2) * 0.4)
+        committed = te.PointStates(*(rng.uniform(0, 1e-3, (2 * ne, 4)) for _ in range(7)))
+        outs = []
+        for model in (P, never_far):
+            trial = te.point_states(2 * ne)
+            sc = rm.scratch()
+            for s in range(2):
+                rm._loads_track(s, r, R, nu, step, model, committed, trial, sc[s])
+            outs.append((trial, [(x.Fp.copy(), x.Tp.copy()) for x in sc]))
+        (quick, loads_q), (asked, loads_a) = outs
+        in_contact = np.any(asked.pressure > 0, axis=1)
+        assert 10 < in_contact.sum() < ne  # the lower runs touch, the upper runs are far
+        slot_z = (r - R @ rv.com)[2] + rv.slot_p @ R[2]  # world height of the slots [m]
+        assert np.sum(slot_z > P.track.element.far_height + 0.02) > 20  # quick rejection exercised
+        for (fq, tq), (fa, ta) in zip(loads_q, loads_a, strict=True):
+            assert np.any(fq != 0)
+            np.testing.assert_array_equal(fq, fa)
+            np.testing.assert_array_equal(tq, ta)
+        for name in ("shear_x", "shear_z", "sinkage", "deflection", "pressure"):
+            np.testing.assert_array_equal(getattr(quick, name), getattr(asked, name))
+        assert np.all(asked.vel_x != 0)
+        np.testing.assert_allclose(quick.vel_x, asked.vel_x, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(quick.vel_z, asked.vel_z, rtol=1e-11, atol=1e-13)
+
+
 def test_rest_on_the_rigid_floor_is_a_static_equilibrium():
     res = _run(
         1.5, overrides=[*LAYOUT, *_NEWTON_TIGHT]
