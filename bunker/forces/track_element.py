@@ -28,8 +28,10 @@ Out of contact (no active point below the surface) the load is zero, sinkage, de
 are zero, the shear displacements decay exactly, j = j_n exp(-kappa_j h) (docs/model.md §8.3), and the
 points' velocities ARE recorded: the committed velocity is the v_n of the trapezoidal shear update of
 the first step in contact, and a point's velocity does not depend on whether it touches the ground.
-When the S origin is more than ``far_height`` above the ground below it, no point can touch and the
-terrain is not asked under the points (quick rejection; the same results as asking). On flat ground
+When the S origin is more than ``far_height`` above the ground below it (:func:`far_above`), no point
+can touch and the terrain is not asked under the points (quick rejection, :func:`far_states`: the same
+results as asking, the velocities to rounding). The reduced model asks :func:`far_above` before it
+builds an element's frame and calls :func:`far_states` itself. On flat ground
 (z = 0) the elevation needs no lookup and the soils are looked up only for an element in contact.
 
 Non-smooth places: the contact switch of each point (sigma = 0), the quick rejection (exact, no effect on
