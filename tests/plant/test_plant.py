@@ -38,7 +38,10 @@ def test_reduced_stepping_is_one_run(data_dir):
     assert len(stepped) == len(one) == 301
     np.testing.assert_allclose(stepped.t, one.t, atol=1e-12)
     for c in SIGNAL_COLUMNS:
-        np.testing.assert_allclose(stepped[c], one[c], rtol=1e-9, atol=1e-9, err_msg=c)
+        # to rounding, on the column's own scale: the reduced track forces are differences of ~1e3 N
+        # terms (m (a - g)), whose last digits differ across numpy/numba builds (seen on Python 3.13)
+        scale = max(1.0, float(np.abs(one[c]).max()))
+        np.testing.assert_allclose(stepped[c], one[c], rtol=1e-9, atol=1e-9 * scale, err_msg=c)
     assert {c: obs.truth[c] for c in SIGNAL_COLUMNS} == pytest.approx(dict(one.iloc[-1]), rel=1e-9, abs=1e-9)
     assert float(one.speed.max()) > 0.1  # it drove
 
