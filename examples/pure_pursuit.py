@@ -1,0 +1,169 @@
+"""Pure pursuit on a polyline path: the geometry and the control law, with no simulator in it.
+
+A path is a polyline of world points (x, y) [m], open or closed. The controller finds the point of
+the path nearest the vehicle, then the *goal point*: the first point of the path ahead of it whose
+distance from the vehicle is the lookahead distance ``L``. The arc through the vehicle's reference
+point, tangent to its heading, that ends at the goal has the curvature
+
+    kappa = 2 g_y / L^2
+
+with (g_x, g_y) the goal in the body frame (x forward, y left; ``bunker.columns``). The command is
+the cruise speed ``v`` and the yaw rate ``omega = v kappa`` [rad/s]. On a circle of radius R the
+vehicle that is on the path and tangent to it gets exactly kappa = 1/R for any L < 2R; off the path the
+goal lies on the path ahead, so the arc steers back onto it. A larger L turns in more gently (less
+overshoot, slower convergence, more corner cutting); the usual choice is one to two vehicle lengths
+(the Bunker Pro is 1.06 m long). When the goal is behind the vehicle (g_x < 0) the law turns at its
+largest curvature 2 / L towards it.
+
+Copy this file: it needs numpy only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Path:
+    """A polyline path in the world plane.
+
+    Attributes:
+        points: vertices (n, 2) [m], world x, y; travelled from the first to the last.
+        closed: the last vertex joins the first (a loop; arc length wraps at ``length``).
+    """
+
+    points: np.ndarray
+    closed: bool = False
+    _s: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        p = np.asarray(self.points, float)
+        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2 or not np.all(np.isfinite(p)):
+            raise ValueError(f"Path: points must be a finite (n >= 2, 2) array, got shape {p.shape}")
+        if self.closed:
+            p = np.vstack([p, p[:1]])
+        seg = np.hypot(*np.diff(p, axis=0).T)
+        if np.any(seg <= 0):
+            raise ValueError(f"Path: repeated vertex at index {int(np.argmin(seg))}")
+        object.__setattr__(self, "points", p)
+        object.__setattr__(self, "_s", np.concatenate([[0.0], np.cumsum(seg)]))
+
+    @staticmethod
+    def circle(center: tuple[float, float], radius: float, start_angle: float, n: int = 720) -> Path:
+        """A closed counter-clockwise circle, starting at polar angle ``start_angle`` [rad] about ``center``.
+
+        Args:
+            center: (x, y) [m]; radius: [m] (> 0); n: vertices (chord sag R (1 - cos(pi / n))).
+        """
+        if not radius > 0:
+            raise ValueError(f"Path.circle: radius = {radius!r} m must be positive")
+        a = start_angle + np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+        xy = np.stack([center[0] + radius * np.cos(a), center[1] + radius * np.sin(a)], 1)
+        return Path(xy, closed=True)
+
+    @property
+    def length(self) -> float:
+        """Arc length [m] (of the loop, for a closed path)."""
+        return float(self._s[-1])
+
+    def _nearest(self, p: np.ndarray) -> tuple[int, float, float]:
+        """Segment index, position on it (0-1) and signed distance of the path point nearest ``p``."""
+        a, d = self.points[:-1], np.diff(self.points, axis=0)
+        u = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
+        q = a + u[:, None] * d
+        dist = np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])
+        i = int(np.argmin(dist))
+        cross = d[i, 0] * (p[1] - a[i, 1]) - d[i, 1] * (p[0] - a[i, 0])
+        return i, float(u[i]), math.copysign(float(dist[i]), cross)
+
+    def project(self, p: np.ndarray) -> tuple[float, float]:
+        """The nearest point of the path to ``p`` (over the whole path: a path that comes back near
+        itself within the cross-track error needs a search window instead).
+
+        Args:
+            p: (2,) world point [m].
+
+        Returns:
+            (s, e): its arc length [m] and the signed cross-track error [m], positive when ``p`` is
+            left of the path (seen in the direction of travel).
+        """
+        i, u, e = self._nearest(np.asarray(p, float))
+        return float(self._s[i] + u * (self._s[i + 1] - self._s[i])), e
+
+    def cross_track(self, xy: np.ndarray) -> np.ndarray:
+        """Signed cross-track error of each point of ``xy`` (m, 2) [m] (positive left of the path)."""
+        return np.array([self._nearest(p)[2] for p in np.asarray(xy, float)])
+
+    def goal(self, p: np.ndarray, lookahead: float) -> tuple[np.ndarray, float]:
+        """The goal point: the first point ahead of the nearest one that is ``lookahead`` from ``p``.
+
+        Each segment from the nearest one on (once round a closed path) is intersected with the circle
+        of radius ``lookahead`` about ``p``; the goal is the first exit point. On an open path whose
+        end is nearer than ``lookahead``, the end.
+
+        Args:
+            p: (2,) world point [m]; lookahead: [m].
+
+        Returns:
+            (goal, e): the goal (2,) [m] and the signed cross-track error of ``p`` [m] (as ``project``).
+        """
+        p = np.asarray(p, float)
+        i0, u0, e = self._nearest(p)
+        n = self.points.shape[0] - 1
+        idx = (np.arange(n) + i0) % n if self.closed else np.arange(i0, n)
+        a = self.points[idx]
+        d = self.points[idx + 1] - a
+        f = a - p
+        A = np.einsum("ij,ij->i", d, d)
+        B = 2.0 * np.einsum("ij,ij->i", f, d)
+        C = np.einsum("ij,ij->i", f, f) - lookahead**2
+        disc = B * B - 4 * A * C
+        u = (-B + np.sqrt(np.maximum(disc, 0.0))) / (2 * A)  # the larger root: leaving the circle
+        lo = np.zeros(idx.shape[0])
+        lo[0] = u0
+        ok = np.flatnonzero((disc >= 0) & (u >= lo) & (u <= 1.0))
+        if ok.size == 0:
+            return self.points[-1].copy(), e
+        k = int(ok[0])
+        return a[k] + u[k] * d[k], e
+
+
+@dataclass(frozen=True)
+class PurePursuit:
+    """Pure pursuit at constant cruise speed.
+
+    Attributes:
+        path: the path to follow.
+        lookahead: goal distance L [m] (> 0).
+        speed: cruise speed v [m/s].
+    """
+
+    path: Path
+    lookahead: float
+    speed: float
+
+    def __post_init__(self):
+        if not (self.lookahead > 0 and math.isfinite(self.lookahead)):
+            raise ValueError(f"PurePursuit: lookahead = {self.lookahead!r} m must be positive")
+        if not math.isfinite(self.speed):
+            raise ValueError(f"PurePursuit: speed = {self.speed!r} m/s must be finite")
+
+    def command(self, x: float, y: float, yaw: float) -> tuple[float, float, float]:
+        """The command for the vehicle at (x, y) [m] with heading ``yaw`` [rad] (world frame).
+
+        Returns:
+            (v, omega, e): speed [m/s], yaw rate [rad/s] and the signed cross-track error [m].
+        """
+        p = np.array([x, y])
+        goal, e = self.path.goal(p, self.lookahead)
+        g = goal - p
+        c, sn = math.cos(yaw), math.sin(yaw)
+        gx, gy = c * g[0] + sn * g[1], -sn * g[0] + c * g[1]
+        if gx < 0:
+            kappa = math.copysign(2.0 / self.lookahead, gy if gy != 0 else 1.0)
+        else:
+            kappa = 2.0 * gy / (gx * gx + gy * gy)
+        return float(self.speed), float(self.speed * kappa), e
