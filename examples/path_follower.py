@@ -15,14 +15,16 @@ convergence). ``plant.step(dt, v=, omega=)`` maps (v, omega) to sprocket speeds 
 (``params/firmware.yaml``), and holds them over the period.
 
 Printed and written to ``DIR``: the cross-track error (RP's distance to the circle) RMS and max over the
-whole run and over its second half (after the approach), the final error, and the speed (loop alone and
-end to end from the script's start, as multiples of real time); ``signals.csv`` (the plant's ground
-truth at the output interval), ``commands.csv`` (per control step: t, v, omega and the error the
-controller saw), ``summary.json`` and the figure ``path_follower_<model>.png`` (``--figure`` elsewhere):
-the path and the trajectory from above, the error against time, the commanded and achieved yaw rate.
+whole run and over its second half (after the approach), the final error, and the speed: the loop
+alone and end to end from the script's start (imports, reset, loop, outputs), as multiples of real
+time. Files: ``signals.csv`` (the plant's ground truth at the output interval), ``commands.csv`` (per
+control step: t, v, omega and the signed error the controller saw), ``summary.json`` and the figure
+``path_follower_<model>.png`` (``--figure`` puts it elsewhere): the path and the trajectory from
+above, the signed error against time, the commanded and achieved yaw rate.
 
-On sandy loam the tracks slip: the yaw rate the vehicle reaches is below the commanded one, and pure
-pursuit, which knows only the geometry, settles a few centimetres outside the circle.
+On sandy loam the tracks slip: the yaw rate the vehicle reaches is below the commanded one (0.25 of
+0.275 rad/s on the reduced model), and pure pursuit, which knows only the geometry, asks for the
+extra turn from a small standing error (0.5 cm inside the circle with the defaults).
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ from bunker.plant import Plant  # noqa: E402
 from bunker.sim.run import footprint_half_length  # noqa: E402
 from bunker.spec import Setup, load_setup  # noqa: E402
 
+T_IMPORTED = time.perf_counter()
+
 
 @dataclass(frozen=True)
 class Run:
@@ -59,11 +63,13 @@ class Run:
         signals: the plant's ground truth at the output interval (``signals.csv`` columns).
         commands: per control step: t [s] (start of the hold), v [m/s], omega [rad/s], cross_track [m]
             (signed, positive left of the path, as the controller saw it).
-        loop_wall: wall time of reset() and the stepping loop [s].
+        reset_wall: wall time of the plant's construction and reset() [s] (the full model's build).
+        loop_wall: wall time of the stepping loop (controller and plant) [s].
     """
 
     signals: pd.DataFrame
     commands: pd.DataFrame
+    reset_wall: float
     loop_wall: float
 
 
@@ -114,15 +120,16 @@ def follow(setup: Setup, controller: PurePursuit, model: str, duration: float, d
     t0 = time.perf_counter()
     plant = Plant(setup, model=model)
     obs = plant.reset()
+    t1 = time.perf_counter()
     rows = []
     for _ in range(int(round(duration / dt))):
         tr = obs.truth
         v, omega, e = controller.command(tr["x"], tr["y"], tr["yaw"])
         rows.append((obs.t, v, omega, e))
         obs = plant.step(dt, v=v, omega=omega)
-    loop = time.perf_counter() - t0
+    loop = time.perf_counter() - t1
     commands = pd.DataFrame(rows, columns=["t", "v", "omega", "cross_track"])
-    return Run(plant.signals(), commands, loop)
+    return Run(plant.signals(), commands, t1 - t0, loop)
 
 
 def tracking_error(path: Path, signals: pd.DataFrame) -> dict:
@@ -210,6 +217,8 @@ def main(argv: list[str] | None = None) -> dict:
         "lookahead_m": a.lookahead,
         "speed_m_s": a.speed,
         "cross_track": errors,
+        "imports_wall_s": T_IMPORTED - T_START,
+        "reset_wall_s": run.reset_wall,
         "loop_wall_s": run.loop_wall,
         "loop_x_real_time": a.duration / run.loop_wall,
     }
@@ -228,7 +237,8 @@ def main(argv: list[str] | None = None) -> dict:
     print(
         f"speed: loop {run.loop_wall:.2f} s wall for {a.duration} s simulated "
         f"({summary['loop_x_real_time']:.1f}x real time); end to end {summary['end_to_end_wall_s']:.2f} s "
-        f"({summary['end_to_end_x_real_time']:.1f}x)"
+        f"({summary['end_to_end_x_real_time']:.1f}x: imports {summary['imports_wall_s']:.2f} s, "
+        f"reset {run.reset_wall:.2f} s)"
     )
     print(f"wrote {out}/signals.csv, commands.csv, summary.json and {figure}")
     return summary
