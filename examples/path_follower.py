@@ -65,12 +65,14 @@ class Run:
             (signed, positive left of the path, as the controller saw it).
         reset_wall: wall time of the plant's construction and reset() [s] (the full model's build).
         loop_wall: wall time of the stepping loop (controller and plant) [s].
+        loop_cpu: CPU time of this process in the loop [s] (less sensitive to other jobs than wall time).
     """
 
     signals: pd.DataFrame
     commands: pd.DataFrame
     reset_wall: float
     loop_wall: float
+    loop_cpu: float
 
 
 def circle_setup(experiment: str, radius: float, offset: float) -> tuple[Setup, Path]:
@@ -120,23 +122,26 @@ def follow(setup: Setup, controller: PurePursuit, model: str, duration: float, d
     t0 = time.perf_counter()
     plant = Plant(setup, model=model)
     obs = plant.reset()
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     rows = []
     for _ in range(int(round(duration / dt))):
         tr = obs.truth
         v, omega, e = controller.command(tr["x"], tr["y"], tr["yaw"])
         rows.append((obs.t, v, omega, e))
         obs = plant.step(dt, v=v, omega=omega)
-    loop = time.perf_counter() - t1
+    loop, loop_cpu = time.perf_counter() - t1, time.process_time() - c1
     commands = pd.DataFrame(rows, columns=["t", "v", "omega", "cross_track"])
-    return Run(plant.signals(), commands, t1 - t0, loop)
+    return Run(plant.signals(), commands, t1 - t0, loop, loop_cpu)
 
 
-def tracking_error(path: Path, signals: pd.DataFrame) -> dict:
-    """Cross-track error of RP against the path [m]: RMS and max of the whole run and of its second
-    half (t >= half the duration, after the approach), and its value at the end."""
-    t = signals["t"].to_numpy()
-    e = np.abs(path.cross_track(signals[["x", "y"]].to_numpy()))
+def tracking_error(t: np.ndarray, e: np.ndarray) -> dict:
+    """Cross-track error summary [m]: RMS and max of |e| over the whole run and over its second half
+    (t >= half the duration, after the approach), and its value at the end.
+
+    Args:
+        t: sample times [s]; e: signed cross-track error at those times [m] (``Path.cross_track``).
+    """
+    e = np.abs(e)
     late = t >= 0.5 * t[-1]
     return {
         "rms_m": float(np.sqrt(np.mean(e**2))),
@@ -147,12 +152,12 @@ def tracking_error(path: Path, signals: pd.DataFrame) -> dict:
     }
 
 
-def plot(path: Path, run: Run, errors: dict, title: str, file: FilePath) -> None:
-    """The figure: trajectory and path from above, cross-track error, commanded and achieved yaw rate."""
+def plot(path: Path, run: Run, e: np.ndarray, errors: dict, title: str, file: FilePath) -> None:
+    """The figure: trajectory and path from above, signed cross-track error ``e`` [m] at the signals'
+    times, commanded and achieved yaw rate."""
     from matplotlib.figure import Figure
 
     s = run.signals
-    e = path.cross_track(s[["x", "y"]].to_numpy())
     fig = Figure(figsize=(12, 4.2), layout="constrained")
     ax = fig.subplots(1, 3)
     ax[0].plot(path.points[:, 0], path.points[:, 1], "k--", lw=1, label="path")
@@ -200,12 +205,13 @@ def main(argv: list[str] | None = None) -> dict:
     except (ValueError, BunkerError) as exc:
         ap.error(str(exc))
     run = follow(setup, controller, a.model, a.duration, a.dt)
-    errors = tracking_error(path, run.signals)
+    e = path.cross_track(run.signals[["x", "y"]].to_numpy())
+    errors = tracking_error(run.signals["t"].to_numpy(), e)
     title = (
         f"{a.model} model, {setup.terrain.name}: pure pursuit (L = {a.lookahead} m, v = {a.speed} m/s, "
         f"dt = {a.dt} s) on a {a.radius} m circle"
     )
-    plot(path, run, errors, title, figure)
+    plot(path, run, e, errors, title, figure)
     summary = {
         "model": a.model,
         "experiment": a.experiment,
@@ -221,6 +227,7 @@ def main(argv: list[str] | None = None) -> dict:
         "reset_wall_s": run.reset_wall,
         "loop_wall_s": run.loop_wall,
         "loop_x_real_time": a.duration / run.loop_wall,
+        "loop_cpu_s": run.loop_cpu,
     }
     with atomic_dir(out) as tmp:
         run.signals.to_csv(tmp / "signals.csv", index=False)
@@ -236,7 +243,8 @@ def main(argv: list[str] | None = None) -> dict:
     )
     print(
         f"speed: loop {run.loop_wall:.2f} s wall for {a.duration} s simulated "
-        f"({summary['loop_x_real_time']:.1f}x real time); end to end {summary['end_to_end_wall_s']:.2f} s "
+        f"({summary['loop_x_real_time']:.1f}x real time; CPU {run.loop_cpu:.2f} s, "
+        f"{a.duration / max(run.loop_cpu, 1e-9):.1f}x); end to end {summary['end_to_end_wall_s']:.2f} s "
         f"({summary['end_to_end_x_real_time']:.1f}x: imports {summary['imports_wall_s']:.2f} s, "
         f"reset {run.reset_wall:.2f} s)"
     )

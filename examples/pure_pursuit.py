@@ -93,9 +93,26 @@ class Path:
         i, u, e = self._nearest(np.asarray(p, float))
         return float(self._s[i] + u * (self._s[i + 1] - self._s[i])), e
 
-    def cross_track(self, xy: np.ndarray) -> np.ndarray:
-        """Signed cross-track error of each point of ``xy`` (m, 2) [m] (positive left of the path)."""
-        return np.array([self._nearest(p)[2] for p in np.asarray(xy, float)])
+    def cross_track(self, xy: np.ndarray, chunk: int = 256) -> np.ndarray:
+        """Signed cross-track error of each point of ``xy`` (m, 2) [m] (positive left of the path).
+
+        Vectorised over ``chunk`` points at a time (a chunk x segments distance matrix).
+        """
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        a, d = self.points[:-1], np.diff(self.points, axis=0)
+        L2 = d[:, 0] ** 2 + d[:, 1] ** 2
+        out = np.empty(xy.shape[0])
+        for k in range(0, xy.shape[0], chunk):
+            fx = xy[k : k + chunk, 0:1] - a[:, 0]  # (c, n): each point against each segment
+            fy = xy[k : k + chunk, 1:2] - a[:, 1]
+            u = np.clip((fx * d[:, 0] + fy * d[:, 1]) / L2, 0.0, 1.0)
+            rx, ry = fx - u * d[:, 0], fy - u * d[:, 1]
+            dist2 = rx * rx + ry * ry
+            i = np.argmin(dist2, axis=1)
+            c = np.arange(i.shape[0])
+            cross = d[i, 0] * ry[c, i] - d[i, 1] * rx[c, i]
+            out[k : k + chunk] = np.copysign(np.sqrt(dist2[c, i]), cross)
+        return out
 
     def goal(self, p: np.ndarray, lookahead: float) -> tuple[np.ndarray, float]:
         """The goal point: the first point ahead of the nearest one that is ``lookahead`` from ``p``.
