@@ -22,6 +22,9 @@ control step: t, v, omega and the signed error the controller saw), ``summary.js
 ``path_follower_<model>.png`` (``--figure`` puts it elsewhere): the path and the trajectory from
 above, the signed error against time, the commanded and achieved yaw rate.
 
+The first run after an install settles the reduced model's belt path from the full model (about a
+minute, then cached in ``~/.cache/bunker``) and compiles the numba kernels (cached beside the package).
+
 On sandy loam the tracks slip: the yaw rate the vehicle reaches is below the commanded one (0.25 of
 0.275 rad/s on the reduced model), and pure pursuit, which knows only the geometry, asks for the
 extra turn from a small standing error (0.5 cm inside the circle with the defaults).
