@@ -1,7 +1,7 @@
 """A path follower closed around the plant: pure pursuit on a 2 m circle on sandy loam (issue 12).
 
     python examples/path_follower.py --model reduced --duration 30 --out DIR
-    python examples/path_follower.py --model full --duration 5 --out DIR      # ~10x slower than real time
+    python examples/path_follower.py --model full --duration 6 --out DIR      # ~7x slower than real time
 
 The terrain is fig20's outdoor field of sandy loam (``params/terrain/sandy_loam.yaml``, 14.8 x 7.2 m
 centred on the origin); the path is a counter-clockwise circle of ``--radius`` (2 m) about the field's
