@@ -202,12 +202,17 @@ def main(argv: list[str] | None = None) -> dict:
     out = FilePath(a.out)
     figure = FilePath(a.figure) if a.figure else out / f"path_follower_{a.model}.png"
 
+    if not (a.duration > 0 and math.isfinite(a.duration)):
+        ap.error(f"--duration {a.duration} must be a positive number of seconds")
     try:
         setup, path = circle_setup(a.experiment, a.radius, a.offset)
         controller = PurePursuit(path, lookahead=a.lookahead, speed=a.speed)
     except (ValueError, BunkerError) as exc:
         ap.error(str(exc))
-    run = follow(setup, controller, a.model, a.duration, a.dt)
+    try:
+        run = follow(setup, controller, a.model, a.duration, a.dt)
+    except BunkerError as exc:  # a bad period or command (PlantError), a solver failure (SimulationError)
+        sys.exit(f"path_follower.py: {exc}")
     e = path.cross_track(run.signals[["x", "y"]].to_numpy())
     errors = tracking_error(run.signals["t"].to_numpy(), e)
     title = (

@@ -129,3 +129,17 @@ def test_path_follower_says_when_the_circle_does_not_fit(tmp_path):
     )
     assert proc.returncode != 0
     assert "does not fit" in proc.stderr and "sandy_loam.yaml" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_path_follower_names_a_bad_control_period(tmp_path):
+    """A period that is not a multiple of the 0.02 s output interval: the plant's error, no traceback."""
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "path_follower.py"), "--dt", "0.03", "--duration", "0.3"]
+        + ["--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert "dt = 0.03 s is not a multiple of the output interval 0.02 s" in proc.stderr
