@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from bunker.conventions import G_N
 from bunker.data.recording import CLOCK_EPOCH, Recording, binary_content, make_recording
+from bunker.yamlio import YamlError, read_yaml
 
 FRAMES = ("FLU", "FRD")
 
@@ -179,9 +179,9 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None, repair_time: boo
     side_frame = None
     if side.exists():
         try:
-            doc = yaml.safe_load(side.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise ValueError(f"{side}: invalid YAML ({exc})") from None
+            doc = read_yaml(side) or {}
+        except YamlError as exc:
+            raise ValueError(str(exc)) from None
         unknown = set(doc) - {"units", "frame", "columns"}
         if unknown:
             raise ValueError(f"{side}: unknown keys {sorted(unknown)}; allowed: units, frame, columns")

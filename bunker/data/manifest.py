@@ -22,7 +22,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
+from bunker.yamlio import YamlError, read_yaml
 
 REQUIRED = ("file", "sha256", "source", "rate_hz", "clock", "frame")
 OPTIONAL = ("kind", "experiment", "description")
@@ -68,9 +68,9 @@ def load_measurement_manifest(path: Path | str) -> tuple[ManifestEntry, ...]:
     if not path.is_file():
         raise FileNotFoundError(f"manifest not found: {path}")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: invalid YAML ({exc})") from None
+        doc = read_yaml(path)
+    except YamlError as exc:
+        raise ValueError(str(exc)) from None
     if not isinstance(doc, dict) or "files" not in doc:
         raise ValueError(f"{path}: expected a mapping with a 'files' list")
     unknown_top = sorted(set(doc) - {"version", "files", "description"})

@@ -42,7 +42,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 from scipy.spatial.transform import Rotation
 
 from bunker.atomic import atomic_dir
@@ -70,6 +69,7 @@ from bunker.data.sync import (
 )
 from bunker.data.vicon_csv import ROTATIONS, read_vicon_csv
 from bunker.version import provenance
+from bunker.yamlio import YamlError, read_yaml
 
 ONSET_SIGNALS = ("auto", "sprocket", "cmd", "speed", "yaw_rate")
 """Signals :func:`preprocess` can find the motion onset on."""
@@ -312,9 +312,9 @@ def load_options(path: Path | str) -> PreprocessOptions:
     if not path.is_file():
         raise FileNotFoundError(f"preprocess config not found: {path}")
     try:
-        doc = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: invalid YAML ({exc})") from None
+        doc = read_yaml(path) or {}
+    except YamlError as exc:
+        raise ValueError(str(exc)) from None
     return options_from_dict(doc, where=str(path))
 
 

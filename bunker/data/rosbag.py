@@ -42,12 +42,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pymap3d
-import yaml
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from bunker.data.recording import CLOCK_EPOCH, Recording, make_recording, quat_to_ypr
+from bunker.yamlio import YamlError, read_yaml
 
 BUNKER_MOTOR_STATE_MSG = """\
 # State of one drive motor of the AgileX Bunker (bunker_ros driver).
@@ -180,9 +180,9 @@ def resolve_bag(path: Path | str) -> tuple[Path, str]:
             f"{path}: not a bag (a ROS 2 bag is a directory with metadata.yaml, a ROS 1 bag a .bag file)"
         )
     try:
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        info = read_yaml(meta)["rosbag2_bagfile_information"]
         storage = str(info["storage_identifier"])
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
+    except (YamlError, KeyError, TypeError) as exc:
         raise ValueError(f"{meta}: not a rosbag2 metadata file ({exc})") from None
     if storage not in _ROSBAG2_STORAGE:
         raise ValueError(f"{meta}: storage_identifier {storage!r} not supported; allowed: sqlite3, mcap")

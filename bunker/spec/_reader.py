@@ -6,9 +6,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from bunker.errors import BunkerError
+from bunker.yamlio import YamlError, parse_yaml, read_yaml
 
 
 class SpecError(BunkerError, ValueError):
@@ -16,14 +15,14 @@ class SpecError(BunkerError, ValueError):
 
 
 def load_yaml(path: Path) -> dict:
-    """Load a YAML mapping, with errors naming the file."""
+    """Load a YAML mapping (:func:`bunker.yamlio.read_yaml`), with errors naming the file (and line)."""
     path = Path(path)
     if not path.is_file():
         raise SpecError(f"{path}: parameter file not found")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise SpecError(f"{path}: not valid YAML ({exc})") from None
+        data = read_yaml(path)
+    except YamlError as exc:
+        raise SpecError(str(exc)) from None
     if not isinstance(data, dict):
         raise SpecError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
     return data
@@ -41,12 +40,12 @@ def deep_merge(base: dict, over: dict) -> dict:
 
 
 def parse_scalar(text: str) -> Any:
-    """Parse the value of a ``--set key=value`` override with YAML scalar rules."""
+    """Parse the value of a ``--set key=value`` override with the parameter files' YAML rules."""
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
+        value = parse_yaml(text, "--set")
+    except YamlError:
         return text
-    if isinstance(value, str):  # YAML 1.1 reads "5e-4" as a string
+    if isinstance(value, str):  # "inf", "nan", "1_0"
         try:
             return float(value)
         except ValueError:
