@@ -4,12 +4,22 @@
 #   snakemake --profile profiles/slurm       # on a SLURM cluster (profiles/slurm/README.md)
 from snakemake.utils import min_version, validate
 
+from bunker.steps.config import read_config
+
 min_version("9.0")
+
+# Read by bunker first: a syntax error names the file and line, and 2e-3 is a number (YAML 1.2).
+CONFIG = read_config(
+    None if workflow.config_settings.replace_workflow_config else "config/config.yaml",
+    workflow.overwrite_configfiles,
+    workflow.config_settings.config,
+)
 
 
 configfile: "config/config.yaml"
 
 
+config.update(CONFIG)
 validate(config, "workflow/schemas/config.schema.yaml")
 
 

@@ -7,7 +7,8 @@ anything runs, with a message naming the key and the valid choices.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +19,12 @@ from bunker.errors import ConfigError
 __all__ = [
     "MEASURED_OPTIONS_FILE",
     "SWEEP_STATS",
+    "InputPlan",
     "check_config",
+    "input_notice",
+    "input_plans",
     "measured_spec",
+    "read_config",
     "runtime_minutes",
     "sinkage_experiments",
     "sweep_overrides",
@@ -247,3 +252,176 @@ def sinkage_experiments(experiments: list[str], params_dir: Path | None = None) 
     from bunker.spec.experiment import load_experiment
 
     return [e for e in experiments if load_experiment(e, params_dir).report.sinkage_plot]
+
+
+def read_config(
+    path: str | Path | None,
+    configfiles: Sequence[str | Path] = (),
+    values: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The workflow config, read with the project's YAML reader (:func:`bunker.yamlio.read_yaml`).
+
+    The Snakefile reads its config with this before Snakemake's ``configfile:`` does, so that a syntax
+    error names the file and the line (Snakemake's own message names neither) and ``2e-3`` is a number
+    (YAML 1.1 reads it as a string). The layers are merged as Snakemake merges them: the workflow's
+    file, then every ``--configfile``, then the ``--config`` values; mappings are merged key by key,
+    anything else is replaced.
+
+    Args:
+        path: the workflow's config file (``config/config.yaml``), or None for none
+            (``--replace-workflow-config``); it may be missing when ``configfiles`` are given.
+        configfiles: the ``--configfile`` files, in order (Snakemake has read these already: a syntax
+            error in one of them is Snakemake's message, before the Snakefile runs).
+        values: the ``--config key=value`` values (already parsed by Snakemake).
+
+    Returns:
+        The merged config (not yet validated against the schema).
+
+    Raises:
+        ConfigError: a file is missing, is not valid YAML (naming the file, line and column) or does
+            not hold a mapping.
+    """
+    from bunker.spec._reader import deep_merge
+    from bunker.yamlio import YamlError, read_yaml
+
+    merged: dict[str, Any] = {}
+    if path is not None and configfiles and not Path(path).is_file():
+        path = None  # as Snakemake: the workflow's file may be missing when --configfile gives one
+    files = ([path] if path is not None else []) + list(configfiles)
+    for f in files:
+        f = Path(f)
+        if not f.is_file():
+            raise ConfigError(f"{f}: config file not found")
+        try:
+            doc = read_yaml(f)
+        except YamlError as exc:
+            raise ConfigError(str(exc)) from None
+        if doc is None:
+            doc = {}
+        if not isinstance(doc, dict):
+            raise ConfigError(f"{f}: a config file holds a mapping of keys, got {type(doc).__name__}")
+        merged = deep_merge(merged, doc)
+    return deep_merge(merged, dict(values or {}))
+
+
+@dataclass(frozen=True)
+class InputPlan:
+    """Which sprocket input an experiment's runs use, and why.
+
+    Attributes:
+        experiment: the experiment's name.
+        input: ``"recorded"`` (the published sprocket speeds), ``"commanded"`` (its commanded (V, omega)
+            profile), ``"download"`` (recorded if the download at run time succeeds, else commanded;
+            with ``input: recorded`` the run fails instead) or ``"missing"`` (``input: recorded`` and the
+            recording is unavailable: the run stops with an error).
+        reason: why, naming the file, the directory looked in and the config key.
+        published: whether the authors published a recording of the experiment (fig21: no).
+    """
+
+    experiment: str
+    input: str
+    reason: str
+    published: bool = True
+
+
+def input_plans(
+    config: Mapping[str, Any],
+    published: str | Path = "results/published",
+    params_dir: Path | None = None,
+) -> list[InputPlan]:
+    """The input every experiment of the workflow (runs, reduced runs and sweeps) will run on.
+
+    After the ``published_inputs`` job has run, its ``inputs.json`` says which recordings the runs
+    read (the runs read ``results/published`` only, and the job does not run again while that file
+    exists). Before, a recording is looked for where that job will copy it from
+    (``data.published_dir``, else :func:`bunker.published.default_data_dir`); one not found there is
+    downloaded at run time when ``data.download`` is true.
+
+    Args:
+        config: the (validated) workflow config.
+        published: the pipeline's directory of published inputs (``results/published``).
+        params_dir: the parameter directory of the experiments (None: the packaged one).
+
+    Returns:
+        One plan per experiment, in the order the config names them.
+    """
+    import json
+
+    from bunker.published import default_data_dir
+    from bunker.spec.experiment import load_experiment
+
+    names = list(config.get("experiments", []))
+    names += list((config.get("reduced") or {}).get("experiments", []) or [])
+    names += [s.get("experiment") for s in config.get("sweeps", []) or []]
+    mode = config.get("input", "auto")
+    data = config.get("data") or {}
+    src = Path(data["published_dir"]) if data.get("published_dir") else default_data_dir()
+    done = Path(published) / "inputs.json"
+    provided = json.loads(done.read_text()) if done.is_file() else None
+    plans = []
+    for name in dict.fromkeys(n for n in names if n):
+        rec = load_experiment(name, params_dir).recorded_file
+        if rec is None:
+            plans.append(InputPlan(name, "commanded", "no recording of it was published", published=False))
+            continue
+        if mode == "commanded":
+            plans.append(InputPlan(name, "commanded", "config input: commanded"))
+            continue
+        if provided is not None:
+            if (provided.get("files", {}).get(rec) or {}).get("available"):
+                plan, why = "recorded", f"{rec} in {published}"
+            else:
+                notes = [n for n in provided.get("notes", []) if n.startswith(f"{rec} ")]
+                why = f"{notes[0] if notes else rec + ' unavailable'} (says {done}; delete it to look again)"
+                plan = "commanded"
+        elif (src / rec).is_file():
+            plan, why = "recorded", f"{rec} found in {src}"
+        elif data.get("download", True):
+            plan, why = "download", f"{rec} not in {src}; to be downloaded at run time (data.download: true)"
+        else:
+            plan, why = "commanded", f"{rec} not in {src} and data.download is false"
+        if mode == "recorded" and plan == "commanded":
+            plan, why = "missing", why + "; with input: recorded the run stops with an error"
+        plans.append(InputPlan(name, plan, why))
+    return plans
+
+
+def input_notice(plans: Sequence[InputPlan]) -> list[str]:
+    """Lines for the terminal and the report saying which experiments run on commanded inputs and why.
+
+    Args:
+        plans: from :func:`input_plans`.
+
+    Returns:
+        No lines when every experiment with a published recording runs on it; else a ``WARNING``
+        line naming the experiments that run (or may run) on their commanded profiles, then one line per
+        experiment that is not run on its recording, with the reason.
+    """
+    off = [p for p in plans if p.published and p.input != "recorded"]
+    if not off:
+        return []
+    sure = [p.experiment for p in off if p.input == "commanded"]
+    maybe = [p.experiment for p in off if p.input == "download"]
+    fail = [p.experiment for p in off if p.input == "missing"]
+    parts = []
+    if sure:
+        parts.append(
+            f"{', '.join(sure)} run on their commanded (V, omega) profiles instead of the sprocket speeds "
+            "recorded on the robot, so their results are not the paper's"
+        )
+    if maybe:
+        parts.append(
+            f"{', '.join(maybe)} run on their commanded profiles if the download of their recordings fails"
+        )
+    if fail:
+        parts.append(
+            f"{', '.join(fail)} stop with an error (input: recorded, and the recording is unavailable)"
+        )
+    advice = (
+        ""
+        if all(p.reason == "config input: commanded" for p in off)
+        else "; the published files are given with BUNKER_DATA_DIR, data.published_dir or `bunker fetch-data`"
+    )
+    lines = ["WARNING: " + "; ".join(parts) + advice + ":"]
+    lines += [f"  {p.experiment}: {p.input}: {p.reason}" for p in plans if p.input != "recorded"]
+    return lines

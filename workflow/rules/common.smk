@@ -1,8 +1,17 @@
 # Parse-time checks, names and target lists; all logic lives in bunker.steps.
+import sys
+
 from bunker import steps
 from bunker.spec import experiment_files, find_param_file, load_reduced
+from bunker.steps.config import input_notice, input_plans
 
 steps.check_config(config)
+
+# Which experiments run on commanded inputs, and why: on the terminal and at the top of the report.
+INPUT_NOTICE = input_notice(input_plans(config))
+for line in INPUT_NOTICE:
+    print(line, file=sys.stderr)
+config["report"]["input_notice"] = INPUT_NOTICE  # derived here, not a setting (the schema rejects it)
 
 EXPERIMENTS = config["experiments"]
 VARIANTS = config["variants"]
