@@ -38,7 +38,9 @@ __all__ = [
     "plot_metrics_table",
     "plot_reduced_vs_full",
     "plot_sinkage",
+    "parameter_unit",
     "plot_sweep",
+    "sweep_figure",
 ]
 
 DPI = 110
@@ -283,44 +285,170 @@ def plot_reduced_vs_full(traces, table: pd.DataFrame, out_png: str | Path) -> Pa
         return _save(fig, out_png)
 
 
+_UNIT_SUFFIXES = (
+    ("_kg_m3", "kg/m³"),
+    ("_kgm2", "kg m²"),
+    ("_Nms_rad", "N m s/rad"),
+    ("_Nm_rad", "N m/rad"),
+    ("_Ns_m", "N s/m"),
+    ("_N_m", "N/m"),
+    ("_rad_s", "rad/s"),
+    ("_m_s", "m/s"),
+    ("_Pa", "Pa"),
+    ("_Hz", "Hz"),
+    ("_kg", "kg"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_m", "m"),
+    ("_s", "s"),
+)
+"""Unit of a parameter from the end of its key (``params/``: every number has its unit in the key)."""
+
+_DIMENSIONLESS = ("mu", "mu_k", "mu_s", "spectral_radius", "relative_tolerance", "contractivity")
+"""Parameter keys without a unit suffix that are dimensionless."""
+
+
+def parameter_unit(key: str) -> str | None:
+    """The unit of a parameter from its key: ``solver.step_size_s`` -> ``"s"``; ``"-"`` if dimensionless.
+
+    Args:
+        key: a dotted override key (``section.key``) or a bare key.
+
+    Returns:
+        The unit, ``"-"`` for a known dimensionless parameter (a friction coefficient, a ratio, a factor),
+        None when the key does not say.
+    """
+    last = key.rsplit(".", 1)[-1]
+    for suffix, unit in _UNIT_SUFFIXES:
+        if last.endswith(suffix) and len(last) > len(suffix):
+            return unit
+    if last in _DIMENSIONLESS or last.endswith(("_ratio", "_factor")):
+        return "-"
+    return None
+
+
+def _output_label(output: str) -> str:
+    """``final_yaw`` -> ``final yaw [rad]`` (the unit of the signals.csv column)."""
+    from bunker.columns import COLUMNS
+
+    stat, _, col = output.partition("_")
+    unit = COLUMNS[col].unit if col in COLUMNS else None
+    return f"{stat} {col}" + (f" [{unit}]" if unit else "")
+
+
+def _parameter_label(key: str) -> str:
+    unit = parameter_unit(key)
+    return key + (f" [{unit}]" if unit else "")
+
+
+def _value_text(key: str, value) -> str:
+    unit = parameter_unit(key)
+    return f"{key} = {value}" + (f" {unit}" if unit and unit != "-" else "")
+
+
+def _plain_axis(ax: Axes, values: np.ndarray, min_relative_span: float = 0.01) -> None:
+    """Tick labels that show the values: no offset, no common exponent, a span that is readable.
+
+    A span below ``min_relative_span`` of the largest magnitude (a converged output, equal to 1e-8 in
+    every run) is widened to it about the mean, so equal values read as one value and a flat line.
+    """
+    v = values[np.isfinite(values)]
+    if v.size:
+        lo, hi = float(v.min()), float(v.max())
+        scale = max(abs(lo), abs(hi))
+        floor = min_relative_span * scale if scale > 0 else 1.0
+        if hi - lo < floor:
+            mid = 0.5 * (lo + hi)
+            ax.set_ylim(mid - 0.6 * floor, mid + 0.6 * floor)
+    ax.ticklabel_format(axis="y", style="plain", useOffset=False)
+
+
+def _numeric_x(ax: Axes, x: np.ndarray) -> None:
+    """A numeric parameter axis: log for a geometric sweep (max/min >= 4), ticks at the swept values."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
+
+    values = np.unique(x[np.isfinite(x)])
+    if values.size and values.min() > 0 and values.max() / values.min() >= 4:
+        ax.set_xscale("log")
+        pad = (values.max() / values.min()) ** 0.08
+        ax.set_xlim(values.min() / pad, values.max() * pad)
+    ax.xaxis.set_minor_locator(NullLocator())
+    if values.size <= 8:
+        ax.xaxis.set_major_locator(FixedLocator(values))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    elif ax.get_xscale() == "linear":
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.ticklabel_format(axis="x", style="plain", useOffset=False)
+
+
 def plot_sweep(
     table: pd.DataFrame, params: list[str], outputs: list[str], out_png: str | Path, title: str = ""
 ) -> Path:
+    """Write :func:`sweep_figure` to ``out_png``; returns ``out_png`` as a Path."""
+    fig = sweep_figure(table, params, outputs, title)
+    with mpl_style.context("default"):
+        return _save(fig, out_png)
+
+
+def sweep_figure(table: pd.DataFrame, params: list[str], outputs: list[str], title: str = "") -> Figure:
     """A sweep's outputs against its first parameter, one panel per output.
+
+    Axes are labelled with units (the output's signals.csv column, the parameter's key suffix,
+    :func:`parameter_unit`) and tick labels show the values: no offset or common exponent, and an output
+    that does not change between runs is drawn flat on a span of 1 % of its value. A numeric parameter
+    is a numeric axis with ticks at the swept values (logarithmic for a geometric sweep such as step
+    sizes), and each combination of the other parameters one line with markers; a parameter that is
+    not numeric (names, true/false) is a categorical axis with markers only, no line between the
+    categories.
 
     Args:
         table: one row per run with the parameter and output columns
             (:func:`bunker.steps.metrics.sweep_summary`).
-        params: the swept parameters; the first is the x axis (categorical when not numeric), every
-            combination of the others is one line.
-        outputs: the output columns, one panel each.
-        out_png: output PNG path.
+        params: the swept parameters; the first is the x axis, every combination of the others is one
+            series.
+        outputs: the output columns (``<stat>_<column>``), one panel each.
         title: the figure's title ("" for none).
 
     Returns:
-        ``out_png`` as a Path.
+        The figure (not written; :func:`plot_sweep` writes it).
     """
     x_name = params[0]
     x_num = pd.to_numeric(table[x_name], errors="coerce")
     numeric = bool(x_num.notna().all())
+    categories = list(dict.fromkeys(table[x_name].astype(str)))
     others = params[1:]
-    groups = table.groupby(others, sort=False) if others else [((), table)]
+    groups = list(table.groupby(others, sort=False)) if others else [((), table)]
+    markers = "osD^vP*X"
     with mpl_style.context("default"):
         fig = Figure(figsize=(4.2 * len(outputs), 3.6))
         axes = np.atleast_1d(fig.subplots(1, len(outputs)))
         for ax, out in zip(axes, outputs, strict=True):
-            for key, g in groups:
+            for k, (key, g) in enumerate(groups):
                 key = key if isinstance(key, tuple) else (key,)
-                label = ", ".join(f"{k}={v}" for k, v in zip(others, key, strict=True)) or None
-                x = pd.to_numeric(g[x_name]) if numeric else g[x_name].astype(str)
-                order = np.argsort(x.to_numpy()) if numeric else np.arange(len(g))
-                ax.plot(np.asarray(x)[order], g[out].to_numpy()[order], marker="o", label=label)
-            ax.set_xlabel(x_name, fontsize=8)
-            ax.set_ylabel(out)
+                label = ", ".join(_value_text(n, v) for n, v in zip(others, key, strict=True)) or None
+                y = pd.to_numeric(g[out], errors="coerce").to_numpy(dtype=float)
+                style = {"marker": markers[k % len(markers)], "label": label, "color": f"C{k % 10}"}
+                if numeric:
+                    x = pd.to_numeric(g[x_name]).to_numpy(dtype=float)
+                    order = np.argsort(x, kind="stable")
+                    ax.plot(x[order], y[order], linewidth=1.2, **style)
+                else:
+                    dodge = 0.08 * (k - (len(groups) - 1) / 2)
+                    x = np.array([categories.index(c) for c in g[x_name].astype(str)], float) + dodge
+                    ax.plot(x, y, linestyle="none", markersize=7, **style)
+            if numeric:
+                _numeric_x(ax, x_num.to_numpy(dtype=float))
+            else:
+                ax.set_xticks(range(len(categories)), categories)
+                ax.set_xlim(-0.5, len(categories) - 0.5)
+            _plain_axis(ax, pd.to_numeric(table[out], errors="coerce").to_numpy(dtype=float))
+            ax.set_xlabel(_parameter_label(x_name), fontsize=9)
+            ax.set_ylabel(_output_label(out), fontsize=9)
+            ax.tick_params(labelsize=8)
             ax.grid(True, linewidth=0.4, alpha=0.6)
             if others:
                 ax.legend(fontsize=7)
         if title:
             fig.suptitle(title)
         fig.tight_layout()
-        return _save(fig, out_png)
+    return fig
