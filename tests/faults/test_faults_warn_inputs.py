@@ -108,9 +108,10 @@ def test_published_inputs_job_warns_on_the_terminal(tmp_path):
     res = snakemake(tmp_path, "--cores", "1", "results/published/inputs.json")
     assert res.returncode == 0, res.stdout + res.stderr
     assert (tmp_path / "results" / "published" / "inputs.json").is_file()
-    # twice: at parse time, and by the job (now from its inputs.json)
-    assert res.stderr.count("WARNING: fig15 run on their commanded") == 2, res.stderr
+    # at parse time, by the job (now from its inputs.json) and at the end of the run
+    assert res.stderr.count("WARNING: fig15 run on their commanded") == 3, res.stderr
     assert "(says results/published/inputs.json; delete it to look again)" in res.stderr
+    assert res.stderr.rindex("WARNING: fig15") > res.stderr.index("1 of 1 steps (100%) done"), res.stderr
 
 
 @pytest.mark.parametrize("notice", [True, False])

@@ -13,6 +13,12 @@ for line in INPUT_NOTICE:
     print(line, file=sys.stderr)
 config["report"]["input_notice"] = INPUT_NOTICE  # derived here, not a setting (the schema rejects it)
 
+
+onsuccess:
+    for line in input_notice(input_plans(config)):  # again at the end, as the runs were
+        print(line, file=sys.stderr)
+
+
 EXPERIMENTS = config["experiments"]
 VARIANTS = config["variants"]
 REFERENCE = config["reference_variant"] or VARIANTS[0]
