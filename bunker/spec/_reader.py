@@ -45,7 +45,7 @@ def parse_scalar(text: str) -> Any:
         value = parse_yaml(text, "--set")
     except YamlError:
         return text
-    if isinstance(value, str):  # "inf", "nan", "1_0"
+    if isinstance(value, str):  # "inf", "nan" (YAML spells them .inf, .nan)
         try:
             return float(value)
         except ValueError:
