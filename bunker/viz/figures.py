@@ -363,22 +363,33 @@ def _plain_axis(ax: Axes, values: np.ndarray, min_relative_span: float = 0.01) -
     ax.ticklabel_format(axis="y", style="plain", useOffset=False)
 
 
+def _geometric(values: np.ndarray) -> bool:
+    """Whether sorted positive ``values`` are a geometric sweep (steps h, h/2, h/4) more than an even one."""
+    if values.size < 2 or values.min() <= 0 or values.max() / values.min() < 4:
+        return False
+    if values.size == 2:
+        return values.max() / values.min() >= 10
+    d, r = np.diff(values), np.diff(np.log(values))
+    return float(np.std(r) / np.mean(r)) < float(np.std(d) / np.mean(d))
+
+
 def _numeric_x(ax: Axes, x: np.ndarray) -> None:
-    """A numeric parameter axis: log for a geometric sweep (max/min >= 4), ticks at the swept values."""
-    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
+    """A numeric parameter axis: log for a geometric sweep, ticks at the swept values (up to 8 of them)."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, MaxNLocator, NullLocator
 
     values = np.unique(x[np.isfinite(x)])
-    if values.size and values.min() > 0 and values.max() / values.min() >= 4:
+    if _geometric(values):
         ax.set_xscale("log")
         pad = (values.max() / values.min()) ** 0.08
         ax.set_xlim(values.min() / pad, values.max() * pad)
     ax.xaxis.set_minor_locator(NullLocator())
     if values.size <= 8:
         ax.xaxis.set_major_locator(FixedLocator(values))
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
-    elif ax.get_xscale() == "linear":
-        ax.xaxis.set_major_locator(MaxNLocator(5))
-        ax.ticklabel_format(axis="x", style="plain", useOffset=False)
+    elif ax.get_xscale() == "log":
+        ax.xaxis.set_major_locator(LogLocator(numticks=6))
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(6))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
 
 
 def plot_sweep(
@@ -451,4 +462,24 @@ def sweep_figure(table: pd.DataFrame, params: list[str], outputs: list[str], tit
         if title:
             fig.suptitle(title)
         fig.tight_layout()
+        for ax in axes:
+            _thin_xticks(fig, ax)
     return fig
+
+
+def _thin_xticks(fig: Figure, ax: Axes) -> None:
+    """Keep every second, third, ... x tick until no two tick labels overlap (drawn at the figure's DPI)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.ticker import FixedLocator
+
+    canvas = FigureCanvasAgg(fig)
+    ticks = [t for t in ax.get_xticks() if ax.get_xlim()[0] <= t <= ax.get_xlim()[1]]
+    for step in range(1, len(ticks) + 1):
+        ax.xaxis.set_major_locator(FixedLocator(ticks[::step]))
+        canvas.draw()
+        boxes = sorted(
+            (t.get_window_extent() for t in ax.get_xticklabels() if t.get_visible() and t.get_text()),
+            key=lambda b: b.x0,
+        )
+        if all(a.x1 + 2 < b.x0 for a, b in zip(boxes, boxes[1:], strict=False)):
+            return

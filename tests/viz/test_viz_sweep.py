@@ -120,3 +120,21 @@ def test_sweep_png_is_written_and_deterministic(tmp_path):
     a = plot_sweep(STEP, ["solver.step_size_s"], STEP_OUT, tmp_path / "a.png", title="sweep step_size: fig15")
     b = plot_sweep(STEP, ["solver.step_size_s"], STEP_OUT, tmp_path / "b.png", title="sweep step_size: fig15")
     assert a.read_bytes() == b.read_bytes() and a.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "steps",
+    [1e-3 * 2.0 ** -np.arange(8), 1e-3 * 2.0 ** -np.arange(12), np.linspace(0.1, 0.6, 11)],
+    ids=["8 geometric", "12 geometric", "11 even"],
+)
+def test_many_values_in_one_narrow_panel_do_not_overlap(steps):
+    table = pd.DataFrame({"solver.step_size_s": steps, "final_yaw": 1.0 + steps})
+    fig = _drawn(sweep_figure(table, ["solver.step_size_s"], ["final_yaw"]))
+    ax = fig.axes[0]
+    assert ax.get_xscale() == ("linear" if steps[0] == 0.1 else "log")
+    boxes = sorted(
+        (t.get_window_extent(fig.canvas.get_renderer()) for t in ax.get_xticklabels() if t.get_text()),
+        key=lambda b: b.x0,
+    )
+    assert len(boxes) >= 3
+    assert all(a.x1 < b.x0 for a, b in zip(boxes, boxes[1:], strict=False))
