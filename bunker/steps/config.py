@@ -357,7 +357,10 @@ def input_plans(
     data = config.get("data") or {}
     src = Path(data["published_dir"]) if data.get("published_dir") else default_data_dir()
     done = Path(published) / "inputs.json"
-    provided = json.loads(done.read_text()) if done.is_file() else None
+    try:
+        provided = json.loads(done.read_text()) if done.is_file() else None
+    except (OSError, ValueError):  # a damaged inputs.json: the job writes it again
+        provided = None
     plans = []
     for name in dict.fromkeys(n for n in names if n):
         rec = load_experiment(name, params_dir).recorded_file
