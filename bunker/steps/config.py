@@ -331,9 +331,9 @@ def input_plans(
 ) -> list[InputPlan]:
     """The input every experiment of the workflow (runs, reduced runs and sweeps) will run on.
 
-    After the ``published_inputs`` job has run, its ``inputs.json`` says which recordings the runs
-    read (the runs read ``results/published`` only, and the job does not run again while that file
-    exists). Before, a recording is looked for where that job will copy it from
+    The runs read the recordings in ``results/published`` only; the ``published_inputs`` job puts them
+    there and, for those it could not provide, says why in its ``inputs.json`` (it does not run again
+    while that file exists). Before it has run, a recording is looked for where that job will copy it from
     (``data.published_dir``, else :func:`bunker.published.default_data_dir`); one not found there is
     downloaded at run time when ``data.download`` is true.
 
@@ -359,7 +359,7 @@ def input_plans(
     done = Path(published) / "inputs.json"
     try:
         provided = json.loads(done.read_text()) if done.is_file() else None
-    except (OSError, ValueError):  # a damaged inputs.json: the job writes it again
+    except (OSError, ValueError):  # damaged: the files in ``published`` still say what the runs read
         provided = None
     plans = []
     for name in dict.fromkeys(n for n in names if n):
@@ -370,13 +370,12 @@ def input_plans(
         if mode == "commanded":
             plans.append(InputPlan(name, "commanded", "config input: commanded"))
             continue
-        if provided is not None:
-            if (provided.get("files", {}).get(rec) or {}).get("available"):
-                plan, why = "recorded", f"{rec} in {published}"
-            else:
-                notes = [n for n in provided.get("notes", []) if n.startswith(f"{rec} ")]
-                why = f"{notes[0] if notes else rec + ' unavailable'} (says {done}; delete it to look again)"
-                plan = "commanded"
+        if (Path(published) / rec).is_file():
+            plan, why = "recorded", f"{rec} in {published}"
+        elif provided is not None:
+            notes = [n for n in provided.get("notes", []) if n.startswith(f"{rec} ")]
+            why = f"{notes[0] if notes else rec + ' unavailable'} (says {done}; delete it to look again)"
+            plan = "commanded"
         elif (src / rec).is_file():
             plan, why = "recorded", f"{rec} found in {src}"
         elif data.get("download", True):

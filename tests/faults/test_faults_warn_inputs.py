@@ -56,6 +56,9 @@ def test_inputs_json_of_an_earlier_job_is_what_the_runs_read(tmp_path):
     published = tmp_path / "results" / "published"
     published.mkdir(parents=True)
     files = {f"Fig_{e[3:]}_speeds.mat": {"available": e != "fig18"} for e in RECORDED}
+    for name, f in files.items():
+        if f["available"]:
+            (published / name).write_bytes(b"MATLAB 5.0")
     notes = ["Fig_18_speeds.mat unavailable: /x not found; download failed: timed out"]
     (published / "inputs.json").write_text(json.dumps({"files": files, "notes": notes}))
     plans = {p.experiment: p for p in input_plans(_config(tmp_path), published=published)}
@@ -63,6 +66,9 @@ def test_inputs_json_of_an_earlier_job_is_what_the_runs_read(tmp_path):
     assert plans["fig18"].input == "commanded"
     assert "download failed: timed out" in plans["fig18"].reason and "inputs.json" in plans["fig18"].reason
     assert input_notice(plans.values())[0].startswith("WARNING: fig18 run on their commanded")
+    (published / "inputs.json").write_text("{damaged")  # the files still say what the runs read
+    plans = {p.experiment: p for p in input_plans(_config(tmp_path, download=False), published=published)}
+    assert plans["fig15"].input == "recorded" and plans["fig18"].input == "commanded"
 
 
 def test_input_recorded_without_data_says_the_runs_fail(tmp_path):
