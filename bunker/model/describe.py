@@ -7,13 +7,21 @@ import numpy as np
 from bunker.model.build import DriveFunctions, build_model, mass_properties
 from bunker.spec import SIDES, TerrainSpec, VehicleSpec
 
+CHASSIS_FRAME = (
+    "chassis frame C: x forward, y left, z up, origin at the attachment point of the left track "
+    "suspension (bunker/conventions.py); the model as built, before it settles"
+)
+"""The frame the description gives the centre of mass and the reference point in."""
+
 
 def describe(vehicle: VehicleSpec, terrain: TerrainSpec, start_rp, yaw: float) -> dict:
     """Build the model at a pose and report what Exudyn holds (JSON-ready dict, SI units).
 
     The pose is an experiment's start (``ExperimentSpec.start_rp`` and ``yaw``; ``bunker describe``
     uses fig15's); what is reported does not depend on it. The centre of mass is given in the chassis
-    frame C (x forward, y left, z up, origin at the left track attachment point).
+    frame C (x forward, y left, z up, origin at the left track attachment point), named in the report
+    (``center_of_mass_frame``), beside the reference point RP in C (the point whose positions
+    ``signals.csv`` gives) and the CoM relative to RP (``center_of_mass_from_reference_point_m``, C axes).
 
     Args:
         vehicle: the vehicle spec.
@@ -32,10 +40,14 @@ def describe(vehicle: VehicleSpec, terrain: TerrainSpec, start_rp, yaw: float) -
     n2 = len(mbs.systemData.GetODE2Coordinates())
     nae = len(mbs.systemData.GetAECoordinates())
     m_spec, com_spec = vehicle.mass_properties()
+    rp = np.asarray(vehicle.chassis.reference_point, float)
     return {
         "variant": vehicle.variant,
         "total_mass_kg": round(m, 6),
         "center_of_mass_chassis_m": [round(float(v), 6) for v in com_c],
+        "center_of_mass_frame": CHASSIS_FRAME,
+        "reference_point_chassis_m": [round(float(v), 6) for v in rp],
+        "center_of_mass_from_reference_point_m": [round(float(v), 6) for v in com_c - rp],
         "spec_total_mass_kg": round(m_spec, 6),
         "bodies": len(model.bodies),
         "track_elements_per_side": vehicle.track.n,
