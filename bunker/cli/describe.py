@@ -7,7 +7,9 @@ import argparse
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Add ``describe`` to the command's sub-parsers."""
-    p = sub.add_parser("describe", help="print the built model's mass, CoM, bodies, joints and DOF as JSON")
+    p = sub.add_parser(
+        "describe", help="print the built model's mass, CoM (chassis frame), bodies, joints and DOF as JSON"
+    )
     p.add_argument("--variant", default="as_published")
     p.add_argument("--set", dest="overrides", action="append", default=[])
 
