@@ -9,12 +9,18 @@
     obs = plant.reset()
     while obs.t < 5.0:
         obs = plant.step(0.02, v=0.5, omega=0.2)      # or right=..., left=... [rad/s]
+        obs.imu.t, obs.imu.values                      # IMU readings due in the step (own timestamps)
     table = plant.signals()                            # the ground truth so far (signals.csv columns)
 
 Commands are held over the control period ``dt`` (zero-order hold) and pass through the same 50 Hz motor
 filter as every run: the reference moves from the previous command to the new one over the filter's
 sample ``FILTER_DT`` at the start of the interval, so :meth:`Plant.sprocket_input` (the commands as a
 :class:`~bunker.sim.inputs.SprocketInput`) given to :func:`bunker.sim.run.run` replays the same run.
+
+Sensors (:mod:`bunker.sensors`, ``params/sensors/*.yaml``): every observation carries the IMU, GNSS,
+motion-capture and encoder readings due in its interval (t0, t1], each with its own timestamps, with
+noise from streams spawned from the plant's seed (one per sensor: the readings do not depend on how the
+time is cut into steps); :func:`bunker.sensors.readings_for_run` gives the same readings for a batch run.
 """
 
 from __future__ import annotations
@@ -27,8 +33,14 @@ import numpy as np
 import pandas as pd
 
 from bunker.errors import BunkerError
+from bunker.sensors import SensorSuite, TruthSamples
+from bunker.sensors.encoders import CHANNELS as ENCODER_CHANNELS
+from bunker.sensors.gnss import CHANNELS as GNSS_CHANNELS
+from bunker.sensors.imu import CHANNELS as IMU_CHANNELS
+from bunker.sensors.mocap import CHANNELS as MOCAP_CHANNELS
+from bunker.sensors.readings import Readings
 from bunker.sim.inputs import SprocketInput, _filter_response, _interp
-from bunker.sim.run import MODELS, SimulationError, signals_table
+from bunker.sim.run import MODELS, SimulationError, signals_table, truth_sample_interval
 from bunker.spec import Setup
 
 FILTER_DT = 1e-4
@@ -46,33 +58,16 @@ class PlantError(BunkerError, ValueError):
     """A rejected plant call: bad command or period, or a plant that failed or was not reset."""
 
 
-@dataclass(frozen=True)
-class Readings:
-    """Sensor readings due in one control interval.
-
-    Attributes:
-        t: reading times (n,) [s].
-        values: readings (n, len(channels)).
-        channels: the value columns' names (units in :mod:`bunker.columns` where they are signals).
-    """
-
-    t: np.ndarray
-    values: np.ndarray
-    channels: tuple[str, ...]
-
-    @staticmethod
-    def empty(channels: tuple[str, ...]) -> Readings:
-        """No reading in the interval."""
-        return Readings(np.zeros(0), np.zeros((0, len(channels))), channels)
-
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
-
-
-IMU_CHANNELS = ("imu_ax", "imu_ay", "imu_az", "imu_gx", "imu_gy", "imu_gz")
-GNSS_CHANNELS = ("x", "y", "z")
-MOCAP_CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
-ENCODER_CHANNELS = ("sprocket_right", "sprocket_left")
+__all__ = [
+    "ENCODER_CHANNELS",
+    "GNSS_CHANNELS",
+    "IMU_CHANNELS",
+    "MOCAP_CHANNELS",
+    "Observation",
+    "Plant",
+    "PlantError",
+    "Readings",
+]
 
 
 @dataclass(frozen=True)
@@ -82,7 +77,10 @@ class Observation:
     Attributes:
         t: simulated time at the end of the interval [s].
         truth: the noise-free ground truth at ``t`` (the ``signals.csv`` columns, SI units).
-        imu, gnss, mocap, encoders: the sensor readings due in the interval (empty: no sensor models yet).
+        imu, gnss, mocap, encoders: the sensor readings due in the interval (t0, t1] (channels:
+            :data:`IMU_CHANNELS`, :data:`GNSS_CHANNELS`, :data:`MOCAP_CHANNELS`,
+            :data:`ENCODER_CHANNELS` plus motor rpm with a gear ratio; :mod:`bunker.sensors`); empty
+            after ``reset``.
     """
 
     t: float
@@ -142,19 +140,28 @@ class Plant:
             settings, output interval and the firmware map of ``params/firmware.yaml``.
         model: ``"full"`` (Exudyn, 80 elements per track; its integrator goes on across calls) or
             ``"reduced"`` (:mod:`bunker.reduced`, continued from its state at every call).
-        seed: seed of the plant's :class:`numpy.random.Generator` (for the sensor models).
+        seed: seed of the plant's :class:`numpy.random.Generator` and of the sensor suite's streams
+            (:class:`bunker.sensors.SensorSuite`): same seed, same readings.
+        noise: False: ideal sensors (the noise-free truth at the sensors' instants, no outages).
 
     Raises:
         PlantError: unknown model.
     """
 
-    def __init__(self, setup: Setup, model: str = "full", seed: int = 0):
+    def __init__(self, setup: Setup, model: str = "full", seed: int = 0, noise: bool = True):
         if model not in MODELS:
             raise PlantError(f"Plant: model {model!r} unknown; valid: {', '.join(MODELS)}")
         self.setup = setup
         self.model = model
         self.seed = seed
+        self.noise = bool(noise)
         self.rng = np.random.default_rng(seed)
+        if setup.sensors is None:
+            import dataclasses
+
+            from bunker.spec import load_sensors
+
+            self.setup = dataclasses.replace(setup, sensors=load_sensors(setup.layers or None)[0])
         self.dt_out = float(setup.experiment.output_interval)
         k = self.dt_out / FILTER_DT
         if abs(k - round(k)) > 1e-6 * k:
@@ -176,6 +183,7 @@ class Plant:
     def reset(self) -> Observation:
         """Start again at the experiment's start pose, at rest with zero command, t = 0."""
         self.rng = np.random.default_rng(self.seed)
+        self.sensors = SensorSuite(self.setup.sensors, self.seed, self.noise)
         self._k = 0  # time in filter samples
         self._tp = [0.0]
         self._right = [0.0]
@@ -246,7 +254,16 @@ class Plant:
         self._cmd = (r_cmd, l_cmd)
         self._k = k1
         self._steps += 1
-        return Observation(t=self.t, truth=self._truth_rows[-1])
+        t1 = self.t
+        readings = self.sensors.read(self._truth_samples(t0), t1)
+        return Observation(t=t1, truth=self._truth_rows[-1], **readings)
+
+    def _truth_samples(self, t0: float) -> TruthSamples:
+        """The truth samples the readings due after ``t0`` need (from the longest look-back on)."""
+        since = t0 - self.sensors.longest_period - self._sample_dt
+        if self.model == "full":
+            return self._integ.truth(since)
+        return self._samples.since(since)
 
     def signals(self) -> pd.DataFrame:
         """The ground truth so far at the output interval (the columns of ``signals.csv``)."""
@@ -322,7 +339,8 @@ class Plant:
             drives=self._filters,
             sprocket_input=self._zero(),
         )
-        self._integ = Integration(built, self.setup, HORIZON)
+        self._sample_dt = truth_sample_interval(self.setup)
+        self._integ = Integration(built, self.setup, HORIZON, sample_interval=self._sample_dt)
         self._integ.start()
         t, d = self._integ.samples()
         self._truth_rows = [self._truth(t, d, 0.0, 0.0)]
@@ -336,7 +354,8 @@ class Plant:
         self._filters["left"].extend(k1, tpa, np.array(ll))
         t0, t1 = k0 * FILTER_DT, k1 * FILTER_DT
         self._integ.advance(t1)
-        t, d = self._integ.samples(since=t0)
+        # from one output interval before t0: the window's IMU columns average over it
+        t, d = self._integ.samples(since=t0 - self.dt_out)
         self._truth_rows.append(self._truth(t, d, t0, t1, tp, rr, ll))
 
     def _truth(self, t, d, t0, t1, tp=(0.0,), rr=(0.0,), ll=(0.0,)) -> dict:
@@ -363,6 +382,8 @@ class Plant:
         # the state at t = 0: one output interval at rest gives the first row (the start, at rest)
         self._tables: list[pd.DataFrame] = []
         first = run_reduced(self.setup, stop_time=self.dt_out, sprocket_input=self._zero())
+        self._sample_dt = first.samples.interval
+        self._samples = TruthSamples(first.samples.t[:1], first.samples.rows[:1], first.samples.interval)
         row = first.signals.iloc[[0]].reset_index(drop=True)
         self._tables.append(row)
         self._truth_rows = [{c: float(x) for c, x in row.iloc[0].items()}]
@@ -381,5 +402,10 @@ class Plant:
         # the first row is the state it continued from (t = 0: in the table since reset())
         sig = res.signals.iloc[1:].reset_index(drop=True)
         self._state = res.state
+        new = res.samples
+        keep = self._samples.since(k0 * FILTER_DT - self.sensors.longest_period - 2 * self._sample_dt)
+        self._samples = TruthSamples(
+            np.concatenate([keep.t, new.t[1:]]), np.concatenate([keep.rows, new.rows[1:]]), new.interval
+        )
         self._tables.append(sig)
         self._truth_rows.append({c: float(x) for c, x in sig.iloc[-1].items()})

@@ -17,6 +17,7 @@ import numpy as np
 from bunker.conventions import GRAVITY_W
 from bunker.forces import track_element as te
 from bunker.reduced import model as rm
+from bunker.sensors.truth import TruthSamples
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.sim.run import (
     Result,
@@ -28,6 +29,7 @@ from bunker.sim.run import (
     stop_time_of,
     terrain_extent_check,
     track_geometry,
+    truth_sample_interval,
 )
 from bunker.spec import Setup, SpecError
 
@@ -196,6 +198,8 @@ def run(
             f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
         )
     stride = stride_h * 2**nlev  # in ticks of hmin
+    sub = _samples_per_output(stride, dt_out, truth_sample_interval(setup))
+    rec_stride = stride // sub  # the truth is recorded every rec_stride ticks reached by a step
     nticks = int(math.ceil(t_end / hmin - 1e-9))
     from bunker.reduced.belt import belt_path
 
@@ -243,7 +247,7 @@ def run(
         t_start = float(st0.t)
     trial = te.point_states(2 * ne)
     committed = te.PointStates(*st_c, np.zeros((2 * ne, 4)))
-    out = np.zeros((nticks // stride + 2, rm.N_OUT))
+    out = np.zeros((nticks // rec_stride + 2, rm.N_OUT))
     stats = np.zeros(rm.N_STATS, np.int64)
     settings = rm.Settings(
         max_iterations=int(cfg.max_iterations),
@@ -269,7 +273,7 @@ def run(
     t_compile = time.perf_counter() - t_c
     t_build = time.perf_counter() - wall0 - t_compile - t_belt
     t0 = time.perf_counter()
-    nsamp = rm.integrate(rm.Grid(hmin, nlev, nticks, stride), *start, settings, out, stats, mem)
+    nsamp = rm.integrate(rm.Grid(hmin, nlev, nticks, rec_stride), *start, settings, out, stats, mem)
     wall_solve = time.perf_counter() - t0
     if stats[3] >= 0:
         raise SimulationError(
@@ -277,11 +281,13 @@ def run(
             f"(smallest step {hmin} s, {cfg.max_iterations} iterations; {cfg.source})"
         )
     data = out[:nsamp]
+    on_grid = np.round(data[:, 0] / hmin).astype(np.int64) % stride == 0  # the output grid's rows
     if not np.all(np.isfinite(data)):
         raise SimulationError(f"experiment {exp.name} (reduced model): non-finite state in the outputs")
     geometry = track_geometry(setup.vehicle, rv.pitch_radius)
     rows = np.concatenate([data[:, 1:], track_soil_approximation(data[:, 1:], setup.vehicle, rv)], axis=1)
     signals = signals_table(data[:, 0], rows, sin, dt_out, t_end, geometry=geometry)
+    samples = TruthSamples(np.round(data[:, 0] + t_start, 12), rows, rec_stride * hmin)
     if st0 is not None:
         signals["t"] = np.round(signals["t"].to_numpy() + t_start, 10)
         # continue the unwrapped yaw of the run this one continues
@@ -311,6 +317,7 @@ def run(
         "stop_time_s": t_end,
         "start_time_s": t_start,
         "output_interval_s": dt_out,
+        "sample_interval_s": rec_stride * hmin,
         "step_size_s": h,
         "min_step_size_s": hmin,
         "wall_time_s": time.perf_counter() - wall0,
@@ -339,8 +346,18 @@ def run(
     }
     scene = None
     if record_scene:
-        scene = _scene(setup, rv, data, s_belt, stride, t_start)
-    return Result(signals=signals, info=info, state=state, scene=scene)
+        scene = _scene(setup, rv, data[on_grid], s_belt, stride, t_start)
+    return Result(signals=signals, info=info, state=state, scene=scene, samples=samples)
+
+
+def _samples_per_output(stride: int, dt_out: float, interval: float) -> int:
+    """Truth samples per output interval: the smallest divisor of ``stride`` (output interval in ticks)
+    that makes the sample interval no longer than ``interval`` [s] (all of them: every tick)."""
+    want = max(1, int(math.ceil(dt_out / interval - 1e-9)))
+    for n in range(want, stride + 1):
+        if stride % n == 0:
+            return n
+    return stride
 
 
 def track_soil_approximation(d: np.ndarray, vehicle, rv: rm.ReducedVehicle) -> np.ndarray:

@@ -12,8 +12,9 @@ import numpy as np
 import pandas as pd
 
 from bunker.columns import SIGNAL_COLUMNS
-from bunker.conventions import GRAVITY_W
 from bunker.errors import ArgumentError, BunkerError
+from bunker.sensors.imu import imu_columns
+from bunker.sensors.truth import TruthSamples
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.spec import SIDES, Setup, SpecError
 
@@ -33,6 +34,8 @@ class Result:
         extra: rows of the ``extra_sample`` callback of :func:`simulate` (with a ``t`` column) or None.
         state: where the run ended, to continue from (reduced mode: :class:`bunker.reduced.ReducedState`),
             or None.
+        samples: the recorded truth samples (:class:`bunker.sensors.TruthSamples`, at the setup's sensor
+            sample interval) that :func:`bunker.sensors.readings_for_run` reads, or None.
     """
 
     signals: pd.DataFrame
@@ -40,6 +43,7 @@ class Result:
     scene: dict | None = None
     extra: pd.DataFrame | None = None
     state: object | None = None
+    samples: object | None = None
 
 
 @dataclass
@@ -254,6 +258,7 @@ def simulate(
         progress=progress,
         extra_sample=extra_sample,
         wall0=wall0,
+        sample_interval=truth_sample_interval(setup),
     )
     integ.solve_all()
     return integ.result(sin)
@@ -288,6 +293,14 @@ N_SAMPLE = 33
 """Values per recorded sample (without the time), the layout :func:`signals_table` reads."""
 
 
+def truth_sample_interval(setup: Setup) -> float:
+    """How often a run of ``setup`` records its truth [s]: often enough for its sensors
+    (:func:`bunker.sensors.sample_interval`; the output interval without ``setup.sensors``)."""
+    from bunker.sensors.truth import sample_interval
+
+    return sample_interval(setup.experiment.output_interval, setup.sensors)
+
+
 class Integration:
     """An assembled full model under Exudyn's implicit solver: the batch run and the plant's stepping.
 
@@ -302,6 +315,9 @@ class Integration:
         t_end: the end time of a batch run, or the horizon of a stepped one (sets the step size
             ``t_end / round(t_end / step_size)``) [s].
         record_scene, progress, extra_sample, wall0: as in :func:`simulate`.
+        sample_interval: how often the truth is recorded [s] (a divisor of the output interval; default
+            the output interval; :func:`truth_sample_interval` for the setup's sensors). Samples are
+            taken at the first step at or after each multiple; the signals stay on the output grid.
     """
 
     def __init__(
@@ -313,6 +329,7 @@ class Integration:
         progress: Callable[[float, float, float], None] | None = None,
         extra_sample: Callable[[object, float], dict] | None = None,
         wall0: float | None = None,
+        sample_interval: float | None = None,
     ):
         import exudyn as exu
 
@@ -324,6 +341,7 @@ class Integration:
         self.rec = _Recorder()
         self.state = {"next": 0.0, "last_print": time.perf_counter(), "t_post": 0.0, "t_commit": -math.inf}
         self.dt_out = setup.experiment.output_interval
+        self.dt_sample = float(self.dt_out if sample_interval is None else sample_interval)
         self._ovt = exu.OutputVariableType
         self._sensor = sinkage_element(setup)
         self.geometry = track_geometry(setup.vehicle)
@@ -332,7 +350,8 @@ class Integration:
         # Exudyn's solver timers (solver.timer): compiled out of the fast module, where this costs nothing
         self.ss.show.computationTime = True
         self.sample(0.0)
-        self.state["next"] = self.dt_out
+        self._n_next = 1  # the next sample is at _n_next * dt_sample
+        self.state["next"] = self.dt_sample
         self.t_build = time.perf_counter() - self.wall0
         self.solver = exu.MainSolverImplicitSecondOrder()
         if solver_type == exu.DynamicSolverType.TrapezoidalIndex2:
@@ -386,7 +405,8 @@ class Integration:
         if t >= st["next"] - 1e-9:
             self.sample(t)
             while st["next"] <= t + 1e-9:
-                st["next"] += self.dt_out
+                self._n_next += 1
+                st["next"] = self._n_next * self.dt_sample
         now = time.perf_counter()
         if self.progress is not None and now - st["last_print"] > 2.0:
             st["last_print"] = now
@@ -468,6 +488,13 @@ class Integration:
         k = int(np.searchsorted(t, since - 1e-9))
         return t[k:], np.array(self.rec.rows[k:])
 
+    def truth(self, since: float = -math.inf):
+        """The recorded samples with ``t >= since`` as :class:`bunker.sensors.TruthSamples`."""
+        from bunker.sensors.truth import TruthSamples
+
+        t, d = self.samples(since)
+        return TruthSamples(t, d, self.dt_sample)
+
     def result(self, sin: SprocketInput, t_end: float | None = None) -> Result:
         """The :class:`Result` of the integration so far (to ``t_end``, default the horizon)."""
         model, setup = self.model, self.setup
@@ -492,6 +519,7 @@ class Integration:
             "input_description": sin.description,
             "stop_time_s": t_end,
             "output_interval_s": self.dt_out,
+            "sample_interval_s": self.dt_sample,
             "wall_time_s": time.perf_counter() - self.wall0,
             "wall_time_solve_s": wall_solve,
             "wall_time_build_s": self.t_build,
@@ -514,7 +542,8 @@ class Integration:
         if self.extra_sample is not None:
             extra = pd.DataFrame(self.extra_rows)
             extra.insert(0, "t", self.extra_t)
-        return Result(signals=signals, info=info, scene=scene, extra=extra)
+        samples = self.truth()
+        return Result(signals=signals, info=info, scene=scene, extra=extra, samples=samples)
 
 
 def track_soil_truth(kernel) -> np.ndarray:
@@ -698,7 +727,10 @@ def signals_table(
         t_start: the first output time [s] (a window of a stepped run; a multiple of ``dt_out``).
 
     Returns:
-        The columns of :data:`bunker.columns.SIGNAL_COLUMNS`.
+        The columns of :data:`bunker.columns.SIGNAL_COLUMNS`. The ``imu_*`` columns are the noise-free
+        integrating IMU at RP (:func:`bunker.sensors.imu_columns`): the mean specific force and angular
+        rate over the output interval ending at each row, from the samples at its two ends (the RP
+        acceleration of the samples is not used); the row at t = 0 is the vehicle at rest before it.
     """
     if t_start == 0.0:
         grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
@@ -714,7 +746,6 @@ def signals_table(
 
     p = np.stack([col(j) for j in range(0, 3)], 1)
     v = np.stack([col(j) for j in range(3, 6)], 1)
-    a = np.stack([col(j) for j in range(6, 9)], 1)
     w = np.stack([col(j) for j in range(9, 12)], 1)
     Rs = d[:, 12:21].reshape(-1, 3, 3)
     # orientation: interpolate angles after unwrapping at the sample times
@@ -727,7 +758,8 @@ def signals_table(
     R = np.stack([np.stack([np.interp(grid, t, Rs[:, i, j]) for j in range(3)], -1) for i in range(3)], -2)
     # body-frame quantities
     wb = np.einsum("nji,nj->ni", R, w)
-    f = np.einsum("nji,nj->ni", R, a - GRAVITY_W)
+    # the IMU columns: the integrating IMU at RP, averaging over the output interval (docs/model.md §12.3)
+    imu = imu_columns(TruthSamples(t, d, dt_out), grid, dt_out)
     vf = np.einsum("nj,nj->n", v, R[:, :, 0])
     ref_r, ref_l = sin.at(grid)
     out = {
@@ -745,12 +777,12 @@ def signals_table(
         "yaw_rate": w[:, 2],
         "pitch_rate": wb[:, 1],
         "roll_rate": wb[:, 0],
-        "imu_ax": f[:, 0],
-        "imu_ay": f[:, 1],
-        "imu_az": f[:, 2],
-        "imu_gx": wb[:, 0],
-        "imu_gy": wb[:, 1],
-        "imu_gz": wb[:, 2],
+        "imu_ax": imu[:, 0],
+        "imu_ay": imu[:, 1],
+        "imu_az": imu[:, 2],
+        "imu_gx": imu[:, 3],
+        "imu_gy": imu[:, 4],
+        "imu_gz": imu[:, 5],
         "sprocket_ref_right": ref_r,
         "sprocket_ref_left": ref_l,
         "sprocket_right": col(21),

@@ -11,8 +11,9 @@ did when it replaced them; one that holds a single file adds or replaces just th
 ``--params-dir``, ``init`` and ``describe``; :attr:`Setup.sources` and :meth:`Setup.params_info` say which
 files a setup read and which layer each came from.
 Overrides are ``"section.dotted.key=value"`` strings with section one of ``vehicle``, ``terrain``,
-``solver``, ``experiment``, ``reduced`` (the reduced mode's settings); an unknown key is an error
-naming the key and the valid ones.
+``solver``, ``experiment``, ``reduced`` (the reduced mode's settings), ``sensors``
+(``sensors.<file>.<key>`` with ``<file>`` one of ``params/sensors/``'s ``imu``, ``gnss``, ``mocap``,
+``encoders``: ``sensors.imu.rate_hz=200``); an unknown key is an error naming the key and the valid ones.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ from bunker.spec.layers import (
     params_layers,
     source_of,
 )
+from bunker.spec.sensors import BUILDERS as SENSOR_BUILDERS
+from bunker.spec.sensors import SENSOR_FILES, SensorsSpec
 from bunker.spec.vehicle import SIDES, VehicleSpec, build_vehicle
 from bunker.spec.world import (
     SOIL_KEYS,
@@ -56,11 +59,13 @@ from bunker.spec.world import (
 __all__ = [
     "ENV_VAR",
     "SIDES",
+    "SENSOR_FILES",
     "SOIL_KEYS",
     "ExperimentSpec",
     "ParamFile",
     "ParamsLayer",
     "ReducedSpec",
+    "SensorsSpec",
     "Setup",
     "SoilSpec",
     "SolverSpec",
@@ -76,6 +81,7 @@ __all__ = [
     "list_experiments",
     "list_variants",
     "load_reduced",
+    "load_sensors",
     "load_setup",
     "load_solver",
     "load_terrain",
@@ -84,7 +90,7 @@ __all__ = [
     "params_layers",
 ]
 
-SECTIONS = ("vehicle", "terrain", "solver", "experiment", "reduced")
+SECTIONS = ("vehicle", "terrain", "solver", "experiment", "reduced", "sensors")
 
 
 def default_params_dir() -> Path:
@@ -204,6 +210,42 @@ def load_reduced(
     return build_reduced(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
 
 
+def load_sensors(
+    params_dir: ParamsDirArg = None, overrides: Sequence[tuple[str, Any]] = ()
+) -> tuple[SensorsSpec, tuple[ParamFile, ...]]:
+    """Load ``sensors/{imu,gnss,mocap,encoders}.yaml`` (each from its topmost layer).
+
+    Args:
+        params_dir: user parameter directories over the packaged defaults (:func:`params_layers`).
+        overrides: (``"<file>.<dotted key>"``, value) pairs, e.g. ``("imu.rate_hz", 200)``.
+
+    Returns:
+        The spec and the files read (in :data:`SENSOR_FILES` order).
+
+    Raises:
+        SpecError: an unknown sensor file or key, a negative noise figure, a bad rate; naming the file,
+            the key and the value.
+    """
+    layers = params_layers(params_dir)
+    by_file: dict[str, list[tuple[str, Any]]] = {name: [] for name in SENSOR_FILES}
+    for key, value in overrides:
+        name, _, rest = key.partition(".")
+        if name not in by_file or not rest:
+            raise SpecError(
+                f"override sensors.{key}: unknown sensor {name!r}; valid: {', '.join(SENSOR_FILES)} "
+                "(sensors.<sensor>.<key>=value)"
+            )
+        by_file[name].append((rest, value))
+    files = tuple(find_param_file(f"sensors/{name}.yaml", layers) for name in SENSOR_FILES)
+    specs = {
+        name: SENSOR_BUILDERS[name](
+            _apply(load_yaml(f.path), by_file[name], f"{f.path} (override)"), str(f.path)
+        )
+        for name, f in zip(SENSOR_FILES, files, strict=True)
+    }
+    return SensorsSpec(**specs), files
+
+
 def list_experiments(params_dir: ParamsDirArg = None) -> list[str]:
     """Names of the experiments in every layer (``experiments/*.yaml``), sorted."""
     return list(names_by_layer("experiments", params_dir))
@@ -223,6 +265,9 @@ class Setup:
         reduced_source: the reduced-mode settings file and its layer (None without ``reduced``).
         layers: the parameter layers the setup was loaded from, topmost first; pass them as
             ``params_dir`` to load a related setup from the same files.
+        sensors: the sensor models (``sensors/*.yaml``, :mod:`bunker.sensors`); like ``reduced`` not part
+            of ``files`` (the signals do not depend on them, the sensor readings do).
+        sensor_sources: the sensor files and their layers.
     """
 
     experiment: ExperimentSpec
@@ -235,6 +280,8 @@ class Setup:
     sources: tuple[ParamFile, ...] = ()
     reduced_source: ParamFile | None = None
     layers: tuple[ParamsLayer, ...] = ()
+    sensors: SensorsSpec | None = None
+    sensor_sources: tuple[ParamFile, ...] = ()
 
     def params_info(self, model: str = "full") -> dict:
         """Which parameter files a run of this setup reads and where each came from (JSON-ready).
@@ -325,6 +372,7 @@ def load_setup(
     sources = tuple(experiment_sources(name, variant, layers))
     red_file = find_named("reduced", "default", layers)
     red = load_reduced("default", layers, ov["reduced"])
+    sensors, sensor_files = load_sensors(layers, ov["sensors"])
     return Setup(
         exp,
         veh,
@@ -336,4 +384,6 @@ def load_setup(
         sources=sources,
         reduced_source=red_file,
         layers=layers,
+        sensors=sensors,
+        sensor_sources=sensor_files,
     )

@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from bunker.columns import SIGNAL_COLUMNS
 from bunker.metrics import tic
-from bunker.plant import MAX_SPROCKET_SPEED, Plant, PlantError
+from bunker.plant import (
+    ENCODER_CHANNELS,
+    GNSS_CHANNELS,
+    IMU_CHANNELS,
+    MAX_SPROCKET_SPEED,
+    MOCAP_CHANNELS,
+    Plant,
+    PlantError,
+    Readings,
+)
+from bunker.sensors import readings_for_run
 from bunker.sim.inputs import select_input
 from bunker.sim.run import SimulationError, run
 from bunker.spec import load_setup
@@ -59,6 +71,7 @@ def test_full_stepping_continues_exudyn_and_is_one_run(data_dir):
         r, l = rec.at(k * 0.02)
         obs = plant.step(0.02, right=float(r), left=float(l))
         assert plant._integ.solver is solver and plant._integ.time == pytest.approx(obs.t)
+        assert len(obs.imu) == 2 and obs.imu.t[-1] == pytest.approx(obs.t)
     stepped = plant.signals()
     one = run(setup, sprocket_input=plant.sprocket_input(), stop_time=0.3).signals
     assert len(stepped) == len(one) == 16
@@ -86,8 +99,25 @@ def test_firmware_map_and_observation_layout():
     np.testing.assert_array_equal(a.sprocket_input().left, b.sprocket_input().left)
     assert a.signals().equals(b.signals())
     assert obs.t == pytest.approx(0.04) and set(obs.truth) == set(SIGNAL_COLUMNS)
-    for name in ("imu", "gnss", "mocap", "encoders"):
+    # the readings due in (0, 0.04] s with their own timestamps: IMU 100 Hz, mocap 120 Hz, encoders 50 Hz
+    counts = {"imu": 4, "gnss": 0, "mocap": 4, "encoders": 2}
+    channels = {
+        "imu": IMU_CHANNELS,
+        "gnss": GNSS_CHANNELS,
+        "mocap": MOCAP_CHANNELS,
+        "encoders": ENCODER_CHANNELS,
+    }
+    for name, n in counts.items():
         r = getattr(obs, name)
+        assert r.channels == channels[name] and r.values.shape == (n, len(r.channels)), name
+        assert np.all((r.t > 0.0) & (r.t <= 0.04 + 1e-12)), name
+    np.testing.assert_allclose(obs.imu.t, [0.01, 0.02, 0.03, 0.04])
+    # the layout belt path starts above the floor: the IMU reads the fall (~0) and the landing
+    assert abs(obs.imu.column("imu_az")[0]) < 0.1 and obs.imu.column("imu_az").max() > 9.80665
+    assert GNSS_CHANNELS == ("lat_deg", "lon_deg", "alt_m", "x", "y", "z", "fix", "std_h_m", "std_v_m")
+    empty = b.reset()
+    for name in ("imu", "gnss", "mocap", "encoders"):
+        r = getattr(empty, name)
         assert len(r) == 0 and r.t.shape == (0,) and r.values.shape == (0, len(r.channels))
     # the command is held through the filter: the reference of the interval is the command
     assert a.signals().sprocket_ref_right.iloc[-1] == pytest.approx((0.5 + 0.707 / 2) / 0.0866)
@@ -150,3 +180,41 @@ def test_a_solver_failure_stops_the_plant(monkeypatch):
     monkeypatch.undo()
     assert plant.reset().t == 0.0 and plant.failed is None
     assert plant.step(0.02, right=1.0, left=1.0).t == pytest.approx(0.02)
+
+
+def _readings(plant: Plant, dt: float, t_end: float, **cmd) -> dict[str, Readings]:
+    plant.reset()
+    parts: dict[str, list] = {k: [] for k in ("imu", "gnss", "mocap", "encoders")}
+    for _ in range(int(round(t_end / dt))):
+        obs = plant.step(dt, **cmd)
+        for k, v in parts.items():
+            v.append(getattr(obs, k))
+    return {k: Readings.concat(v, v[0].channels) for k, v in parts.items()}
+
+
+def test_reduced_plant_readings_are_seeded_and_do_not_depend_on_the_control_period():
+    """Same seed: the same readings stepping in 0.02 s and in 0.1 s calls (to the truth's rounding: the
+    reduced model continued at different times); another seed: other noise; readings_for_run of the one
+    batch run with the plant's commands: the plant's readings. The IMU at 200 Hz (--set) samples the
+    truth at 5 ms."""
+    setup = load_setup("fig15", overrides=[*LAYOUT, "sensors.imu.rate_hz=200"])
+    cmd = dict(v=0.5, omega=0.4)
+    a = _readings(Plant(setup, model="reduced", seed=5), 0.02, 1.0, **cmd)
+    plant = Plant(setup, model="reduced", seed=5)
+    b = _readings(plant, 0.1, 1.0, **cmd)
+    c = _readings(Plant(setup, model="reduced", seed=6), 0.1, 1.0, **cmd)
+    one = run(setup, sprocket_input=plant.sprocket_input(), stop_time=1.0, model="reduced")
+    assert one.info["sample_interval_s"] == pytest.approx(0.005)
+    batch = readings_for_run(setup, one.samples, seed=5)
+    assert [len(a[k]) for k in ("imu", "gnss", "mocap", "encoders")] == [200, 5, 120, 50]
+    for k in a:
+        np.testing.assert_array_equal(a[k].t, b[k].t)
+        np.testing.assert_allclose(a[k].values, b[k].values, rtol=1e-9, atol=1e-6, err_msg=k)
+        np.testing.assert_allclose(batch[k].values, b[k].values, rtol=1e-9, atol=1e-6, err_msg=k)
+        assert np.max(np.abs(c[k].values - b[k].values)) > 1e-4, k
+    # noise off: the ideal IMU in the steady turn reads the yaw rate
+    ideal = _readings(Plant(setup, model="reduced", noise=False), 0.1, 1.0, **cmd)
+    assert ideal["imu"].column("imu_gz")[-1] == pytest.approx(plant.signals().imu_gz.iloc[-1], abs=0.02)
+    coarse = dataclasses.replace(one.samples, interval=0.02)
+    with pytest.raises(ValueError, match=r"every 0.02 s, its sensors need 0.005 s \(imu 200 Hz"):
+        readings_for_run(setup, coarse)
