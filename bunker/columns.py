@@ -23,6 +23,11 @@ class Column:
     description: str
 
 
+_IMU_MEAN = (
+    "simulated: the noise-free integrating IMU, the mean over the output interval ending at the row "
+    "(docs/model.md §12.3)"
+)
+
 _COLUMNS = [
     Column("t", "s", "-", "time since the start of the simulation (or of the aligned recording)"),
     Column("x", "m", "W", "RP position, world x"),
@@ -38,12 +43,14 @@ _COLUMNS = [
     Column("yaw_rate", "rad/s", "W", "rate of the unwrapped yaw (chassis angular velocity about world z)"),
     Column("pitch_rate", "rad/s", "B", "chassis angular velocity about body y (positive nose down)"),
     Column("roll_rate", "rad/s", "B", "chassis angular velocity about body x"),
-    Column("imu_ax", "m/s^2", "B", "IMU specific force along body x (forward)"),
-    Column("imu_ay", "m/s^2", "B", "IMU specific force along body y (left)"),
-    Column("imu_az", "m/s^2", "B", "IMU specific force along body z (up); +9.81 at rest"),
-    Column("imu_gx", "rad/s", "B", "IMU angular velocity about body x"),
-    Column("imu_gy", "rad/s", "B", "IMU angular velocity about body y"),
-    Column("imu_gz", "rad/s", "B", "IMU angular velocity about body z"),
+    Column("imu_ax", "m/s^2", "B", "IMU specific force along body x (forward), at RP: " + _IMU_MEAN),
+    Column("imu_ay", "m/s^2", "B", "IMU specific force along body y (left), at RP: " + _IMU_MEAN),
+    Column(
+        "imu_az", "m/s^2", "B", "IMU specific force along body z (up), at RP; +9.81 at rest: " + _IMU_MEAN
+    ),
+    Column("imu_gx", "rad/s", "B", "IMU angular velocity about body x: " + _IMU_MEAN),
+    Column("imu_gy", "rad/s", "B", "IMU angular velocity about body y: " + _IMU_MEAN),
+    Column("imu_gz", "rad/s", "B", "IMU angular velocity about body z: " + _IMU_MEAN),
     Column(
         "sprocket_ref_right", "rad/s", "-", "right sprocket speed reference (motor input), positive forward"
     ),

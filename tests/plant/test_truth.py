@@ -107,11 +107,16 @@ RIG_SPEEDS = (9.8776, 1.6988)  # right, left [rad/s]
 
 
 def _turn_icrs_consistent(q, rp: float) -> None:
-    """ICRs against the yaw rate and the track speeds r_p w_k, and the chassis ICR against the speed."""
-    spacing = rp * (q.sprocket_right - q.sprocket_left) / q.imu_gz
+    """ICRs against the yaw rate and the track speeds r_p w_k, and the chassis ICR against the speed.
+
+    The columns are point values at the output times; the instantaneous body z rate is that of the
+    chassis ICR (v_forward / icr_y_vehicle); the IMU's imu_gz, the mean over the output interval
+    (docs/model.md §12.3), agrees with it in these steady turns."""
+    wz = q.v_forward / q.icr_y_vehicle
+    np.testing.assert_allclose(q.imu_gz, wz, rtol=5e-3)
+    spacing = rp * (q.sprocket_right - q.sprocket_left) / wz
     np.testing.assert_allclose(q.icr_y_left - q.icr_y_right, spacing, rtol=1e-6)
-    np.testing.assert_allclose(q.icr_y_vehicle, q.v_forward / q.imu_gz, rtol=1e-4)
-    np.testing.assert_allclose(q.icr_y_left, q.icr_y_vehicle - rp * q.sprocket_left / q.imu_gz, rtol=1e-4)
+    np.testing.assert_allclose(q.icr_y_left, q.icr_y_vehicle - rp * q.sprocket_left / wz, rtol=1e-4)
 
 
 def test_full_model_turn_icrs_are_consistent():
