@@ -5,7 +5,7 @@
 # Noise figures: Xsens MTi 100-series data sheet (gyro 0.01 deg/s/sqrt(Hz), accelerometer 60 ug/sqrt(Hz)),
 # the bias random walks as OpenVINS' MTi-100 configuration (itself an estimate: the data sheet gives
 # in-run bias stability, not a random walk). The paper does not name its IMU; it gives 100 Hz.
-rate_hz: 100.0                                      # paper §3.1 (indoor and outdoor experiments)
+rate_hz: 100.0                                      # paper, sect. 3.1 (indoor and outdoor experiments)
 mount_offset_m: [0.0, 0.0, 0.0]                     # from RP, chassis axes: the paper's IMU signals are at RP
 accelerometer:
   noise_density_m_s2_per_sqrt_hz: 5.9e-4            # 60 ug/sqrt(Hz) x 9.80665
