@@ -286,7 +286,8 @@ def run(
         raise SimulationError(f"experiment {exp.name} (reduced model): non-finite state in the outputs")
     geometry = track_geometry(setup.vehicle, rv.pitch_radius)
     rows = np.concatenate([data[:, 1:], track_soil_approximation(data[:, 1:], setup.vehicle, rv)], axis=1)
-    signals = signals_table(data[:, 0], rows, sin, dt_out, t_end, geometry=geometry)
+    # the signals read the output grid's samples only (they do not depend on the sensors' sample interval)
+    signals = signals_table(data[on_grid, 0], rows[on_grid], sin, dt_out, t_end, geometry=geometry)
     samples = TruthSamples(np.round(data[:, 0] + t_start, 12), rows, rec_stride * hmin)
     if st0 is not None:
         signals["t"] = np.round(signals["t"].to_numpy() + t_start, 10)

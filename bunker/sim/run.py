@@ -51,6 +51,7 @@ class _Recorder:
     t: list = field(default_factory=list)
     rows: list = field(default_factory=list)
     scene: list = field(default_factory=list)
+    output: list = field(default_factory=list)  # per sample: True for the output schedule's samples
 
 
 MODELS = ("full", "reduced")
@@ -317,7 +318,8 @@ class Integration:
         record_scene, progress, extra_sample, wall0: as in :func:`simulate`.
         sample_interval: how often the truth is recorded [s] (a divisor of the output interval; default
             the output interval; :func:`truth_sample_interval` for the setup's sensors). Samples are
-            taken at the first step at or after each multiple; the signals stay on the output grid.
+            taken at the first step at or after each multiple; the signals read only the output
+            schedule's samples (the first step at or after each output time), as without sensors.
     """
 
     def __init__(
@@ -350,8 +352,9 @@ class Integration:
         # Exudyn's solver timers (solver.timer): compiled out of the fast module, where this costs nothing
         self.ss.show.computationTime = True
         self.sample(0.0)
-        self._n_next = 1  # the next sample is at _n_next * dt_sample
-        self.state["next"] = self.dt_sample
+        self._n_next = 1  # the next truth sample is due at _n_next * dt_sample
+        self.state["next"] = self.dt_out  # the next output sample (the signals read these only)
+        self.state["next_truth"] = self.dt_sample
         self.t_build = time.perf_counter() - self.wall0
         self.solver = exu.MainSolverImplicitSecondOrder()
         if solver_type == exu.DynamicSolverType.TrapezoidalIndex2:
@@ -363,8 +366,10 @@ class Integration:
         self._k0 = kernel_clock(model.kernel)
         self._started = False
 
-    def sample(self, t: float) -> None:
-        """Record the sample layout of :func:`signals_table` (and the scene, the extra columns) at t."""
+    def sample(self, t: float, output: bool = True) -> None:
+        """Record the sample layout of :func:`signals_table` at t; an output sample (``output``: the
+        first step at or after a multiple of the output interval, the only ones the signals read) also
+        records the scene and the extra columns."""
         mbs, model, ovt = self.model.mbs, self.model, self._ovt
         kernel = model.kernel
         rp = list(self.setup.vehicle.chassis.reference_point)
@@ -387,6 +392,9 @@ class Integration:
         sink = [kernel.grouser_sinkage(side_idx[s], self._sensor) for s in ("left", "right")]
         self.rec.t.append(t)
         self.rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink, track_soil_truth(kernel)]))
+        self.rec.output.append(output)
+        if not output:
+            return
         if self.record_scene:
             self.rec.scene.append(_scene_sample(mbs, model))
         if self.extra_sample is not None:
@@ -402,11 +410,14 @@ class Integration:
             return True
         st["t_commit"] = t
         self.model.kernel.commit(t)
-        if t >= st["next"] - 1e-9:
-            self.sample(t)
+        output = t >= st["next"] - 1e-9
+        if output or t >= st["next_truth"] - 1e-9:
+            self.sample(t, output)
             while st["next"] <= t + 1e-9:
+                st["next"] += self.dt_out
+            while st["next_truth"] <= t + 1e-9:
                 self._n_next += 1
-                st["next"] = self._n_next * self.dt_sample
+                st["next_truth"] = self._n_next * self.dt_sample
         now = time.perf_counter()
         if self.progress is not None and now - st["last_print"] > 2.0:
             st["last_print"] = now
@@ -482,17 +493,27 @@ class Integration:
                 f"t = {t_reached:.4f} s"
             )
 
-    def samples(self, since: float = -math.inf) -> tuple[np.ndarray, np.ndarray]:
-        """The recorded samples with ``t >= since``: times (n,) [s] and rows (n, :data:`N_SAMPLE`)."""
+    def samples(self, since: float = -math.inf, output: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The recorded samples with ``t >= since``: times (n,) [s] and rows (n, :data:`N_SAMPLE`).
+
+        Args:
+            since: the earliest time [s].
+            output: only the output schedule's samples (what :func:`signals_table` reads, so the
+                signals do not depend on the sensors' sample interval); False: every truth sample.
+        """
         t = np.array(self.rec.t)
         k = int(np.searchsorted(t, since - 1e-9))
-        return t[k:], np.array(self.rec.rows[k:])
+        rows = self.rec.rows[k:]
+        if not output:
+            return t[k:], np.array(rows)
+        keep = np.array(self.rec.output[k:], bool)
+        return t[k:][keep], np.array([r for r, o in zip(rows, keep, strict=True) if o])
 
     def truth(self, since: float = -math.inf):
-        """The recorded samples with ``t >= since`` as :class:`bunker.sensors.TruthSamples`."""
+        """Every truth sample with ``t >= since`` as :class:`bunker.sensors.TruthSamples`."""
         from bunker.sensors.truth import TruthSamples
 
-        t, d = self.samples(since)
+        t, d = self.samples(since, output=False)
         return TruthSamples(t, d, self.dt_sample)
 
     def result(self, sin: SprocketInput, t_end: float | None = None) -> Result:
@@ -504,10 +525,10 @@ class Integration:
         t_end = self.t_end if t_end is None else t_end
         k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel).items()}
         wall_solve = self.wall_solve
-        data = np.array(self.rec.rows)
+        t_out, data = self.samples()
         if not np.all(np.isfinite(data)):
             raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
-        signals = signals_table(np.array(self.rec.t), data, sin, self.dt_out, t_end, geometry=self.geometry)
+        signals = signals_table(t_out, data, sin, self.dt_out, t_end, geometry=self.geometry)
         mass = _total_mass(model)
         extent = terrain_extent_check(signals, setup.terrain.area, footprint_half_length(setup.vehicle))
         info = {
@@ -537,7 +558,7 @@ class Integration:
             "params": setup.params_info("full"),
             "versions": _versions(),
         }
-        scene = _scene_arrays(np.array(self.rec.t), self.rec.scene, model) if self.record_scene else None
+        scene = _scene_arrays(self.samples()[0], self.rec.scene, model) if self.record_scene else None
         extra = None
         if self.extra_sample is not None:
             extra = pd.DataFrame(self.extra_rows)
