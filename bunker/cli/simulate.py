@@ -39,6 +39,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="full: the Exudyn model (80 elements per track); reduced: the rigid-track body model for "
         "control design (bunker.reduced, settings in params/reduced/default.yaml, same soil law)",
     )
+    p.add_argument(
+        "--bag", default=None, metavar="DIR", help="also write the sensor readings as a ROS 2 bag directory"
+    )
+    p.add_argument("--bag-storage", default="mcap", choices=("mcap", "sqlite3"), help="the bag's storage")
+    p.add_argument(
+        "--noise", default="on", choices=("on", "off"), help="sensor noise in the bag (off: ideal sensors)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise streams")
     add_output(p)
 
 
@@ -62,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
         allow_short_input=args.allow_short_input,
         log=None if args.quiet else sys.stderr,
         summary=False,
+        bag=args.bag,
+        bag_storage=args.bag_storage,
+        noise=args.noise == "on",
+        seed=args.seed,
     )
     print(run_summary(info, args.out))
     return 0

@@ -24,6 +24,10 @@ def simulate_experiment(
     allow_short_input: bool = False,
     log: IO[str] | None = None,
     summary: bool = True,
+    bag: str | Path | None = None,
+    bag_storage: str = "mcap",
+    noise: bool = True,
+    seed: int = 0,
 ) -> dict[str, Any]:
     """Simulate one experiment and write ``out_dir/signals.csv``, ``run.json`` (and ``scene.npz``).
 
@@ -41,6 +45,8 @@ def simulate_experiment(
         allow_short_input: hold a recorded input that ends early at its last value (else an error).
         log: stream for progress lines (full model, about every 2 s of wall time; None: silent).
         summary: also write :func:`run_summary` to ``log`` at the end.
+        bag, bag_storage, noise, seed: also write the run's sensor readings as a ROS 2 bag directory
+            (:func:`bunker.data.bag_out.write_run_bag`; ``mcap`` or ``sqlite3``; noise off: ideal sensors).
 
     Returns:
         The run metadata (content of ``run.json``).
@@ -76,6 +82,10 @@ def simulate_experiment(
         allow_short_input=allow_short_input,
     )
     write_result(res, Path(out_dir))
+    if bag is not None:
+        from bunker.data.bag_out import write_run_bag
+
+        write_run_bag(setup, res, Path(bag), seed=seed, noise=noise, storage=bag_storage)
     if log is not None and summary:
         print(run_summary(res.info, out_dir), file=log, flush=True)
     return res.info
