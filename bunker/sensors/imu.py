@@ -24,12 +24,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from bunker.conventions import GRAVITY_W
 from bunker.sensors._schedule import Schedule
 from bunker.sensors.readings import Readings
-from bunker.sensors.truth import TruthSamples, TruthState, state_at
+from bunker.sensors.truth import TruthSamples, TruthState, rotation, rotvec, state_at
 from bunker.spec.sensors import ImuSpec
 
 CHANNELS = ("imu_ax", "imu_ay", "imu_az", "imu_gx", "imu_gy", "imu_gz")
@@ -61,8 +60,8 @@ def imu_mean(a: TruthState, b: TruthState, period: float, offset=(0.0, 0.0, 0.0)
     vp_a = a.v + np.cross(a.w, a.R @ r)
     vp_b = b.v + np.cross(b.w, b.R @ r)
     f_w = (vp_b - vp_a) / period - GRAVITY_W
-    phi = Rotation.from_matrix(np.einsum("nji,njk->nik", a.R, b.R)).as_rotvec()
-    R_mid = np.einsum("nij,njk->nik", a.R, Rotation.from_rotvec(0.5 * phi).as_matrix())
+    phi = rotvec(np.einsum("nji,njk->nik", a.R, b.R))
+    R_mid = np.einsum("nij,njk->nik", a.R, rotation(0.5 * phi))
     f_b = np.einsum("nji,nj->ni", R_mid, f_w)
     ang = np.linalg.norm(phi, axis=1)
     k = phi / np.where(ang > 0.0, ang, 1.0)[:, None]

@@ -63,6 +63,39 @@ class TruthState:
     sprocket: np.ndarray
 
 
+def rotvec(R: np.ndarray) -> np.ndarray:
+    """Rotation vectors (n, 3) of rotation matrices (n, 3, 3) [rad] (the log map).
+
+    Closed form (the skew part scaled by angle / (2 sin angle)); rotations within 0.1 rad of pi, rare
+    for the small relative rotations the sensors need, go through :mod:`scipy.spatial.transform`.
+    """
+    R = np.asarray(R, float)
+    skew = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    cos = np.clip(0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0), -1.0, 1.0)
+    ang = np.arccos(cos)
+    sin = np.sin(ang)
+    small = ang < 1e-4
+    scale = np.where(small, 0.5 + ang**2 / 12.0, 0.5 * ang / np.where(small, 1.0, sin))
+    out = skew * scale[:, None]
+    near_pi = ang > np.pi - 0.1
+    if np.any(near_pi):
+        out[near_pi] = Rotation.from_matrix(R[near_pi]).as_rotvec()
+    return out
+
+
+def rotation(v: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of rotation vectors (n, 3) [rad] (Rodrigues' formula, the exp map)."""
+    v = np.asarray(v, float)
+    ang = np.linalg.norm(v, axis=1)
+    small = ang < 1e-4
+    a = np.where(small, 1.0 - ang**2 / 6.0, np.sin(ang) / np.where(small, 1.0, ang))
+    b = np.where(small, 0.5 - ang**2 / 24.0, (1.0 - np.cos(ang)) / np.where(small, 1.0, ang) ** 2)
+    K = np.zeros((v.shape[0], 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
+
+
 def _unique(t: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t, keep = np.unique(np.asarray(t, float), return_index=True)
     return t, np.asarray(rows, float)[keep]
@@ -94,8 +127,8 @@ def state_at(samples: TruthSamples, times: np.ndarray) -> TruthState:
 
     Ra = d[i0, ROT].reshape(-1, 3, 3)
     Rb = d[i1, ROT].reshape(-1, 3, 3)
-    rel = Rotation.from_matrix(np.einsum("nji,njk->nik", Ra, Rb)).as_rotvec()
-    R = np.einsum("nij,njk->nik", Ra, Rotation.from_rotvec(s[:, None] * rel).as_matrix())
+    rel = rotvec(np.einsum("nji,njk->nik", Ra, Rb))
+    R = np.einsum("nij,njk->nik", Ra, rotation(s[:, None] * rel))
     rest = times < t[0]
     v, w = lin(V), lin(W)
     v[rest] = 0.0
