@@ -292,3 +292,15 @@ def test_sensor_parameters_with_bad_values_or_keys_are_named(tmp_path):
     (user / "mocap.yaml").write_text(text + "latency_s: 0.01\n")
     with pytest.raises(SpecError, match=r"mocap.yaml: unknown key\(s\) latency_s; valid keys here: "):
         load_setup("fig15", params_dir=tmp_path / "params")
+
+
+def test_rotation_maps_match_scipy_from_tiny_angles_to_pi():
+    from bunker.sensors.truth import rotation, rotvec
+
+    rng = np.random.default_rng(0)
+    for angle in (1e-9, 1e-5, 1e-3, 0.5, 2.0, 3.1, np.pi - 1e-6):
+        v = rng.normal(size=(50, 3))
+        v *= angle / np.linalg.norm(v, axis=1)[:, None]
+        R = Rotation.from_rotvec(v).as_matrix()
+        np.testing.assert_allclose(rotation(v), R, atol=1e-14)
+        np.testing.assert_allclose(rotvec(R), v, atol=1e-9 if angle > 3 else 1e-14)
