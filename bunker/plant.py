@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from bunker.errors import BunkerError
-from bunker.sensors import SensorSuite, TruthSamples
+from bunker.sensors import SENSORS, SensorSuite, TruthSamples
 from bunker.sensors.encoders import CHANNELS as ENCODER_CHANNELS
 from bunker.sensors.gnss import CHANNELS as GNSS_CHANNELS
 from bunker.sensors.imu import CHANNELS as IMU_CHANNELS
@@ -196,7 +196,8 @@ class Plant:
         else:
             self._reset_reduced()
         self._ready = True
-        return Observation(t=0.0, truth=self._truth_rows[-1])
+        empty = {name: Readings.empty(self.sensors.channels(name)) for name in SENSORS}
+        return Observation(t=0.0, truth=self._truth_rows[-1], **empty)
 
     def sprocket_input(self) -> SprocketInput:
         """The commands so far as sprocket speed references (right, left) [rad/s] (replayable by ``run``)."""
