@@ -90,6 +90,8 @@ class BuiltModel:
         contact_object: the GenericODE2 index.
         R0: initial chassis rotation (3x3); origin0: initial chassis frame origin (world) [m].
         n_joints: revolute joints; n_bushings: bushing connectors.
+        start: how the model starts (run.json ``settled_start``): ``{"initial_state": "layout"}``, or the
+            settled start's summary when :func:`bunker.sim.settle.apply_full` set its state.
     """
 
     sc: exu.SystemContainer
@@ -105,6 +107,7 @@ class BuiltModel:
     n_joints: int = 0
     n_bushings: int = 0
     bodies: list[int] = field(default_factory=list)
+    start: dict = field(default_factory=lambda: {"initial_state": "layout"})
 
 
 def _inertia(mass: float, inertia_com: np.ndarray, com: np.ndarray) -> RigidBodyInertia:
@@ -426,3 +429,153 @@ def mass_properties(model: BuiltModel) -> tuple[float, np.ndarray]:
         m_tot += m
         mc += m * pos
     return m_tot, mc / m_tot
+
+
+@dataclass
+class ModelState:
+    """A state of the built model's Exudyn system and of its contact kernel (the settled start).
+
+    Attributes:
+        ode2, ode2_t: ODE2 coordinates (displacements from the reference configuration) [m, -] and
+            their rates [m/s, 1/s] (n_ode2,).
+        ode1: ODE1 coordinates (none in this model) (n_ode1,).
+        ae: algebraic coordinates (the joints' Lagrange multipliers, the Newton start) (n_ae,).
+        data: data coordinates (the turn counters of the chain and stop connectors) (n_data,).
+        kernel: the contact kernel's arrays by name (:func:`kernel_arrays`).
+    """
+
+    ode2: np.ndarray
+    ode2_t: np.ndarray
+    ode1: np.ndarray
+    ae: np.ndarray
+    data: np.ndarray
+    kernel: dict[str, np.ndarray]
+
+
+def model_state(model: BuiltModel) -> ModelState:
+    """The current state of the model (after a solve: the state at its end time)."""
+    sd = model.mbs.systemData
+    q, qt, ode1, ae, data = (np.array(a, float) for a in sd.GetSystemState(exu.ConfigurationType.Current))
+    return ModelState(q, qt, ode1, ae, data, kernel_arrays(model.kernel))
+
+
+def set_model_state(model: BuiltModel, state: ModelState, time_shift: float = 0.0) -> None:
+    """Start an assembled model from ``state``: Exudyn's initial and current configuration, the kernel's.
+
+    The solver starts from the initial configuration; the current one is what the first sample reads.
+
+    Args:
+        time_shift: added to the kernel's committed and history times [s] (a state taken at t = T
+            starts the run at t = 0 with ``time_shift = -T``).
+
+    Raises:
+        ValueError: the state does not fit the model (coordinate counts).
+    """
+    sd = model.mbs.systemData
+    layout = [np.asarray(a) for a in sd.GetSystemState(exu.ConfigurationType.Current)]
+    arrays = [state.ode2, state.ode2_t, state.ode1, state.ae, state.data]
+    names = ("ode2", "ode2_t", "ode1", "ae", "data")
+    for name, have, want in zip(names, arrays, layout, strict=True):
+        if np.shape(have) != np.shape(want):
+            raise ValueError(
+                f"model state: {name} has shape {np.shape(have)}, the model needs {np.shape(want)}"
+            )
+    values = [list(map(float, a)) for a in arrays]
+    for cfg in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+        sd.SetSystemState(values, configuration=cfg)
+    set_kernel_arrays(model.kernel, state.kernel, time_shift)
+
+
+def kernel_arrays(kernel: ContactKernel) -> dict[str, np.ndarray]:
+    """Copies of the contact kernel's evolving arrays by name: ``committed_time``, ``committed.<field>``,
+    ``trial.<field>`` (:data:`bunker.forces.track_element.PointStates`), ``history.<field>``,
+    ``pair_active``, ``element_active`` (:data:`bunker.model.adapter.KernelState`) and ``residual`` (the
+    contact forces of the last residual, which the first sample reads)."""
+    st = kernel.state
+    out = {"committed_time": st.committed_time.copy()}
+    for group in ("committed", "trial", "history"):
+        tup = getattr(st, group)
+        for name in tup._fields:
+            out[f"{group}.{name}"] = np.array(getattr(tup, name))
+    out["pair_active"] = st.pair_active.copy()
+    out["element_active"] = st.element_active.copy()
+    out["residual"] = np.array(kernel.residual)
+    return out
+
+
+def set_kernel_arrays(kernel: ContactKernel, arrays: dict[str, np.ndarray], time_shift: float = 0.0) -> None:
+    """Write :func:`kernel_arrays` into a kernel (in place: the user functions hold the arrays).
+
+    Args:
+        time_shift: added to the committed time and the history's times [s].
+
+    Raises:
+        ValueError: a name is missing or an array's shape differs from the kernel's.
+    """
+    have = kernel_arrays(kernel)
+    missing = sorted(set(have) - set(arrays))
+    if missing:
+        raise ValueError(f"contact kernel state: missing arrays {', '.join(missing)}")
+    for name, cur in have.items():
+        if np.shape(arrays[name]) != cur.shape:
+            raise ValueError(
+                f"contact kernel state: {name} has shape {np.shape(arrays[name])}, the kernel's {cur.shape}"
+            )
+    st = kernel.state
+    st.committed_time[:] = np.asarray(arrays["committed_time"]) + time_shift
+    for group in ("committed", "trial", "history"):
+        tup = getattr(st, group)
+        for name in tup._fields:
+            getattr(tup, name)[...] = arrays[f"{group}.{name}"]
+    st.history.time[:] += time_shift
+    st.pair_active[...] = arrays["pair_active"]
+    st.element_active[...] = arrays["element_active"]
+    kernel.residual[:] = arrays["residual"]
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of Euler parameters (e0 scalar first), rows of (n, 4) or (4,)."""
+    a0, a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    b0, b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return np.stack(
+        [
+            a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
+        ],
+        axis=-1,
+    )
+
+
+def moved_state(model: BuiltModel, state: ModelState, pivot: np.ndarray, dyaw: float, shift: np.ndarray):
+    """The state moved rigidly in the horizontal plane: turned by ``dyaw`` about the vertical through
+    ``pivot``, then shifted by ``shift``.
+
+    Every node is an Euler-parameter rigid-body node (positions and Euler parameters, 7 coordinates);
+    positions turn and shift, Euler parameters and their rates are pre-multiplied by the turn's, linear
+    velocities turn. The contact states (shear displacements in the element frames, sinkage) are
+    unchanged: on a level, uniform terrain the moved state is the same equilibrium.
+
+    Args:
+        pivot: world point on the vertical axis of the turn [m] (3,); dyaw: turn about world z [rad];
+        shift: world translation [m] (3,).
+    """
+    from bunker.conventions import rot_z
+
+    mbs = model.mbs
+    ref = np.asarray(mbs.systemData.GetODE2Coordinates(configuration=exu.ConfigurationType.Reference), float)
+    q = ref + state.ode2
+    qt = state.ode2_t.copy()
+    Rz = rot_z(dyaw)
+    qz = np.array([np.cos(0.5 * dyaw), 0.0, 0.0, np.sin(0.5 * dyaw)])
+    pivot = np.asarray(pivot, float)
+    for n in range(mbs.systemData.NumberOfNodes()):
+        if mbs.GetNode(n)["nodeType"] != "RigidBodyEP":
+            continue
+        i = mbs.GetNodeODE2Index(n)
+        q[i : i + 3] = pivot + Rz @ (q[i : i + 3] - pivot) + shift
+        q[i + 3 : i + 7] = _quat_mul(qz, q[i + 3 : i + 7])
+        qt[i : i + 3] = Rz @ qt[i : i + 3]
+        qt[i + 3 : i + 7] = _quat_mul(qz, qt[i + 3 : i + 7])
+    return ModelState(q - ref, qt, state.ode1, state.ae, state.data, state.kernel)

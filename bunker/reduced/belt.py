@@ -127,7 +127,9 @@ def settle(setup, settle_time: float) -> BeltPath:
     if not (settle_time > 0 and math.isfinite(settle_time)):
         raise ValueError(f"belt path: settle_time_s must be positive, got {settle_time!r}")
     name = setup.reduced.settle_experiment
-    s = load_setup(name, setup.vehicle.variant, _vehicle_overrides(setup.overrides), setup.layers or None)
+    # a rest run from the layout (the settling itself: no settled start before it)
+    over = [*_vehicle_overrides(setup.overrides), "experiment.initial_state=layout"]
+    s = load_setup(name, setup.vehicle.variant, over, setup.layers or None)
     if float(s.experiment.commanded.V[1, 0]) < settle_time:
         raise ValueError(
             f"belt path: settle_time_s = {settle_time} s is longer than the rest phase of "

@@ -215,6 +215,13 @@ def run(
     u_belt = np.zeros((2, nticks + 1))
     spr = np.zeros((2, nticks + 1))
     st0 = initial_state
+    start_info = {"initial_state": "layout"}
+    if st0 is None and exp.initial_state == "settled":
+        # the settled start (bunker.sim.settle): a pre-roll at rest, continued from at t = 0
+        from bunker.sim.settle import reduced_settled_state
+
+        st0, start_info = reduced_settled_state(setup, path, belt_file)
+        start_info = {"initial_state": "settled", **start_info}
     motor_end = np.zeros(2)
     for i, side in enumerate(("left", "right")):  # bunker.spec.SIDES order
         w0 = None if st0 is None else float(st0.motor_speed[i])
@@ -332,6 +339,8 @@ def run(
         "halved_after_slow_newton": int(stats[9]),
         "total_mass_kg": rv.mass,
         "terrain_area_margin_m": extent,
+        "initial_state": start_info["initial_state"],
+        "settled_start": start_info,
         "overrides": list(setup.overrides),
         "parameter_files": sorted({*(str(p) for p in setup.files), str(cfg.source)}),
         "params": setup.params_info("reduced"),

@@ -94,7 +94,10 @@ def prepare(
     """Inputs and the built model of a setup. Returns (model, sprocket_input, drives, t_end).
 
     With ``assemble=False`` the caller may add items (e.g. a test-rig constraint) and must call
-    ``model.mbs.Assemble()`` before :func:`simulate`. ``sprocket_input`` replaces the experiment's
+    ``model.mbs.Assemble()`` before :func:`simulate`; the model then starts from its layout (a settled
+    state belongs to the system without those items). With ``assemble=True`` and the experiment's
+    ``initial_state: settled`` the model starts from its settled state (:mod:`bunker.sim.settle`,
+    computed or read from the cache; ``model.start`` says which). ``sprocket_input`` replaces the experiment's
     input (as in :func:`run`). ``drives`` (side -> an object with ``angle_at(t)`` [rad] and
     ``speed_at(t)`` [rad/s], e.g. the plant's growing filter output) replaces the filtered input;
     ``allow_short_input`` as in :func:`run`.
@@ -122,6 +125,10 @@ def prepare(
     model = build_model(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns)
     if assemble:
         model.mbs.Assemble()
+        if exp.initial_state == "settled":
+            from bunker.sim.settle import apply_full
+
+            model.start = apply_full(model, setup)
     return model, sin, drives, t_end
 
 
@@ -504,6 +511,8 @@ class Integration:
             "time_split_s": time_split(solver.timer, k_solve, self.state["t_post"], wall_solve),
             "total_mass_kg": mass,
             "terrain_area_margin_m": extent,
+            "initial_state": model.start["initial_state"],
+            "settled_start": model.start,
             "overrides": list(setup.overrides),
             "parameter_files": [str(p) for p in setup.files],
             "params": setup.params_info("full"),

@@ -148,6 +148,8 @@ class SolverSpec:
         threads: Exudyn threads; exudyn_fast: use the AVX2 module without range checks.
         reuse_pattern: let the sparse LU reuse the analysed pattern of the previous factorisation.
         jacobian_update_per_step: modified Newton starts every step with a fresh Jacobian.
+        settle_time: pre-roll of the settled start: simulated time at zero input before t = 0 [s]
+            (docs/model.md §11.1).
     """
 
     source: str
@@ -166,6 +168,7 @@ class SolverSpec:
     exudyn_fast: bool
     reuse_pattern: bool
     jacobian_update_per_step: bool
+    settle_time: float
 
 
 @dataclass(frozen=True)
@@ -203,6 +206,10 @@ class ExperimentSpec:
         sinkage_sensor: 0-based index of the track element whose grouser sinkage is recorded (both
             tracks; ``signals.csv`` columns ``sinkage_grouser13_left/right`` for the paper's element 13).
         report: how the report shows the run (figure layout, sinkage plot, the paper's TIC values).
+        initial_state: how a run starts (:data:`INITIAL_STATES`): ``settled`` (default: in static
+            equilibrium on its terrain at the start pose, from a pre-roll at zero input,
+            :mod:`bunker.sim.settle`, docs/model.md §11.1) or ``layout`` (the initial layout, released
+            1.5 mm above the ground, docs/model.md §11).
     """
 
     name: str
@@ -219,7 +226,12 @@ class ExperimentSpec:
     commanded: CommandedInputs
     sinkage_sensor: int
     report: ReportSpec
+    initial_state: str = "settled"
 
+
+INITIAL_STATES = ("settled", "layout")
+"""Valid ``initial_state`` of an experiment: ``settled`` (static equilibrium on the terrain at the start
+pose, docs/model.md §11.1) or ``layout`` (the initial layout of docs/model.md §11)."""
 
 PANEL_SETS = ("standard", "step")
 """Valid ``report.panels`` of an experiment file: ``standard`` = the trajectory seen from above and the
@@ -545,6 +557,7 @@ def build_solver(data: dict, source: str) -> SolverSpec:
         exudyn_fast=s.bool("exudyn_fast"),
         reuse_pattern=s.bool("reuse_pattern"),
         jacobian_update_per_step=nw.bool("jacobian_update_per_step"),
+        settle_time=s.float("settle_time_s", positive=True, max=10.0),
     )
     nw.done()
     s.done()
@@ -575,6 +588,9 @@ class ReducedSpec:
         settle_experiment: the experiment whose set-up (floor, start pose, rest phase) the settling
             run uses.
         broyden: rank-one (Broyden) updates of the iteration matrix between Newton iterations.
+        start_settle_time: pre-roll of the settled start at zero input [s] (docs/model.md §11.1).
+        start_tolerance_velocity, start_tolerance_angular: Newton tolerances of that pre-roll [m/s],
+            [rad/s] (tighter than the run's: they converge to the equilibrium instead of a limit cycle).
     """
 
     source: str
@@ -592,12 +608,16 @@ class ReducedSpec:
     settle_time: float
     broyden: bool
     settle_experiment: str
+    start_settle_time: float
+    start_tolerance_velocity: float
+    start_tolerance_angular: float
 
 
 def build_reduced(data: dict, source: str) -> ReducedSpec:
     s = Section(data, source)
     nw = s.section("newton")
     er = s.section("error_tolerance")
+    st = s.section("settled_start")
     spec = ReducedSpec(
         source=source,
         step_size=s.float("step_size_s", positive=True, max=0.02),
@@ -614,6 +634,9 @@ def build_reduced(data: dict, source: str) -> ReducedSpec:
         settle_time=s.float("settle_time_s", positive=True, max=4.0),
         broyden=nw.bool("broyden"),
         settle_experiment=s.str("settle_experiment"),
+        start_settle_time=st.float("time_s", positive=True, max=10.0),
+        start_tolerance_velocity=st.float("newton_tolerance_velocity_m_s", positive=True, max=1.0),
+        start_tolerance_angular=st.float("newton_tolerance_angular_rad_s", positive=True, max=1.0),
     )
     ratio = spec.step_size / spec.min_step_size
     levels = round(math.log2(ratio)) if ratio >= 1 else -1
@@ -624,6 +647,7 @@ def build_reduced(data: dict, source: str) -> ReducedSpec:
         )
     nw.done()
     er.done()
+    st.done()
     s.done()
     return spec
 
@@ -710,6 +734,7 @@ def build_experiment(data: dict, source: str, firmware: dict, firmware_source: s
         commanded=commanded,
         sinkage_sensor=e.int("sinkage_sensor_element", min=0),
         report=report,
+        initial_state=e.str("initial_state", "settled", choices=INITIAL_STATES),
     )
     e.done()
     if Path(source).stem != spec.name:

@@ -9,6 +9,7 @@ start_rp_m: [3.959935493675186, 0.45838, 3.7029394053215503]
 yaw_rad: -0.023769468218072194
 stop_time_s: 39.0
 output_interval_s: 0.02
+initial_state: settled               # settled: start in static equilibrium on the terrain (pre-roll at zero input, docs/model.md §11.1); layout: the initial layout
 sinkage_sensor_element: 12           # 0-based: the 13th element's grouser -> signals.csv sinkage_grouser13_* (paper Fig 19)
 inputs:
   recorded: {file: Fig_16_speeds.mat}

@@ -9,6 +9,7 @@ start_rp_m: [-0.00838931800339814, 0.45838, -0.00527926685977642]
 yaw_rad: 2.58039403953889
 stop_time_s: 38.5
 output_interval_s: 0.02
+initial_state: settled               # settled: start in static equilibrium on the terrain (pre-roll at zero input, docs/model.md §11.1); layout: the initial layout
 sinkage_sensor_element: 12           # 0-based: the 13th element's grouser -> signals.csv sinkage_grouser13_* (paper Fig 19)
 inputs:
   recorded: {file: Fig_18_speeds.mat}

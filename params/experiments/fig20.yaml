@@ -9,6 +9,7 @@ start_rp_m: [-0.008109798761913131, 0.45838, -0.004471538484210817]
 yaw_rad: 2.63916727742618
 stop_time_s: 37.5
 output_interval_s: 0.02
+initial_state: settled               # settled: start in static equilibrium on the terrain (pre-roll at zero input, docs/model.md §11.1); layout: the initial layout
 sinkage_sensor_element: 12           # 0-based: the 13th element's grouser -> signals.csv sinkage_grouser13_* (paper Fig 19)
 inputs:
   recorded: {file: Fig_20_speeds.mat}

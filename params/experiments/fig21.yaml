@@ -10,6 +10,7 @@ start_rp_m: [-1.0601, 0.45838, 0.0]
 yaw_rad: 0.0
 stop_time_s: 12.0
 output_interval_s: 0.02
+initial_state: settled               # settled: start in static equilibrium on the terrain (pre-roll at zero input, docs/model.md §11.1); layout: the initial layout
 sinkage_sensor_element: 12           # 0-based: the 13th element's grouser -> signals.csv sinkage_grouser13_* (paper Fig 19)
 inputs:
   commanded:

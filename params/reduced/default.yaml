@@ -25,6 +25,13 @@ error_tolerance:                      # local error estimate per step: |v - pred
 belt_path: settled                    # settled: the full model's loaded track shape at rest (bunker/reduced/belt.py); layout: the initial one
 settle_time_s: 1.0                    # rest time of that settling run (the full model is at rest after 0.5 s)
 settle_experiment: fig15              # whose set-up the settling run uses (rigid floor, sprockets at rest until 4.6 s)
+settled_start:                        # the run's start at rest (experiment initial_state: settled, docs/model.md §11.1)
+  time_s: 2.0                         # pre-roll at zero input from the layout pose (sandy loam: z settles within 1.2 s)
+  # Newton tolerances of the pre-roll: with the run's 3e-2 the body at rest keeps a 2-step limit cycle
+  # (fig18, sandy loam: vz +-3.5 mm/s every 10 ms step, which the 0.02 s output grid samples in one phase:
+  # imu_az 9.06 instead of 9.81 m/s^2); 1e-5 converges to the equilibrium, from which the run stays at rest
+  newton_tolerance_velocity_m_s: 1.0e-5
+  newton_tolerance_angular_rad_s: 1.0e-5
 newton:
   max_iterations: 12                  # per step; more -> SimulationError naming the time
   iterations_before_refresh: 4        # Newton iterations with one iteration matrix before it is refreshed
