@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -21,3 +22,18 @@ def data_dir() -> Path:
     if d is None:
         pytest.skip(f"published data not found in {describe()} (set BUNKER_DATA_DIR)")
     return d
+
+
+@pytest.fixture(scope="session", autouse=True)
+def session_cache(tmp_path_factory):
+    """One cache of settled starts and belt paths for the whole session (``$BUNKER_CACHE_DIR``,
+    bunker.sim.settle): each is computed once, by the first test that needs it, and none is read from
+    an earlier session. A ``BUNKER_CACHE_DIR`` set by the caller is kept (subprocesses inherit either)."""
+    if os.environ.get("BUNKER_CACHE_DIR"):
+        yield Path(os.environ["BUNKER_CACHE_DIR"])
+        return
+    mp = pytest.MonkeyPatch()
+    d = tmp_path_factory.mktemp("bunker_cache")
+    mp.setenv("BUNKER_CACHE_DIR", str(d))
+    yield d
+    mp.undo()

@@ -183,6 +183,34 @@ def _residual_speeds(t: np.ndarray, d: np.ndarray, window: float) -> dict:
     }
 
 
+def _track_sinkage(sinkage: np.ndarray, n: int) -> dict:
+    """Mean sinkage of each track's loaded elements (any point below the surface) and the largest [m].
+
+    Args:
+        sinkage: committed soil sinkage of every point (2 n, 4), sides in :data:`bunker.spec.SIDES` order.
+        n: elements per track.
+    """
+    from bunker.spec import SIDES
+
+    out: dict = {"mean": {}, "max": {}}
+    z = np.maximum(np.asarray(sinkage, float), 0.0)
+    for k, side in enumerate(SIDES):
+        zs = z[k * n : (k + 1) * n]
+        loaded = np.any(zs > 0.0, axis=1)
+        out["mean"][side] = float(zs[loaded].mean()) if np.any(loaded) else 0.0
+        out["max"][side] = float(zs.max())
+    return out
+
+
+def _failed(setup, model: str, T: float, exc: Exception):
+    from bunker.sim.run import SimulationError
+
+    return SimulationError(
+        f"experiment {setup.experiment.name}: the settled start's pre-roll ({model} model, {T} s at zero "
+        f"input from the layout) failed: {exc}; `--set experiment.initial_state=layout` starts without it"
+    )
+
+
 # ---- full model ----------------------------------------------------------------------------------
 
 
@@ -191,7 +219,7 @@ def _pre_roll_full(setup):
     back to the start pose. Returns (ModelState, info)."""
     from bunker.model.adapter import NC
     from bunker.model.build import model_state, moved_state
-    from bunker.sim.run import Integration, prepare, track_soil_truth
+    from bunker.sim.run import Integration, SimulationError, prepare, track_soil_truth
     from bunker.spec import SIDES
 
     wall0 = time.perf_counter()
@@ -199,7 +227,10 @@ def _pre_roll_full(setup):
     s = _layout_setup(setup)
     built, _sin, _drives, _t = prepare(s, None, "commanded", T, sprocket_input=_zero_input())
     integ = Integration(built, s, T)
-    integ.solve_all()
+    try:
+        integ.solve_all()
+    except SimulationError as exc:
+        raise _failed(setup, "full", T, exc) from None
     t, d = integ.samples()
     mbs, ovt = built.mbs, integ._ovt
     rp = list(setup.vehicle.chassis.reference_point)
@@ -211,6 +242,9 @@ def _pre_roll_full(setup):
     dyaw = float(exp.yaw) - _yaw(R)
     shift = np.array([start[0] - p[0], start[1] - p[1], 0.0])
     state = moved_state(built, model_state(built), p, dyaw, shift)
+    # the kernel's clock: the pre-roll ends at t = 0 of the run (committed time, rate-delay history)
+    state.kernel["committed_time"] -= T
+    state.kernel["history.time"] -= T
     kernel = built.kernel
     truth = track_soil_truth(kernel)
     f = np.asarray(kernel.residual).reshape(-1, NC)
@@ -223,11 +257,11 @@ def _pre_roll_full(setup):
         }
     pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
     roll = float(math.atan2(R[2, 1], R[2, 2]))
-    dz = np.maximum(np.asarray(kernel.dZ_c), 0.0)
+    sink = _track_sinkage(kernel.dZ_c, ne)
     info = {
         "pre_roll_s": T,
-        "sinkage_m": {"left": float(truth[6]), "right": float(truth[7])},
-        "max_sinkage_m": {side: float(dz[k * ne : (k + 1) * ne].max()) for k, side in enumerate(SIDES)},
+        "sinkage_m": sink["mean"],
+        "max_sinkage_m": sink["max"],
         "roller_loads_N": loads,
         "track_force_z_N": {"left": float(truth[2]), "right": float(truth[5])},
         "chassis_height_m": float(p[2]),
@@ -293,6 +327,7 @@ def _pre_roll_reduced(setup, belt_file):
     from bunker.conventions import rot_z
     from bunker.reduced import model as rm
     from bunker.reduced.run import run as run_reduced
+    from bunker.sim.run import SimulationError
 
     wall0 = time.perf_counter()
     cfg = setup.reduced
@@ -300,9 +335,17 @@ def _pre_roll_reduced(setup, belt_file):
     tight = dataclasses.replace(
         cfg, tolerance_velocity=cfg.start_tolerance_velocity, tolerance_angular=cfg.start_tolerance_angular
     )
-    res = run_reduced(
-        _layout_setup(setup, tight), None, "commanded", T, belt_file=belt_file, sprocket_input=_zero_input()
-    )
+    try:
+        res = run_reduced(
+            _layout_setup(setup, tight),
+            None,
+            "commanded",
+            T,
+            belt_file=belt_file,
+            sprocket_input=_zero_input(),
+        )
+    except SimulationError as exc:
+        raise _failed(setup, "reduced", T, exc) from None
     st = res.state
     exp = setup.experiment
     sig = res.signals
@@ -323,6 +366,7 @@ def _pre_roll_reduced(setup, belt_file):
     mem[rm.MEM_NUPREV : rm.MEM_NUPREV + 3] = Rz @ mem[rm.MEM_NUPREV : rm.MEM_NUPREV + 3]
     state = dataclasses.replace(st, t=0.0, r=r, R=R, nu=nu, memory=mem, yaw=float(exp.yaw))
     rp_w = p + shift  # RP after the move [m]
+    sink = _track_sinkage(st.contact[4], setup.vehicle.track.n)
     t = sig.t.to_numpy()
     v = np.hypot(np.hypot(sig.vx.to_numpy(), sig.vy.to_numpy()), np.gradient(sig.z.to_numpy(), t))
     w = np.linalg.norm(sig[["roll_rate", "pitch_rate", "yaw_rate"]].to_numpy(), axis=1)
@@ -331,7 +375,8 @@ def _pre_roll_reduced(setup, belt_file):
         "pre_roll_s": T,
         "newton_tolerance_velocity_m_s": cfg.start_tolerance_velocity,
         "newton_tolerance_angular_rad_s": cfg.start_tolerance_angular,
-        "sinkage_m": {"left": float(last.sinkage_left), "right": float(last.sinkage_right)},
+        "sinkage_m": sink["mean"],
+        "max_sinkage_m": sink["max"],
         "track_force_z_N": {"left": float(last.track_force_left_z), "right": float(last.track_force_right_z)},
         "roller_loads_N": None,
         "chassis_height_m": float(rp_w[2]),

@@ -36,6 +36,7 @@ def test_massless_link_stand_in_mass_is_negligible():
         over = [
             f"vehicle.suspension.massless_links.mass_kg={m}",
             "vehicle.suspension.massless_links.inertia_kgm2=1e-6",
+            "experiment.initial_state=layout",  # the settling itself is compared (no pre-roll)
         ]
         res[m] = run(load_setup("fig15", overrides=over), None, "commanded", stop_time=0.6).signals
     a, b = res[0.01].iloc[-1], res[0.002].iloc[-1]

@@ -12,15 +12,24 @@ from bunker.columns import SIGNAL_COLUMNS
 from bunker.sim.run import run
 from bunker.spec import list_experiments, load_setup
 
+LAYOUT_START = ["experiment.initial_state=layout"]
+"""The start from the initial layout (docs/model.md §11), for tests that check something else than the
+start: no pre-roll to pay (bunker.sim.settle)."""
+
 
 @pytest.fixture(scope="module")
 def settled():
-    """fig15 with its commanded input (zero until 4.6 s): the vehicle drops 1.5 mm and settles."""
-    return run(load_setup("fig15"), None, "commanded", stop_time=1.6)
+    """fig15 from its layout with its commanded input (zero until 4.6 s): the vehicle drops 1.5 mm and
+    settles (the settled start's pre-roll, docs/model.md §11.1)."""
+    return run(load_setup("fig15", overrides=LAYOUT_START), None, "commanded", stop_time=1.6)
 
 
 def test_settles_without_drift(settled):
     df = settled.signals
+    assert settled.info["initial_state"] == "layout"
+    assert settled.info["settled_start"] == {"initial_state": "layout"}
+    # the layout start: released above the floor, the vehicle rocks (the spike the settled start removes)
+    assert df[df.t <= 0.5].speed.max() > 0.05
     assert list(df.columns) == list(SIGNAL_COLUMNS)
     late = df[df.t >= 1.0]
     assert np.ptp(late.x) < 1e-3 and np.ptp(late.y) < 1e-3  # m
@@ -58,7 +67,8 @@ def test_straight_run_reaches_track_speed():
 
 @pytest.mark.parametrize("name", list_experiments())
 def test_every_experiment_runs_briefly(name, data_dir):
-    res = run(load_setup(name), data_dir, "auto", stop_time=0.12)
+    # fig15 from its settled start (one pre-roll for the session's fig15 runs), the others from the layout
+    res = run(load_setup(name, overrides=[] if name == "fig15" else LAYOUT_START), data_dir, "auto", 0.12)
     df = res.signals
     assert len(df) == 7 and np.isfinite(df.to_numpy()).all()
     assert res.info["input_source"] == ("commanded" if name == "fig21" else "recorded")
@@ -67,6 +77,7 @@ def test_every_experiment_runs_briefly(name, data_dir):
 def test_cli_writes_outputs_and_is_reproducible(tmp_path, data_dir):
     out1, out2 = tmp_path / "a", tmp_path / "b"
     args = ["simulate", "fig18", "--stop-time", "0.06", "--data-dir", str(data_dir), "--quiet"]
+    args += ["--set", LAYOUT_START[0]]
     assert main([*args, "--out", str(out1)]) == 0
     assert main([*args, "--out", str(out2)]) == 0
     assert (out1 / "signals.csv").read_text() == (out2 / "signals.csv").read_text()
