@@ -225,11 +225,13 @@ def test_first_order_convergence_in_step_size():
 def test_variable_step_follows_the_error_tolerance():
     """A tighter error tolerance takes smaller steps (rejecting some) and lands closer to the converged
     solution; the loose production tolerance keeps the largest step on steady turning."""
-    ref = float(_run(3.0, 8.0, 3.0, overrides=_fixed(1.25e-3)).signals.yaw.iloc[-1])
+    start = ["experiment.initial_state=layout"]  # one start for all (each setting has its own settled one)
+    ref = float(_run(3.0, 8.0, 3.0, overrides=[*_fixed(1.25e-3), *start]).signals.yaw.iloc[-1])
     out = {}
     for tol in (0.1, 3e-3):
         ov = [
             *LAYOUT,
+            *start,
             f"reduced.error_tolerance.velocity_m_s={tol}",
             f"reduced.error_tolerance.angular_rad_s={tol}",
         ]
