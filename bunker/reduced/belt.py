@@ -21,7 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -200,7 +200,10 @@ def load(file: Path, vehicle) -> BeltPath:
 
 
 def cache_dir() -> Path:
-    return Path(os.environ.get("BUNKER_CACHE_DIR", Path.home() / ".cache" / "bunker")) / "reduced"
+    """Where the belt paths are cached: ``reduced/`` in :func:`bunker.sim.settle.cache_root`."""
+    from bunker.sim.settle import cache_root
+
+    return cache_root() / "reduced"
 
 
 def belt_path(setup, file: Path | None = None) -> BeltPath:
@@ -216,10 +219,16 @@ def belt_path(setup, file: Path | None = None) -> BeltPath:
     key = cache_key(setup, cfg.settle_time)
     target = Path(file) if file is not None else cache_dir() / f"belt_{key}.npz"
     if target.is_file():
-        with np.load(target) as d:
-            stored = str(d["key"]) if "key" in d else ""
-        if stored == key:
-            return load(target, setup.vehicle)
+        try:
+            with np.load(target) as d:
+                stored = str(d["key"]) if "key" in d else ""
+            if stored == key:
+                return load(target, setup.vehicle)
+        except Exception as exc:  # truncated or foreign (zipfile, numpy, OS errors): settle again
+            warnings.warn(
+                f"belt path: cache file {target} unreadable ({type(exc).__name__}: {exc}); recomputing",
+                stacklevel=2,
+            )
     bp = settle(setup, cfg.settle_time)
     save(bp, target, key)
     return BeltPath(bp.p, bp.th, str(target), bp.dz, bp.R_rel)

@@ -147,9 +147,11 @@ def run(
             controller's plan); the experiment still sets the start pose, terrain and output interval.
             Its times count from the start of this run.
         initial_state: continue from where an earlier run of the same setup ended (its
-            ``result.state``) instead of the experiment's start at rest: pose, velocities, belt
-            positions, the input filter, the contact states and the integrator's memory. The signals'
-            ``t`` then continues from ``initial_state.t`` (their first row is that state again).
+            ``result.state``) instead of the experiment's start at rest (its settled start,
+            :mod:`bunker.sim.settle`, or with ``initial_state: layout`` the layout pose): pose,
+            velocities, belt positions, the input filter, the contact states and the integrator's
+            memory. The signals' ``t`` then continues from ``initial_state.t`` (their first row is that
+            state again).
 
         record_scene: also return the poses for the 3D scene (``result.scene``, the full model's
             layout, :mod:`bunker.viz.from_result`): the chassis, every element on its belt path and the

@@ -116,3 +116,17 @@ def test_layout_start_is_the_old_start():
     assert res.signals.speed.max() > 5e-3  # it sinks into the sandy loam
     settled = run_reduced(load_setup("fig18", overrides=LAYOUT), None, "commanded", 0.5)
     assert settled.signals.z.iloc[0] < res.signals.z.iloc[0] - 5e-3  # it starts sunk in
+
+
+def test_a_corrupt_belt_path_file_is_recomputed_with_a_warning(monkeypatch, tmp_path):
+    from bunker.reduced import belt as bt
+
+    setup = load_setup("fig15")
+    calls = []
+    monkeypatch.setattr(bt, "settle", lambda s, t: calls.append(t) or bt.layout_path(s.vehicle))
+    f = tmp_path / "belt.npz"
+    f.write_bytes(b"PK\x03\x04 not a zip archive")
+    with pytest.warns(UserWarning, match=r"belt path: cache file .*belt.npz unreadable"):
+        path = bt.belt_path(setup, f)
+    assert calls == [setup.reduced.settle_time] and path.source == str(f)
+    assert bt.belt_path(setup, f).source == str(f) and len(calls) == 1  # written again, read back
