@@ -49,8 +49,10 @@ def test_reduced_stepping_is_one_run(data_dir):
 def test_full_stepping_continues_exudyn_and_is_one_run(data_dir):
     """The full model's solver is entered again per call (not rebuilt, not restarted): 0.3 s of fig15's
     recorded input in 0.02 s calls equals one run within TIC 1e-3 on yaw, yaw rate and speed (exactly
-    it differs only by Exudyn's step times, t_k + j h per call instead of j h from 0: rounding)."""
-    setup = load_setup("fig15")
+    it differs only by Exudyn's step times, t_k + j h per call instead of j h from 0: rounding). From the
+    layout start: its release transient moves the vehicle (from the settled start the window is at rest,
+    and the TIC of solver noise around zero says nothing)."""
+    setup = load_setup("fig15", overrides=["experiment.initial_state=layout"])
     plant = Plant(setup, model="full")
     assert plant.reset().t == 0.0
     solver = plant._integ.solver

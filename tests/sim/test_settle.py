@@ -149,3 +149,15 @@ def test_rigs_keep_their_layout_start():
     built, *_ = prepare(load_setup("fig15"), None, "commanded", 0.1, assemble=False)
     built.mbs.Assemble()
     assert built.start == {"initial_state": "layout"}
+
+
+def test_the_plant_starts_settled(fig15):
+    """The plant's full model is prepared like a run: it starts from the same settled state."""
+    from bunker.plant import Plant
+
+    setup, res = fig15
+    plant = Plant(setup, model="full")
+    obs = plant.reset()
+    assert plant._integ.model.start["initial_state"] == "settled"
+    assert obs.truth["z"] == pytest.approx(float(res.signals.z.iloc[0]), abs=1e-12)
+    assert obs.truth["x"] == pytest.approx(setup.experiment.start_rp[0], abs=1e-9)
