@@ -38,10 +38,14 @@ import os
 import time
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from bunker.atomic import atomic_path
+
+if TYPE_CHECKING:
+    from bunker.reduced.belt import BeltPath
 
 CACHE_FORMAT = 1
 """Version of the cache files' layout (part of the key)."""
@@ -275,12 +279,12 @@ def _pre_roll_full(setup):
     return state, info
 
 
-def full_settled_state(setup):
+def full_settled_state(setup) -> tuple:
     """The settled state of a setup's full model (cached) and its summary.
 
     Returns:
-        (:class:`bunker.model.build.ModelState` at the start pose, info dict: the ``settled_start``
-        block of run.json without ``cache``).
+        tuple: the :class:`bunker.model.build.ModelState` at the start pose and the info dict (the
+        ``settled_start`` block of run.json without ``initial_state``).
     """
     from bunker.model.build import ModelState
 
@@ -396,7 +400,7 @@ def _pre_roll_reduced(setup, belt_file):
     return state, info
 
 
-def reduced_settled_state(setup, path, belt_file=None):
+def reduced_settled_state(setup, path: BeltPath, belt_file: Path | None = None) -> tuple:
     """The settled start of a setup's reduced model on belt path ``path`` (cached) and its summary.
 
     Args:
@@ -404,7 +408,7 @@ def reduced_settled_state(setup, path, belt_file=None):
         belt_file: passed to the pre-roll's run (where the belt path is read from).
 
     Returns:
-        (:class:`bunker.reduced.ReducedState` at t = 0 at the start pose, info dict).
+        tuple: the :class:`bunker.reduced.ReducedState` at t = 0 at the start pose and the info dict.
     """
     from bunker.reduced.run import ReducedState, _setup_key
 
