@@ -149,9 +149,11 @@ def run(
             controller's plan); the experiment still sets the start pose, terrain and output interval.
             Its times count from the start of this run.
         initial_state: continue from where an earlier run of the same setup ended (its
-            ``result.state``) instead of the experiment's start at rest: pose, velocities, belt
-            positions, the input filter, the contact states and the integrator's memory. The signals'
-            ``t`` then continues from ``initial_state.t`` (their first row is that state again).
+            ``result.state``) instead of the experiment's start at rest (its settled start,
+            :mod:`bunker.sim.settle`, or with ``initial_state: layout`` the layout pose): pose,
+            velocities, belt positions, the input filter, the contact states and the integrator's
+            memory. The signals' ``t`` then continues from ``initial_state.t`` (their first row is that
+            state again).
 
         record_scene: also return the poses for the 3D scene (``result.scene``, the full model's
             layout, :mod:`bunker.viz.from_result`): the chassis, every element on its belt path and the
@@ -219,6 +221,13 @@ def run(
     u_belt = np.zeros((2, nticks + 1))
     spr = np.zeros((2, nticks + 1))
     st0 = initial_state
+    start_info = {"initial_state": "layout"}
+    if st0 is None and exp.initial_state == "settled":
+        # the settled start (bunker.sim.settle): a pre-roll at rest, continued from at t = 0
+        from bunker.sim.settle import reduced_settled_state
+
+        st0, start_info = reduced_settled_state(setup, path, belt_file)
+        start_info = {"initial_state": "settled", **start_info}
     motor_end = np.zeros(2)
     for i, side in enumerate(("left", "right")):  # bunker.spec.SIDES order
         w0 = None if st0 is None else float(st0.motor_speed[i])
@@ -340,6 +349,8 @@ def run(
         "halved_after_slow_newton": int(stats[9]),
         "total_mass_kg": rv.mass,
         "terrain_area_margin_m": extent,
+        "initial_state": start_info["initial_state"],
+        "settled_start": start_info,
         "overrides": list(setup.overrides),
         "parameter_files": sorted({*(str(p) for p in setup.files), str(cfg.source)}),
         "params": setup.params_info("reduced"),
