@@ -84,8 +84,9 @@ def test_full_stepping_continues_exudyn_and_is_one_run(data_dir):
 
 
 def test_firmware_map_and_observation_layout():
-    """v, omega pass through params/firmware.yaml's map; sensors are empty readings with timestamps."""
-    setup = load_setup("fig15", overrides=LAYOUT)
+    """v, omega pass through params/firmware.yaml's map; the readings due in the interval, timestamped."""
+    # the layout start (not settled): the IMU must read the fall onto the floor and the landing
+    setup = load_setup("fig15", overrides=[*LAYOUT, "experiment.initial_state=layout"])
     cm = setup.experiment.commanded
     a = Plant(setup, model="reduced")
     a.reset()

@@ -49,11 +49,12 @@ def test_sandy_loam_rest_reads_g():
     not converge to the equilibrium but to a 2-step limit cycle (vz +-3.5 mm/s every 10 ms step); the
     acceleration of the last step, sampled every 0.02 s, is always the same phase of it. The mean over
     both phases is g. The settled start's pre-roll (Newton tolerance 1e-5) reaches the equilibrium,
-    and from there the run reads g."""
+    and from there the run reads g. The integrating IMU (docs/model.md §12.3, the mean over the output
+    interval) reads g even on the limit cycle: its 0.02 s mean spans both phases."""
     layout = load_setup("fig18", overrides=[*LAYOUT, "experiment.initial_state=layout"])
     old = run_reduced(layout, None, "commanded", 3.0).signals
     late = old[old.t >= 2.0]
-    assert abs(late.imu_az.mean() - G) > 0.5  # the aliased phase of the limit cycle
+    assert late.imu_az.mean() == pytest.approx(G, abs=0.02)  # a point sample read one phase: 9.06
     fine = load_setup(
         "fig18", overrides=[*LAYOUT, "experiment.initial_state=layout", "experiment.output_interval_s=0.01"]
     )
@@ -61,6 +62,7 @@ def test_sandy_loam_rest_reads_g():
     late = both[both.t >= 2.0]
     vz = np.diff(late.z.to_numpy()) / 0.01
     assert np.all(vz[:-1] * vz[1:] < 0) and np.abs(vz).min() > 1e-3  # alternating every step
+    assert np.abs(late.imu_az - G).min() > 0.2  # a 0.01 s mean covers one phase: off g at every row
     assert late.imu_az.mean() == pytest.approx(G, abs=0.02)  # both phases: g
     settled = run_reduced(load_setup("fig18"), None, "commanded", 1.0)  # the default, settled belt path
     v, da = _at_rest(settled.signals)
