@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from bunker.columns import SIGNAL_COLUMNS
 from bunker.errors import BunkerError
 from bunker.sensors import SENSORS, SensorSuite, TruthSamples
 from bunker.sensors.encoders import CHANNELS as ENCODER_CHANNELS
@@ -40,7 +41,14 @@ from bunker.sensors.imu import CHANNELS as IMU_CHANNELS
 from bunker.sensors.mocap import CHANNELS as MOCAP_CHANNELS
 from bunker.sensors.readings import Readings
 from bunker.sim.inputs import SprocketInput, _filter_response, _interp
-from bunker.sim.run import MODELS, SimulationError, signals_table, truth_sample_interval
+from bunker.sim.run import (
+    MODELS,
+    SimulationError,
+    signals_block,
+    signals_row_at_sample,
+    signals_table,
+    truth_sample_interval,
+)
 from bunker.spec import Setup
 
 FILTER_DT = 1e-4
@@ -275,7 +283,7 @@ class Plant:
             return signals_table(
                 t, d, self.sprocket_input(), self.dt_out, max(self.t, 0.0), geometry=self._integ.geometry
             )
-        return pd.concat(self._tables, ignore_index=True)
+        return self._reduced_signals()
 
     # ----------------------------------------------------------------------------------------------
     def _check_dt(self, dt) -> int:
@@ -372,41 +380,60 @@ class Plant:
     def _reset_reduced(self) -> None:
         import dataclasses
 
-        from bunker.reduced.run import run as run_reduced
+        from bunker.reduced.stepper import ReducedStepper
 
         if self.setup.reduced is None:
             from bunker.spec import load_reduced
 
             self.setup = dataclasses.replace(self.setup, reduced=load_reduced())
-        self._run_reduced = run_reduced
-        self._state = None
-        # the state at t = 0: one output interval at rest gives the first row (the start, at rest)
-        self._tables: list[pd.DataFrame] = []
-        first = run_reduced(self.setup, stop_time=self.dt_out, sprocket_input=self._zero())
-        self._sample_dt = first.samples.interval
-        self._samples = TruthSamples(first.samples.t[:1], first.samples.rows[:1], first.samples.interval)
-        row = first.signals.iloc[[0]].reset_index(drop=True)
-        self._tables.append(row)
-        self._truth_rows = [{c: float(x) for c, x in row.iloc[0].items()}]
+        self._stepper = ReducedStepper(self.setup)
+        self._sample_dt = self._stepper.sample_interval
+        t, rows = self._stepper.first
+        self._samples = TruthSamples(t, rows, self._sample_dt)
+        # the output grid's samples so far (signals() interpolates them once, when asked)
+        self._grid_t: list[np.ndarray] = [t]
+        self._grid_rows: list[np.ndarray] = [rows]
+        self._tail = (t, rows)  # the last two of them (the truth's IMU window)
+        self._truth_rows = [self._reduced_truth(t, rows, (0.0, 0.0))]
 
     def _step_reduced(self, k0, k1, cmd) -> None:
-        seg = SprocketInput(
-            "commanded",
-            "plant step",
-            np.array([0.0, FILTER_DT]),
-            np.array([self._cmd[0], cmd[0]]),
-            np.array([self._cmd[1], cmd[1]]),
-        )
-        res = self._run_reduced(
-            self.setup, stop_time=(k1 - k0) * FILTER_DT, sprocket_input=seg, initial_state=self._state
-        )
-        # the first row is the state it continued from (t = 0: in the table since reset())
-        sig = res.signals.iloc[1:].reset_index(drop=True)
-        self._state = res.state
-        new = res.samples
+        t, rows, on_grid = self._stepper.advance((k1 - k0) * FILTER_DT, cmd[0], cmd[1], FILTER_DT)
         keep = self._samples.since(k0 * FILTER_DT - self.sensors.longest_period - 2 * self._sample_dt)
         self._samples = TruthSamples(
-            np.concatenate([keep.t, new.t[1:]]), np.concatenate([keep.rows, new.rows[1:]]), new.interval
+            np.concatenate([keep.t, t]), np.concatenate([keep.rows, rows]), self._sample_dt
         )
-        self._tables.append(sig)
-        self._truth_rows.append({c: float(x) for c, x in sig.iloc[-1].items()})
+        # the truth at the end from the last output-grid samples: the IMU columns average over the last
+        # output interval (one more sample before it: its start, in absolute times, may round below it)
+        gt = np.concatenate([self._tail[0], t[on_grid]])[-3:]
+        grows = np.concatenate([self._tail[1], rows[on_grid]])[-3:]
+        self._tail = (gt[-2:], grows[-2:])
+        self._grid_t.append(t[on_grid])
+        self._grid_rows.append(rows[on_grid])
+        self._truth_rows[-1:] = [self._reduced_truth(gt, grows, cmd)]
+
+    def _reduced_truth(self, t: np.ndarray, rows: np.ndarray, cmd) -> dict:
+        """The signals row at the last of the output-grid samples (t, rows), with the reference ``cmd``
+        (right, left) [rad/s] held; its yaw goes on from the last truth's (or the start's)."""
+        row = signals_row_at_sample(t, rows, cmd, self.dt_out, geometry=self._stepper.geometry)
+        truth = dict(zip(SIGNAL_COLUMNS, row.tolist(), strict=True))
+        last = self._truth_rows[-1]["yaw"] if self._k > 0 else self._stepper.start_yaw
+        if last is not None:  # the window's yaw is unwrapped on its own: go on from the last one
+            truth["yaw"] += 2 * np.pi * np.round((last - truth["yaw"]) / (2 * np.pi))
+        return truth
+
+    def _reduced_signals(self) -> pd.DataFrame:
+        """The reduced plant's signals: one table of the output-grid samples so far."""
+        t = np.concatenate(self._grid_t)
+        block = signals_block(
+            t,
+            np.concatenate(self._grid_rows),
+            self.sprocket_input(),
+            self.dt_out,
+            max(self.t, 0.0),
+            geometry=self._stepper.geometry,
+        )
+        start = self._stepper.start_yaw
+        if start is not None:  # continue the start's unwrapped yaw (a run from a state does the same)
+            j = SIGNAL_COLUMNS.index("yaw")
+            block[:, j] += 2 * np.pi * np.round((start - block[0, j]) / (2 * np.pi))
+        return pd.DataFrame(block, columns=list(SIGNAL_COLUMNS))

@@ -168,8 +168,6 @@ def run(
         SimulationError: Newton did not converge or the state became non-finite; the message gives the
             simulated time reached.
     """
-    from bunker.model.build import initial_chassis_pose
-
     wall0 = time.perf_counter()
     exp = setup.experiment
     cfg = setup.reduced
@@ -185,23 +183,8 @@ def run(
     t_end = stop_time_of(setup, stop_time)
     sensor = sinkage_element(setup)
     h = cfg.step_size
-    hmin = cfg.min_step_size
-    delay = setup.vehicle.terrain_contact.rate_delay
-    if hmin < delay * (1 - 1e-12):
-        raise SpecError(
-            f"{cfg.source}: min_step_size_s = {hmin} is below the rate delay {delay} s of the terrain law "
-            "(the reduced model takes the delayed values from the previous step)"
-        )
-    nlev = int(round(math.log2(h / hmin)))
+    hmin, nlev, stride, rec_stride = _tick_grid(setup)
     dt_out = exp.output_interval
-    stride_h = max(1, int(round(dt_out / h)))
-    if abs(stride_h * h - dt_out) > 1e-9 * dt_out:
-        raise SpecError(
-            f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
-        )
-    stride = stride_h * 2**nlev  # in ticks of hmin
-    sub = _samples_per_output(stride, dt_out, truth_sample_interval(setup))
-    rec_stride = stride // sub  # the truth is recorded every rec_stride ticks reached by a step
     nticks = int(math.ceil(t_end / hmin - 1e-9))
     from bunker.reduced.belt import belt_path
 
@@ -214,61 +197,18 @@ def run(
         if sprocket_input is not None
         else select_input(exp, data_dir, input_source, t_end=t_end, allow_short_input=allow_short_input)
     )
-    wc = setup.vehicle.drive.filter_omega
     tk = np.arange(nticks + 1) * hmin
-    belt = rv.belt_sign * rv.sprocket_radius * rv.drive_ratio
-    s_belt = np.zeros((2, nticks + 1))
-    u_belt = np.zeros((2, nticks + 1))
-    spr = np.zeros((2, nticks + 1))
-    st0 = initial_state
-    start_info = {"initial_state": "layout"}
-    if st0 is None and exp.initial_state == "settled":
-        # the settled start (bunker.sim.settle): a pre-roll at rest, continued from at t = 0
-        from bunker.sim.settle import reduced_settled_state
-
-        st0, start_info = reduced_settled_state(setup, path, belt_file)
-        start_info = {"initial_state": "settled", **start_info}
-    motor_end = np.zeros(2)
-    for i, side in enumerate(("left", "right")):  # bunker.spec.SIDES order
-        w0 = None if st0 is None else float(st0.motor_speed[i])
-        d = filter_drive(sin.t, getattr(sin, side), wc, t_end + 0.1, w0=w0)
-        s_belt[i] = belt * np.interp(tk, d.t, d.angle) + (0.0 if st0 is None else float(st0.belt[i]))
-        u_belt[i] = belt * np.interp(tk, d.t, d.speed)
-        spr[1 - i] = rv.drive_ratio * np.interp(tk, d.t, d.speed)  # outputs: right, left
-        motor_end[i] = float(np.interp(tk[-1], d.t, d.speed))
+    st0, start_info = start_state(setup, path, initial_state, belt_file)
+    belt0 = np.zeros(2) if st0 is None else np.asarray(st0.belt, float)
+    w0 = None if st0 is None else np.asarray(st0.motor_speed, float)
+    s_belt, u_belt, spr, motor_end = belt_drive(setup, rv, sin, tk, t_end + 0.1, belt0, w0)
     ne = setup.vehicle.track.n
-    mem = np.zeros(rm.N_MEM)
-    if st0 is None:
-        origin, R0 = initial_chassis_pose(setup.vehicle, exp.start_rp, exp.yaw)
-        # start from the pose in which the belt path is loaded (the full model's rest pose for "settled")
-        origin = origin + np.array([0.0, 0.0, path.dz])
-        R0 = R0 @ path.R_rel
-        r0 = origin + R0 @ rv.com
-        nu0 = np.zeros(6)
-        st_c = tuple(np.zeros((2 * ne, 4)) for _ in range(6))
-        t_start = 0.0
-    else:
-        r0 = np.array(st0.r, float)
-        R0 = np.array(st0.R, float)
-        nu0 = np.array(st0.nu, float)
-        st_c = tuple(np.array(a, float) for a in st0.contact)
-        mem[:] = st0.memory
-        t_start = float(st0.t)
+    r0, R0, nu0, st_c, mem, t_start = _start_arrays(setup, path, rv, st0)
     trial = te.point_states(2 * ne)
     committed = te.PointStates(*st_c, np.zeros((2 * ne, 4)))
     out = np.zeros((nticks // rec_stride + 2, rm.N_OUT))
     stats = np.zeros(rm.N_STATS, np.int64)
-    settings = rm.Settings(
-        max_iterations=int(cfg.max_iterations),
-        iterations_before_refresh=int(cfg.iterations_before_refresh),
-        broyden=bool(cfg.broyden),
-        tolerance_velocity=float(cfg.tolerance_velocity),
-        tolerance_angular=float(cfg.tolerance_angular),
-        fd_velocity=float(cfg.fd_velocity),
-        fd_angular=float(cfg.fd_angular),
-        error_velocity=float(cfg.error_velocity),
-        error_angular=float(cfg.error_angular),
-    )
+    settings = newton_settings(cfg)
     body = rm.Body(float(rv.mass), np.ascontiguousarray(rv.inertia), np.asarray(GRAVITY_W, float))
     drive = rm.Drive(s_belt, u_belt, spr)
     recording = rm.Recording(np.asarray(setup.vehicle.chassis.reference_point, float), sensor)
@@ -360,6 +300,131 @@ def run(
     if record_scene:
         scene = _scene(setup, rv, data[on_grid], s_belt, stride, t_start)
     return Result(signals=signals, info=info, state=state, scene=scene, samples=samples)
+
+
+def _tick_grid(setup: Setup) -> tuple[float, int, int, int]:
+    """The compiled core's time grid of a setup (``setup.reduced`` set).
+
+    Returns:
+        (hmin, levels, stride, rec_stride): the smallest step [s] (the tick), the step levels (largest
+        step hmin 2^levels), the output interval and the truth's sample interval in ticks.
+
+    Raises:
+        SpecError: the smallest step below the terrain law's rate delay, or a largest step that does not
+            divide the output interval.
+    """
+    cfg = setup.reduced
+    exp = setup.experiment
+    h = cfg.step_size
+    hmin = cfg.min_step_size
+    delay = setup.vehicle.terrain_contact.rate_delay
+    if hmin < delay * (1 - 1e-12):
+        raise SpecError(
+            f"{cfg.source}: min_step_size_s = {hmin} is below the rate delay {delay} s of the terrain law "
+            "(the reduced model takes the delayed values from the previous step)"
+        )
+    nlev = int(round(math.log2(h / hmin)))
+    dt_out = exp.output_interval
+    stride_h = max(1, int(round(dt_out / h)))
+    if abs(stride_h * h - dt_out) > 1e-9 * dt_out:
+        raise SpecError(
+            f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
+        )
+    stride = stride_h * 2**nlev  # in ticks of hmin
+    sub = _samples_per_output(stride, dt_out, truth_sample_interval(setup))
+    rec_stride = stride // sub  # the truth is recorded every rec_stride ticks reached by a step
+    return hmin, nlev, stride, rec_stride
+
+
+def newton_settings(cfg) -> rm.Settings:
+    """The compiled core's Newton and step-size settings from ``setup.reduced``."""
+    return rm.Settings(
+        max_iterations=int(cfg.max_iterations),
+        iterations_before_refresh=int(cfg.iterations_before_refresh),
+        broyden=bool(cfg.broyden),
+        tolerance_velocity=float(cfg.tolerance_velocity),
+        tolerance_angular=float(cfg.tolerance_angular),
+        fd_velocity=float(cfg.fd_velocity),
+        fd_angular=float(cfg.fd_angular),
+        error_velocity=float(cfg.error_velocity),
+        error_angular=float(cfg.error_angular),
+    )
+
+
+def start_state(setup: Setup, path, initial_state: ReducedState | None, belt_file: Path | None) -> tuple:
+    """Where a run starts: ``initial_state``, else the settled start or None (the layout pose).
+
+    Returns:
+        (state, start_info): the :class:`ReducedState` continued from (None: the layout pose, at rest)
+        and run.json's ``settled_start`` block (``initial_state``: layout or settled, and the cache).
+    """
+    start_info = {"initial_state": "layout"}
+    st0 = initial_state
+    if st0 is None and setup.experiment.initial_state == "settled":
+        # the settled start (bunker.sim.settle): a pre-roll at rest, continued from at t = 0
+        from bunker.sim.settle import reduced_settled_state
+
+        st0, start_info = reduced_settled_state(setup, path, belt_file)
+        start_info = {"initial_state": "settled", **start_info}
+    return st0, start_info
+
+
+def belt_drive(setup: Setup, rv, sin: SprocketInput, tk: np.ndarray, t_filter: float, belt0, w0) -> tuple:
+    """The belt drive at the ticks ``tk`` [s]: the 50 Hz motor filter of the reference ``sin``.
+
+    Args:
+        sin: reference sprocket speeds [rad/s], times from the start of the interval [s].
+        tk: tick times from the start [s] (n,); t_filter: the filter's table end [s] (>= tk[-1]; its
+            values do not depend on it).
+        belt0: belt coordinate per side at the start (SIDES order) [m] (2,).
+        w0: filtered motor speed per side at the start (SIDES order) [rad/s] (2,), or None: at rest at
+            the reference's first value.
+
+    Returns:
+        (belt position [m], belt speed [m/s], sprocket speeds right/left [rad/s], each (2, n); motor
+        speed per side at tk[-1] [rad/s] (2,)).
+    """
+    wc = setup.vehicle.drive.filter_omega
+    n = tk.shape[0]
+    belt = rv.belt_sign * rv.sprocket_radius * rv.drive_ratio
+    s_belt = np.zeros((2, n))
+    u_belt = np.zeros((2, n))
+    spr = np.zeros((2, n))
+    motor_end = np.zeros(2)
+    for i, side in enumerate(("left", "right")):  # bunker.spec.SIDES order
+        w0_i = None if w0 is None else float(w0[i])
+        d = filter_drive(sin.t, getattr(sin, side), wc, t_filter, w0=w0_i)
+        s_belt[i] = belt * np.interp(tk, d.t, d.angle) + float(belt0[i])
+        u_belt[i] = belt * np.interp(tk, d.t, d.speed)
+        spr[1 - i] = rv.drive_ratio * np.interp(tk, d.t, d.speed)  # outputs: right, left
+        motor_end[i] = float(np.interp(tk[-1], d.t, d.speed))
+    return s_belt, u_belt, spr, motor_end
+
+
+def _start_arrays(setup: Setup, path, rv, st0: ReducedState | None) -> tuple:
+    """(r0, R0, nu0, contact states, integrator memory, t_start) of a start (None: the layout pose)."""
+    from bunker.model.build import initial_chassis_pose
+
+    ne = setup.vehicle.track.n
+    mem = np.zeros(rm.N_MEM)
+    if st0 is None:
+        exp = setup.experiment
+        origin, R0 = initial_chassis_pose(setup.vehicle, exp.start_rp, exp.yaw)
+        # start from the pose in which the belt path is loaded (the full model's rest pose for "settled")
+        origin = origin + np.array([0.0, 0.0, path.dz])
+        R0 = R0 @ path.R_rel
+        r0 = origin + R0 @ rv.com
+        nu0 = np.zeros(6)
+        st_c = tuple(np.zeros((2 * ne, 4)) for _ in range(6))
+        t_start = 0.0
+    else:
+        r0 = np.array(st0.r, float)
+        R0 = np.array(st0.R, float)
+        nu0 = np.array(st0.nu, float)
+        st_c = tuple(np.array(a, float) for a in st0.contact)
+        mem[:] = st0.memory
+        t_start = float(st0.t)
+    return r0, R0, nu0, st_c, mem, t_start
 
 
 def _samples_per_output(stride: int, dt_out: float, interval: float) -> int:

@@ -739,7 +739,22 @@ def signals_table(
     geometry: TrackGeometry,
     t_start: float = 0.0,
 ) -> pd.DataFrame:
-    """The ``signals.csv`` table on the exact output grid, interpolated from the recorded samples.
+    """The ``signals.csv`` table on the exact output grid: :func:`signals_block` as a DataFrame."""
+    block = signals_block(t, d, sin, dt_out, t_end, geometry=geometry, t_start=t_start)
+    return pd.DataFrame(block, columns=list(SIGNAL_COLUMNS))
+
+
+def signals_block(
+    t: np.ndarray,
+    d: np.ndarray,
+    sin: SprocketInput,
+    dt_out: float,
+    t_end: float,
+    *,
+    geometry: TrackGeometry,
+    t_start: float = 0.0,
+) -> np.ndarray:
+    """The ``signals.csv`` rows on the exact output grid, interpolated from the recorded samples.
 
     Both models record the same sample layout (:data:`N_SAMPLE` values; the reduced model's
     :data:`bunker.reduced.model.N_OUT` minus the time, plus its track-soil approximation).
@@ -757,10 +772,11 @@ def signals_table(
         t_start: the first output time [s] (a window of a stepped run; a multiple of ``dt_out``).
 
     Returns:
-        The columns of :data:`bunker.columns.SIGNAL_COLUMNS`. The ``imu_*`` columns are the noise-free
-        integrating IMU at RP (:func:`bunker.sensors.imu_columns`): the mean specific force and angular
-        rate over the output interval ending at each row, from the samples at its two ends (the RP
-        acceleration of the samples is not used); the row at t = 0 is the vehicle at rest before it.
+        (n, 41): the columns of :data:`bunker.columns.SIGNAL_COLUMNS`, in order. The ``imu_*`` columns
+        are the noise-free integrating IMU at RP (:func:`bunker.sensors.imu_columns`): the mean specific
+        force and angular rate over the output interval ending at each row, from the samples at its two
+        ends (the RP acceleration of the samples is not used); the row at t = 0 is the vehicle at rest
+        before it.
     """
     if t_start == 0.0:
         grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
@@ -770,13 +786,7 @@ def signals_table(
     # unique, increasing sample times
     t, keep = np.unique(t, return_index=True)
     d = d[keep]
-
-    def col(j):
-        return np.interp(grid, t, d[:, j])
-
-    p = np.stack([col(j) for j in range(0, 3)], 1)
-    v = np.stack([col(j) for j in range(3, 6)], 1)
-    w = np.stack([col(j) for j in range(9, 12)], 1)
+    dg = np.column_stack([np.interp(grid, t, d[:, j]) for j in range(d.shape[1])])
     Rs = d[:, 12:21].reshape(-1, 3, 3)
     # orientation: interpolate angles after unwrapping at the sample times
     yaw_s = np.unwrap(np.arctan2(Rs[:, 1, 0], Rs[:, 0, 0]))
@@ -785,13 +795,62 @@ def signals_table(
     yaw = np.interp(grid, t, yaw_s)
     pitch = np.interp(grid, t, pitch_s)
     roll = np.interp(grid, t, roll_s)
-    R = np.stack([np.stack([np.interp(grid, t, Rs[:, i, j]) for j in range(3)], -1) for i in range(3)], -2)
-    # body-frame quantities
-    wb = np.einsum("nji,nj->ni", R, w)
     # the IMU columns: the integrating IMU at RP, averaging over the output interval (docs/model.md §12.3)
     imu = imu_columns(TruthSamples(t, d, dt_out), grid, dt_out)
-    vf = np.einsum("nj,nj->n", v, R[:, :, 0])
     ref_r, ref_l = sin.at(grid)
+    return _signal_columns(grid, dg, (roll, pitch, yaw), imu, (ref_r, ref_l), geometry)
+
+
+def signals_row_at_sample(
+    t: np.ndarray, d: np.ndarray, ref: tuple[float, float], dt_out: float, *, geometry: TrackGeometry
+) -> np.ndarray:
+    """The signals row at the last sample (a stepped run's truth at the end of an interval).
+
+    The values :func:`signals_block` gives at an output time that is a sample time, without the
+    interpolation: the last sample's, its roll, pitch and yaw (yaw in (-pi, pi]: the caller unwraps),
+    the IMU columns over the output interval before it.
+
+    Args:
+        t: sample times [s] (n,), increasing, the last one on the output grid, covering the output
+            interval before it (one sample more: its start may round below a sample time).
+        d: samples (n, 33) (:func:`signals_block`'s layout).
+        ref: the sprocket speed references (right, left) at t[-1] [rad/s].
+        dt_out: output interval [s]; geometry: the vehicle's track geometry.
+
+    Returns:
+        (41,): the row, in :data:`bunker.columns.SIGNAL_COLUMNS` order.
+    """
+    grid = np.round(t[-1:], 10)
+    last = d[-1:]
+    R = last[:, 12:21].reshape(-1, 3, 3)
+    angles = (np.arctan2(R[:, 2, 1], R[:, 2, 2]), np.arcsin(np.clip(-R[:, 2, 0], -1, 1)))
+    angles = (*angles, np.arctan2(R[:, 1, 0], R[:, 0, 0]))
+    imu = imu_columns(TruthSamples(t, d, dt_out), grid, dt_out)
+    refs = (np.array([float(ref[0])]), np.array([float(ref[1])]))
+    return _signal_columns(grid, last, angles, imu, refs, geometry)[0]
+
+
+def _signal_columns(grid, dg, angles, imu, refs, geometry: TrackGeometry) -> np.ndarray:
+    """The signals columns from the samples' values at the output times ``grid`` (n,) [s].
+
+    Args:
+        dg: (n, 33) the samples' values at the grid (:func:`signals_block`'s layout); angles: roll,
+            pitch, yaw (n,) each [rad]; imu: (n, 6) the IMU columns; refs: sprocket speed references
+            right, left (n,) each [rad/s]; geometry: the vehicle's track geometry.
+    """
+    p = np.ascontiguousarray(dg[:, 0:3])
+    v = np.ascontiguousarray(dg[:, 3:6])
+    w = np.ascontiguousarray(dg[:, 9:12])
+    R = np.ascontiguousarray(dg[:, 12:21]).reshape(-1, 3, 3)
+    roll, pitch, yaw = angles
+    ref_r, ref_l = refs
+
+    def col(j):
+        return np.ascontiguousarray(dg[:, j])
+
+    # body-frame quantities
+    wb = np.einsum("nji,nj->ni", R, w)
+    vf = np.einsum("nj,nj->n", v, R[:, :, 0])
     out = {
         "t": grid,
         "x": p[:, 0],
@@ -821,8 +880,8 @@ def signals_table(
         "sinkage_grouser13_right": col(24),
     }
     vb = np.einsum("nji,nj->ni", R, v)
-    f_l = np.einsum("nji,nj->ni", R, np.stack([col(j) for j in range(25, 28)], 1))
-    f_r = np.einsum("nji,nj->ni", R, np.stack([col(j) for j in range(28, 31)], 1))
+    f_l = np.einsum("nji,nj->ni", R, np.ascontiguousarray(dg[:, 25:28]))
+    f_r = np.einsum("nji,nj->ni", R, np.ascontiguousarray(dg[:, 28:31]))
     out.update(ground_truth(vb, wb[:, 2], col(22), col(21), geometry))
     for j, axis in enumerate("xyz"):
         out[f"track_force_left_{axis}"] = f_l[:, j]
@@ -830,7 +889,7 @@ def signals_table(
     out["sinkage_left"] = col(31)
     out["sinkage_right"] = col(32)
     # one float block (a dict of columns makes pandas consolidate 41 arrays: slower, same values)
-    return pd.DataFrame(np.column_stack([out[c] for c in SIGNAL_COLUMNS]), columns=list(SIGNAL_COLUMNS))
+    return np.column_stack([out[c] for c in SIGNAL_COLUMNS])
 
 
 ICR_LIMIT = 100.0

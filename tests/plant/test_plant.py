@@ -173,7 +173,7 @@ def test_a_solver_failure_stops_the_plant(monkeypatch):
     def diverge(*args, **kwargs):
         raise SimulationError("experiment fig15 (reduced model): Newton did not converge at t = 0.0300 s")
 
-    monkeypatch.setattr(plant, "_run_reduced", diverge)
+    monkeypatch.setattr(plant._stepper, "advance", diverge)
     with pytest.raises(SimulationError, match="Newton did not converge"):
         plant.step(0.02, right=1.0, left=1.0)
     assert plant.failed is not None and "Newton did not converge" in plant.failed
