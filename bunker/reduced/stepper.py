@@ -88,8 +88,9 @@ class ReducedStepper:
         rest = SprocketInput("commanded", "plant start", np.zeros(1), np.zeros(1), np.zeros(1))
         drive = rm.Drive(*belt_drive(setup, rv, rest, np.zeros(1), 0.0, self._belt, self._motor)[:3])
         out = np.zeros((2, rm.N_OUT))
+        self._pose = (r0, np.ascontiguousarray(R0), nu0)  # where the next interval starts
         n = rm.integrate(
-            rm.Grid(self._hmin, self._nlev, 0, self._rec_stride), r0, np.ascontiguousarray(R0), nu0,
+            rm.Grid(self._hmin, self._nlev, 0, self._rec_stride), *self._pose,
             self._body, drive, self._P, self._committed, self._trial, self._scratch, self._recording,
             self._settings, out, np.zeros(rm.N_STATS, np.int64), self._mem.copy(),
         )  # fmt: skip
@@ -132,9 +133,7 @@ class ReducedStepper:
             self.setup, self._rv, seg, tk, duration, self._belt, self._motor
         )
         mem = self._mem
-        r0 = mem[rm.MEM_R : rm.MEM_R + 3].copy()
-        R0 = mem[rm.MEM_ROT : rm.MEM_ROT + 9].reshape(3, 3).copy()
-        nu0 = mem[rm.MEM_NU : rm.MEM_NU + 6].copy()
+        r0, R0, nu0 = self._pose
         self._committed.pressure[:] = 0.0  # as a run starts (its committed pressure is not a state)
         out = np.zeros((nticks // self._rec_stride + 2, rm.N_OUT))
         stats = np.zeros(rm.N_STATS, np.int64)
@@ -153,6 +152,12 @@ class ReducedStepper:
         data = out[1:n]  # the first sample is the state it continued from
         if not np.all(np.isfinite(data)):
             raise SimulationError(f"experiment {self._name} (reduced model): non-finite state in the outputs")
+        # where it ended (the core writes the final pose and velocities into its memory)
+        self._pose = (
+            mem[rm.MEM_R : rm.MEM_R + 3].copy(),
+            mem[rm.MEM_ROT : rm.MEM_ROT + 9].reshape(3, 3).copy(),
+            mem[rm.MEM_NU : rm.MEM_NU + 6].copy(),
+        )
         self._belt = s_belt[:, nticks].copy()
         self._motor = motor_end
         self._cmd = (float(right), float(left))
