@@ -393,7 +393,7 @@ class Plant:
         # the output grid's samples so far (signals() interpolates them once, when asked)
         self._grid_t: list[np.ndarray] = [t]
         self._grid_rows: list[np.ndarray] = [rows]
-        self._tail = (t, rows)  # the last two of them (the truth's IMU window)
+        self._tail = (t, rows)  # the last two of them (the ends of the truth's IMU window)
         self._truth_rows = [self._reduced_truth(t, rows, (0.0, 0.0))]
 
     def _step_reduced(self, k0, k1, cmd) -> None:
@@ -402,11 +402,11 @@ class Plant:
         self._samples = TruthSamples(
             np.concatenate([keep.t, t]), np.concatenate([keep.rows, rows]), self._sample_dt
         )
-        # the truth at the end from the last output-grid samples: the IMU columns average over the last
-        # output interval (one more sample before it: its start, in absolute times, may round below it)
-        gt = np.concatenate([self._tail[0], t[on_grid]])[-3:]
-        grows = np.concatenate([self._tail[1], rows[on_grid]])[-3:]
-        self._tail = (gt[-2:], grows[-2:])
+        # the truth at the end from the last two output-grid samples (the IMU columns average over the
+        # output interval between them)
+        gt = np.concatenate([self._tail[0], t[on_grid]])[-2:]
+        grows = np.concatenate([self._tail[1], rows[on_grid]])[-2:]
+        self._tail = (gt, grows)
         self._grid_t.append(t[on_grid])
         self._grid_rows.append(rows[on_grid])
         self._truth_rows[-1:] = [self._reduced_truth(gt, grows, cmd)]

@@ -13,8 +13,8 @@ import pandas as pd
 
 from bunker.columns import SIGNAL_COLUMNS
 from bunker.errors import ArgumentError, BunkerError
-from bunker.sensors.imu import imu_columns
-from bunker.sensors.truth import TruthSamples
+from bunker.sensors.imu import imu_columns, imu_mean
+from bunker.sensors.truth import TruthSamples, TruthState
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.spec import SIDES, Setup, SpecError
 
@@ -808,12 +808,12 @@ def signals_row_at_sample(
 
     The values :func:`signals_block` gives at an output time that is a sample time, without the
     interpolation: the last sample's, its roll, pitch and yaw (yaw in (-pi, pi]: the caller unwraps),
-    the IMU columns over the output interval before it.
+    the IMU columns over the output interval before it from the samples at its ends.
 
     Args:
-        t: sample times [s] (n,), increasing, the last one on the output grid, covering the output
-            interval before it (one sample more: its start may round below a sample time).
-        d: samples (n, 33) (:func:`signals_block`'s layout).
+        t: sample times [s]: (2,) at the start and the end of the output interval (t[-1] on the output
+            grid), or (1,) at t = 0 (the vehicle at rest before it).
+        d: samples (len(t), 33) (:func:`signals_block`'s layout).
         ref: the sprocket speed references (right, left) at t[-1] [rad/s].
         dt_out: output interval [s]; geometry: the vehicle's track geometry.
 
@@ -825,7 +825,15 @@ def signals_row_at_sample(
     R = last[:, 12:21].reshape(-1, 3, 3)
     angles = (np.arctan2(R[:, 2, 1], R[:, 2, 2]), np.arcsin(np.clip(-R[:, 2, 0], -1, 1)))
     angles = (*angles, np.arctan2(R[:, 1, 0], R[:, 0, 0]))
-    imu = imu_columns(TruthSamples(t, d, dt_out), grid, dt_out)
+    if t.shape[0] == 1:
+        imu = imu_columns(TruthSamples(t, d, dt_out), grid, dt_out)
+    else:  # the interval's ends are samples: their states as they are (no interpolation)
+        ends = [
+            TruthState(t[i : i + 1], d[i : i + 1, 0:3], d[i : i + 1, 3:6], d[i : i + 1, 9:12],
+                       d[i : i + 1, 12:21].reshape(1, 3, 3), d[i : i + 1, 21:23])
+            for i in (t.shape[0] - 2, t.shape[0] - 1)
+        ]  # fmt: skip
+        imu = imu_mean(ends[0], ends[1], dt_out)
     refs = (np.array([float(ref[0])]), np.array([float(ref[1])]))
     return _signal_columns(grid, last, angles, imu, refs, geometry)[0]
 
