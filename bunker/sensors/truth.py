@@ -15,7 +15,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from bunker.spec.sensors import SensorsSpec
 
@@ -79,6 +78,8 @@ def rotvec(R: np.ndarray) -> np.ndarray:
     out = skew * scale[:, None]
     near_pi = ang > np.pi - 0.1
     if np.any(near_pi):
+        from scipy.spatial.transform import Rotation  # here: importing scipy costs a plant 0.3-1 s
+
         out[near_pi] = Rotation.from_matrix(R[near_pi]).as_rotvec()
     return out
 
