@@ -1,7 +1,7 @@
 """What stepping costs: a plant stepped at a control period against the same run in one call (issue 12).
 
     python benchmarks/bench_plant.py [--model full|reduced|both] [--stop 1.0] [--dt 0.02] [--repeats 2]
-        [--follower-duration 30] [--follower-dt 0.1] [--no-follower] [--profile-step]
+        [--follower-duration 30] [--follower-dt 0.1] [--no-follower] [--profile-step] [--json OUT]
 
 Per model and repeat (interleaved: stepped, then one call, then the next repeat), on fig15's recorded
 sprocket speeds sampled at the control times: the CPU time (``time.process_time``, this process: less
@@ -15,8 +15,12 @@ Then the path follower (``examples/path_follower.py``, pure pursuit on sandy loa
 run as a user runs it, ``--repeats`` times in a fresh process each: the wall time from the process's
 start to its end (interpreter, imports, reset, loop, outputs) and its CPU time (the child's user +
 system, ``resource.getrusage``), the script's own split (imports, reset, loop) and the multiples of
-real time of the loop alone and end to end (goal: 50x end to end). ``--profile-step`` adds where a
-reduced plant step's time goes (cProfile, cumulative time per step of the main callees).
+real time of the loop alone and end to end (goal: 50x end to end). "End to end" is the whole process
+(interpreter, imports, numba loading the compiled core, reset, loop, figure, files), so its fixed
+costs of about 3 s CPU count against the horizon: ``--follower-duration 300`` shows the end to end
+figure where they matter less. ``--profile-step`` adds where a reduced plant step's time goes
+(cProfile, cumulative time per step of the main callees, and the CPU time per step of each measured
+alone). ``--json OUT`` writes the medians (``benchmarks/figures.py measure plant_follower``).
 """
 
 from __future__ import annotations
@@ -82,11 +86,14 @@ def _follower(duration: float, dt: float) -> dict:
 
 
 def _profile_step(dt: float, n: int = 100) -> None:
-    """Where a reduced plant step's time goes: cProfile cumulative time per step of the main callees."""
+    """Where a reduced plant step's time goes: cProfile cumulative time per step of the main callees,
+    then each callee's CPU time per step measured alone (a timer around it, no profiler)."""
     import cProfile
     import pstats
 
+    import bunker.plant as plant_mod
     from bunker.plant import Plant
+    from bunker.reduced import stepper as stepper_mod
     from bunker.spec import load_setup
 
     plant = Plant(load_setup("fig20"), model="reduced")
@@ -104,13 +111,12 @@ def _profile_step(dt: float, n: int = 100) -> None:
     stats = pstats.Stats(prof).stats
     items = {
         "Plant.step (all)": ("plant.py", "step"),
-        "reduced run() (all)": ("reduced/run.py", "run"),
-        "  belt_path (npz read per call)": ("reduced/belt.py", "belt_path"),
-        "  integrate (compiled core, 2 calls)": ("reduced/model.py", "integrate"),
-        "  signals_table (DataFrame per call)": ("sim/run.py", "signals_table"),
-        "  filter_drive (input filter)": ("sim/inputs.py", "filter_drive"),
-        "  terrain_extent_check": ("sim/run.py", "terrain_extent_check"),
+        "ReducedStepper.advance (all)": ("reduced/stepper.py", "advance"),
+        "  integrate (compiled core, 1 call)": ("reduced/model.py", "integrate"),
+        "  belt_drive (input filter)": ("reduced/run.py", "belt_drive"),
         "  track_soil_approximation": ("reduced/run.py", "track_soil_approximation"),
+        "the truth row (signals_row_at_sample)": ("sim/run.py", "signals_row_at_sample"),
+        "the readings (SensorSuite.read)": ("sensors/suite.py", "read"),
     }
     cum = {}
     for (file, _line, name), (_cc, _nc, _tt, ct, _callers) in stats.items():
@@ -123,10 +129,36 @@ def _profile_step(dt: float, n: int = 100) -> None:
     print("cumulative time per step under cProfile (which inflates Python-heavy items):")
     for label in items:
         print(f"  {label:40s} {1e3 * cum.get(label, 0.0) / n:7.2f} ms")
+    spent: dict[str, float] = {}
+
+    def timed(owner, name: str, label: str) -> None:
+        f = getattr(owner, name)
+
+        def wrapper(*args, **kwargs):
+            c = time.process_time()
+            try:
+                return f(*args, **kwargs)
+            finally:
+                spent[label] = spent.get(label, 0.0) + time.process_time() - c
+
+        setattr(owner, name, wrapper)
+
+    timed(stepper_mod.rm, "integrate", "integrate (compiled core)")
+    timed(stepper_mod, "belt_drive", "belt_drive (input filter)")
+    timed(plant_mod, "signals_row_at_sample", "the truth row")
+    timed(plant.sensors, "read", "the readings")
+    t0 = time.process_time()
+    for _ in range(n):
+        plant.step(dt, v=0.5, omega=0.25)
+    total = (time.process_time() - t0) / n
+    print(f"CPU time per step, each callee timed alone (no profiler): step {1e3 * total:.2f} ms")
+    for label, v in spent.items():
+        print(f"  {label:40s} {1e3 * v / n:7.2f} ms")
 
 
-def _report_follower(d: float, dt: float, repeats: int) -> None:
-    """Print the path follower's speed: medians of ``repeats`` runs, each in a fresh process."""
+def _report_follower(d: float, dt: float, repeats: int) -> dict:
+    """Print the path follower's speed: medians of ``repeats`` runs, each in a fresh process; returns
+    the medians (times [s] and multiples of real time)."""
     cmd = f"examples/path_follower.py --model reduced --duration {d} --dt {dt}"
     print(f"\npath follower ({cmd}), {repeats} runs, each in a fresh process; medians")
     runs = [_follower(d, dt) for _ in range(repeats)]
@@ -150,6 +182,20 @@ def _report_follower(d: float, dt: float, repeats: int) -> None:
     ct = runs[0]["cross_track"]
     rms, late = 100 * ct["rms_m"], 100 * ct["rms_second_half_m"]
     print(f"  cross-track error: RMS {rms:.2f} cm, second half {late:.2f} cm")
+    return {
+        "duration_s": d,
+        "control_period_s": dt,
+        "runs": repeats,
+        "process_wall_s": wall,
+        "process_cpu_s": cpu,
+        "loop_wall_s": loop,
+        "loop_cpu_s": med("loop_cpu_s"),
+        "x_real_time_end_to_end_cpu": d / cpu,
+        "x_real_time_end_to_end_wall": d / wall,
+        "x_real_time_loop_cpu": d / med("loop_cpu_s"),
+        "x_real_time_loop_wall": d / loop,
+        "ms_per_step_loop_cpu": 1e3 * med("loop_cpu_s") / (d / dt),
+    }
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -165,6 +211,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--follower-dt", type=float, default=0.1, help="path follower's control period [s]")
     ap.add_argument("--no-follower", action="store_true", help="skip the path follower")
     ap.add_argument("--profile-step", action="store_true", help="where a reduced plant step's time goes")
+    ap.add_argument("--json", default=None, help="write the medians to this file")
     a = ap.parse_args(argv)
     sys.exudynFast = True
     sys.path.insert(0, str(REPO / "benchmarks"))
@@ -175,6 +222,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"fig15 recorded input, {a.stop} s simulated, control period {a.dt} s, {a.repeats} repeats")
     head = ("stepped CPU [s]", 16), ("one call CPU [s]", 17), ("ratio", 6), ("overhead/step [ms]", 19)
     print(f"{'model':8s} " + " ".join(f"{h:>{w}s}" for h, w in head))
+    report: dict = {"stop_s": a.stop, "control_period_s": a.dt, "repeats": a.repeats, "models": {}}
     for model in models:
         steps, ones = [], []
         for _ in range(a.repeats):
@@ -185,10 +233,21 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{model:8s} {ws:16.3f} {wo:17.3f} {ws / wo:6.3f} {1e3 * (ws - wo) / n:19.2f}")
         each = ", ".join(f"{x:.3f}/{y:.3f}" for x, y in zip(steps, ones, strict=True))
         print(f"{'':8s} each repeat (stepped/one call): {each}")
+        report["models"][model] = {
+            "stepped_cpu_s": ws,
+            "one_call_cpu_s": wo,
+            "overhead_ms_per_step": 1e3 * (ws - wo) / n,
+        }
     if not a.no_follower:
-        _report_follower(a.follower_duration, a.follower_dt, a.repeats)
+        report["follower"] = _report_follower(a.follower_duration, a.follower_dt, a.repeats)
     if a.profile_step:
         _profile_step(a.follower_dt)
+    if a.json:
+        import json
+
+        from bunker.atomic import atomic_write_text
+
+        atomic_write_text(Path(a.json), json.dumps(report, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -127,6 +127,15 @@ def _reduced_loop(report: list[dict]) -> str:
     return f"{_range(x, '.0f')}x real time in the loop ({each})"
 
 
+def _plant_follower(report: dict) -> str:
+    f = report["follower"]
+    return (
+        f"{f['x_real_time_end_to_end_cpu']:.1f}x real time end to end (CPU), loop alone "
+        f"{f['x_real_time_loop_cpu']:.1f}x ({f['ms_per_step_loop_cpu']:.2f} ms per "
+        f"{f['control_period_s']:g} s step; {f['duration_s']:g} s simulated)"
+    )
+
+
 def _reproduction(summary: dict) -> str:
     jobs = sum(r["jobs"] for r in summary["rules"].values())
     return f"{summary['wall_s'] / 60:.1f} min ({summary['wall_s']:.0f} s, {jobs} jobs)"
@@ -137,6 +146,7 @@ EXTRACT = {
     "reduced_speed": _reduced_speed,
     "reduced_loop": _reduced_loop,
     "reproduction": _reproduction,
+    "plant_follower": _plant_follower,
 }
 """How each figure's value is read from its benchmark's ``--json`` output."""
 
