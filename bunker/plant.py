@@ -147,7 +147,9 @@ class Plant:
         setup: the experiment (:func:`bunker.spec.load_setup`): vehicle, terrain, start pose, solver
             settings, output interval and the firmware map of ``params/firmware.yaml``.
         model: ``"full"`` (Exudyn, 80 elements per track; its integrator goes on across calls) or
-            ``"reduced"`` (:mod:`bunker.reduced`, continued from its state at every call).
+            ``"reduced"`` (:class:`bunker.reduced.stepper.ReducedStepper`: its constants, compiled core
+            and state kept between calls, one core call per step; the same numbers as
+            :func:`bunker.reduced.run_reduced` continued from its ``result.state``).
         seed: seed of the plant's :class:`numpy.random.Generator` and of the sensor suite's streams
             (:class:`bunker.sensors.SensorSuite`): same seed, same readings.
         noise: False: ideal sensors (the noise-free truth at the sensors' instants, no outages).
@@ -275,7 +277,10 @@ class Plant:
         return self._samples.since(since)
 
     def signals(self) -> pd.DataFrame:
-        """The ground truth so far at the output interval (the columns of ``signals.csv``)."""
+        """The ground truth so far at the output interval (the columns of ``signals.csv``).
+
+        Built when asked, from the samples kept since ``reset()`` (the reduced model: one table of its
+        output-grid samples; the rows equal the observations' ``truth`` to rounding)."""
         if not self._ready:
             raise PlantError("Plant.signals: call reset() first")
         if self.model == "full":
