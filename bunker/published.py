@@ -6,6 +6,11 @@ checkout and ``$XDG_DATA_HOME/bunker/published`` (``~/.local/share/bunker/publis
 package; ``bunker fetch-data`` downloads them from the authors' repository into such a directory and
 verifies the SHA-256 checksums recorded in ``raw_data/manifest.yaml`` (package data: ``bunker/raw_data``
 of an installed package, the repository's ``raw_data/`` in a checkout).
+
+The checksums are also checked on use: :func:`input_files` (called by the runners before a solve)
+refuses a published file whose SHA-256 differs from the manifest's, and lists the path and SHA-256 of
+every input file of a run for its ``run.json``. A file that the manifest does not list (a recording
+of the user's own, under another name) is hashed and recorded, not checked.
 """
 
 from __future__ import annotations
@@ -15,7 +20,8 @@ import urllib.request
 from importlib import resources
 from pathlib import Path
 
-from bunker.atomic import atomic_path
+from bunker.atomic import atomic_dir
+from bunker.errors import DataError
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 """The directory above the package: the repository in a source checkout, ``site-packages`` when installed."""
@@ -66,14 +72,89 @@ def published_entries(manifest: Path = MANIFEST):
 
 
 def verify_file(path: Path, sha256: str) -> None:
-    """Raise ValueError naming the file if its SHA-256 differs from the recorded one."""
+    """Raise :class:`DataError` (a ``ValueError``) naming the file if its SHA-256 differs from ``sha256``."""
     from bunker.data.manifest import sha256_of
 
     got = sha256_of(path)
     if got != sha256:
-        raise ValueError(
-            f"{path}: SHA-256 {got} does not match the recorded {sha256} (corrupt or wrong file)"
+        raise DataError(f"{path}: SHA-256 {got} does not match the recorded {sha256} (corrupt or wrong file)")
+
+
+def published_checksums(manifest: Path = MANIFEST) -> dict[str, str]:
+    """File name -> SHA-256 of every published file of the manifest."""
+    return {Path(e.file).name: e.sha256 for e in published_entries(manifest)}
+
+
+def verify_published(path: Path, manifest: Path = MANIFEST) -> dict[str, str]:
+    """Hash an input file and check it against the manifest when the manifest lists its name.
+
+    Args:
+        path: the file (e.g. ``<data dir>/Fig_20_speeds.mat``).
+        manifest: the data manifest.
+
+    Returns:
+        ``{"path", "sha256", "checked"}`` with ``checked`` ``"manifest"`` (it matched) or ``"not in the
+        manifest"``.
+
+    Raises:
+        DataError: the name is a published file's and the SHA-256 differs; the message names the file,
+            both checksums, the manifest and what to do.
+    """
+    from bunker.data.manifest import sha256_of
+
+    path = Path(path)
+    got = sha256_of(path)
+    want = published_checksums(manifest).get(path.name)
+    if want is not None and got != want:
+        raise DataError(
+            f"{path}: SHA-256 {got} does not match {want} recorded for published/{path.name} in {manifest} "
+            f"(a corrupt, truncated or edited copy); get a good copy with `bunker fetch-data --dest "
+            f"{path.parent}`, or give a recording of your own another name (experiment.inputs.recorded.file)"
         )
+    return {"path": str(path), "sha256": got, "checked": "manifest" if want else "not in the manifest"}
+
+
+def recorded_input_path(experiment, data_dir: Path | None, input_source: str = "auto") -> Path | None:
+    """The recorded input file a run would read (as :func:`bunker.sim.inputs.select_input`), or None.
+
+    Args:
+        experiment: a :class:`bunker.spec.ExperimentSpec`.
+        data_dir: the data directory (None: none).
+        input_source: ``auto``, ``recorded`` or ``commanded``.
+    """
+    if input_source == "commanded" or experiment.recorded_file is None or data_dir is None:
+        return None
+    path = Path(data_dir) / experiment.recorded_file
+    return path if path.is_file() else None
+
+
+def input_files(
+    setup, data_dir: Path | None, input_source: str = "auto", *, recorded: bool = True
+) -> list[dict[str, str]]:
+    """The input files of a run with their SHA-256, the published ones checked against the manifest.
+
+    Args:
+        setup: the run's :class:`bunker.spec.Setup` (its parameter files are listed).
+        data_dir: the data directory of the run.
+        input_source: ``auto``, ``recorded`` or ``commanded``.
+        recorded: include the recorded input (False when the run is given its input directly).
+
+    Returns:
+        One ``{"role", "path", "sha256", "checked"}`` per file: the recorded input (role ``recorded
+        input``) and every parameter file (role ``parameters``; ``checked`` ``"-"``).
+
+    Raises:
+        DataError: the recorded input is a published file that fails its checksum.
+    """
+    from bunker.data.manifest import sha256_of
+
+    out = []
+    path = recorded_input_path(setup.experiment, data_dir, input_source) if recorded else None
+    if path is not None:
+        out.append({"role": "recorded input", **verify_published(path)})
+    for f in setup.files:
+        out.append({"role": "parameters", "path": str(f), "sha256": sha256_of(f), "checked": "-"})
+    return out
 
 
 def fetch(
@@ -81,43 +162,55 @@ def fetch(
 ) -> list[Path]:
     """Copy (from ``source_dir``) or download the published files into ``dest`` and verify them.
 
-    Existing files with the right checksum are kept. Each file is written to a temporary name and
-    renamed only after its checksum matched, so a failed download leaves nothing behind.
+    Existing files with the right checksum are kept. The missing or bad files are written into a
+    temporary directory beside ``dest`` and verified there; they are moved into ``dest`` together
+    (:func:`bunker.atomic.atomic_dir`) only when every file is good, so a failed fetch leaves ``dest``
+    as it was (not created when it did not exist) and nothing half-written.
 
     Returns:
         The paths of the verified files.
+
+    Raises:
+        DataError: a copied or downloaded file fails its checksum (naming where it came from).
+        OSError: a source file is missing or a download failed.
     """
     dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    out = []
-    for e in published_entries(manifest):
-        name = Path(e.file).name
-        target = dest / name
+    entries = published_entries(manifest)
+    todo = []
+    for e in entries:
+        target = dest / Path(e.file).name
         if target.is_file():
             try:
                 verify_file(target, e.sha256)
-                out.append(target)
                 continue
             except ValueError:
                 pass
-        with atomic_path(target) as tmp:
-            if source_dir is not None:
-                src = Path(source_dir) / name
-                if not src.is_file():
-                    raise FileNotFoundError(f"{src}: published file not found in the source directory")
-                tmp.write_bytes(src.read_bytes())
-            else:
-                try:
-                    with urllib.request.urlopen(e.source, timeout=timeout) as r:  # noqa: S310 (https URL from the manifest)
-                        tmp.write_bytes(r.read())
-                except OSError as exc:
-                    raise OSError(
-                        f"{e.source}: download failed ({exc}); set --source-dir to copy a local mirror"
-                    ) from None
-            origin = Path(source_dir) / name if source_dir is not None else e.source
-            try:
-                verify_file(tmp, e.sha256)
-            except ValueError as exc:
-                raise ValueError(f"{origin}: {str(exc).split(': ', 1)[1]}") from None
-        out.append(target)
-    return out
+        todo.append(e)
+    if todo:
+        with atomic_dir(dest) as tmp:
+            for e in todo:
+                _fetch_one(e, tmp / Path(e.file).name, source_dir, timeout)
+    return [dest / Path(e.file).name for e in entries]
+
+
+def _fetch_one(entry, tmp: Path, source_dir: Path | None, timeout: float) -> None:
+    """Copy or download one published file to ``tmp`` and verify it (errors name its origin)."""
+    name = Path(entry.file).name
+    if source_dir is not None:
+        src = Path(source_dir) / name
+        if not src.is_file():
+            raise FileNotFoundError(f"{src}: published file not found in the source directory")
+        tmp.write_bytes(src.read_bytes())
+    else:
+        try:
+            with urllib.request.urlopen(entry.source, timeout=timeout) as r:  # noqa: S310 (https URL from the manifest)
+                tmp.write_bytes(r.read())
+        except OSError as exc:
+            raise OSError(
+                f"{entry.source}: download failed ({exc}); set --source-dir to copy a local mirror"
+            ) from None
+    origin = Path(source_dir) / name if source_dir is not None else entry.source
+    try:
+        verify_file(tmp, entry.sha256)
+    except ValueError as exc:
+        raise DataError(f"{origin}: {str(exc).split(': ', 1)[1]}") from None

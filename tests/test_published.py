@@ -25,7 +25,7 @@ def test_corrupt_mirror_is_rejected_and_leaves_nothing(tmp_path, data_dir, capsy
     dest = tmp_path / "dest"
     with pytest.raises(ValueError, match="Fig_18_speeds.mat: SHA-256 .* does not match"):
         fetch(dest, source_dir=mirror)
-    assert not (dest / "Fig_18_speeds.mat").exists()
-    assert not any(p.name.startswith(".") for p in dest.iterdir())
+    assert not dest.exists()  # not even created: all files or none (tests/faults/test_faults_outputs.py)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mirror"]  # no temporary directory left
     assert main(["fetch-data", "--dest", str(tmp_path / "d2"), "--source-dir", str(mirror)]) == 2
     assert "does not match" in capsys.readouterr().err

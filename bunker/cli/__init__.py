@@ -5,7 +5,9 @@ One module per command (:mod:`bunker.cli.simulate`, ``describe``, ``fetch``, ``p
 (before the command) layers the user parameter directory ``DIR`` over the packaged defaults for the
 whole command, as ``BUNKER_PARAMS_DIR`` does (:mod:`bunker.spec.layers`). Bad input or a failed run
 (:class:`bunker.errors.BunkerError`) and file problems (:class:`OSError`) end the command with a
-one-line message on stderr and exit status 2; anything else is a bug and shows its traceback.
+one-line message on stderr and exit status 2; Ctrl-C (``SIGINT``) ends it with ``interrupted`` and
+status 130, the earlier results untouched (outputs are committed only when complete,
+:mod:`bunker.atomic`); anything else is a bug and shows its traceback.
 """
 
 from __future__ import annotations
@@ -46,9 +48,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+EXIT_INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT, as a shell reports it)."""
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; 0 on success, 2 with a message on stderr for bad input or a failed run."""
+    """Run one command; 0 on success, 2 with a message on stderr for bad input or a failed run.
+
+    Ctrl-C: the message ``interrupted`` and :data:`EXIT_INTERRUPTED`, no traceback.
+    """
     args = build_parser().parse_args(argv)
+    where = f"{args.command} {args.rig}" if args.command == "rig" else args.command
+    try:
+        return _run(args, where)
+    except KeyboardInterrupt:
+        print(f"bunker {where}: interrupted; earlier results are untouched", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _run(args: argparse.Namespace, where: str) -> int:
+    """The command of ``args``, errors as one line on stderr (status 2)."""
     try:
         if args.params_dir is None:
             return COMMANDS[args.command].run(args)
@@ -66,6 +85,5 @@ def main(argv: list[str] | None = None) -> int:
             else:
                 os.environ[ENV_VAR] = before
     except (BunkerError, OSError) as exc:
-        where = f"{args.command} {args.rig}" if args.command == "rig" else args.command
         print(f"bunker {where}: error: {exc}", file=sys.stderr)
         return 2

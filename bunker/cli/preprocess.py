@@ -15,8 +15,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Read the recordings and write the tidy table (:func:`bunker.data.preprocess.preprocess_cli`)."""
+    from bunker.atomic import check_output_dir
     from bunker.data.preprocess import preprocess_cli
     from bunker.errors import data_errors
 
+    check_output_dir(args.out, ("measured.csv", "preprocess.json"), "--out")  # before reading anything
     with data_errors():
         return preprocess_cli(args)

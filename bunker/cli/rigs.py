@@ -1,8 +1,9 @@
 """``bunker rig drawbar | sinkage | turning``: run a test rig, write summary.json, CSV, PNG; print the result.
 
 Outputs are written as one set (:func:`bunker.sim.output.write_rig_result`: a temporary directory beside
-``--out``, moved into place only when complete); bad arguments are rejected before anything runs and
-nothing is written. The figures are :mod:`bunker.viz.rig_plots`.
+``--out``, committed as a whole only when complete); bad arguments and an output directory that cannot
+be written are rejected before anything runs and nothing is written. The figures are
+:mod:`bunker.viz.rig_plots`.
 
 ``--set`` takes ``section.key=value`` with section ``vehicle``, ``terrain``, ``solver``, ``experiment``
 (passed to :func:`bunker.spec.load_setup` after the rig's own overrides) or ``rig`` (a key of
@@ -188,10 +189,11 @@ def format_summary(result) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the rig named by ``args.rig``, write its outputs and print the comparison."""
+    from bunker.atomic import check_output_dir
     from bunker.published import default_data_dir
     from bunker.sim import rigs
     from bunker.sim.exudyn_module import select_exudyn
-    from bunker.sim.output import write_rig_result
+    from bunker.sim.output import rig_files, write_rig_result
     from bunker.spec import load_setup, load_terrain
     from bunker.viz.rig_plots import PLOTS
 
@@ -202,6 +204,7 @@ def run(args: argparse.Namespace) -> int:
     data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
     if args.data_dir and not data_dir.is_dir():
         raise FileNotFoundError(f"--data-dir {args.data_dir!r} is not a directory")
+    check_output_dir(args.out, rig_files(args.rig), "--out")  # before the solve, naming the user's path
     # the solver choice (fast module) is known from the base experiment with the user's overrides
     select_exudyn(load_setup(rig.base_experiment, None, setup_over).solver.exudyn_fast)
 

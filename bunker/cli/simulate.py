@@ -43,7 +43,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the experiment, write its outputs, print one line about it (progress on stderr)."""
+    """Run the experiment, write its outputs, print one line about it (progress on stderr).
+
+    A ``--data-dir`` that does not exist, is a file or lacks the experiment's recording is an error;
+    without ``--data-dir`` (``$BUNKER_DATA_DIR`` or the default directory) a missing recording is a
+    warning on stderr (also in run.json) and the run uses the commanded profile.
+    """
     from pathlib import Path
 
     from bunker.published import default_data_dir
@@ -55,12 +60,14 @@ def run(args: argparse.Namespace) -> int:
         args.out,
         model=args.model,
         data_dir=Path(args.data_dir) if args.data_dir else default_data_dir(),
+        require_data=bool(args.data_dir),
         input_source=args.input,
         stop_time=args.stop_time,
         overrides=args.overrides,
         scene=args.scene,
         allow_short_input=args.allow_short_input,
         log=None if args.quiet else sys.stderr,
+        warn=sys.stderr,
         summary=False,
     )
     print(run_summary(info, args.out))

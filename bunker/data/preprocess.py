@@ -69,6 +69,7 @@ from bunker.data.sync import (
     initial_pose,
 )
 from bunker.data.vicon_csv import ROTATIONS, read_vicon_csv
+from bunker.limits import MAX_PREPROCESS_RATE_HZ, check_time_base
 from bunker.version import provenance
 
 ONSET_SIGNALS = ("auto", "sprocket", "cmd", "speed", "yaw_rate")
@@ -169,6 +170,8 @@ class PreprocessOptions:
         for name in ("rate_hz", "savgol_window_s", "initial_window_s"):
             if not getattr(self, name) > 0:
                 raise bad(name, "must be > 0")
+        if not self.rate_hz <= MAX_PREPROCESS_RATE_HZ:  # bound before a grid is allocated
+            raise bad("rate_hz", f"must be <= {MAX_PREPROCESS_RATE_HZ:g} Hz (bunker.limits)")
         for name in ("max_gap_s", "max_gnss_gap_s", "onset_min_duration_s"):
             if not getattr(self, name) >= 0:
                 raise bad(name, "must be >= 0")
@@ -732,6 +735,7 @@ def preprocess(
     dt = 1.0 / opt.rate_hz
     ref_t = _shifted(ref, shifts)
     t_lo, t_hi = float(ref_t[0]), float(ref_t[-1])
+    check_time_base(t_hi - t_lo, opt.rate_hz, f"preprocess {[str(s) for s in sources]}")
 
     onset = None
     if opt.sim_onset_time is None:

@@ -161,6 +161,7 @@ def run(
     The result's ``state`` (:class:`ReducedState`) is where the run ended.
 
     Raises:
+        DataError: the recorded input is a published file that fails its checksum (before the solve).
         SimulationError: Newton did not converge or the state became non-finite; the message gives the
             simulated time reached.
     """
@@ -179,6 +180,12 @@ def run(
     if initial_state is not None:
         _check_state(initial_state, setup)
     t_end = stop_time_of(setup, stop_time)
+    if sprocket_input is None:  # a published recording must match the manifest's checksum
+        from bunker.published import recorded_input_path, verify_published
+
+        rec = recorded_input_path(exp, data_dir, input_source)
+        if rec is not None:
+            verify_published(rec)
     sensor = sinkage_element(setup)
     h = cfg.step_size
     hmin = cfg.min_step_size

@@ -14,14 +14,24 @@ from bunker.sim.run import Result
 RIG_TABLES = {"drawbar": "slips.csv", "sinkage": "elements.csv"}
 """File name of a rig's table (:attr:`bunker.sim.rigs.RigResult.table`), by rig."""
 
+RUN_FILES = ("signals.csv", "run.json", "scene.npz")
+"""The files of a run's output set (:func:`write_result`); ``scene.npz`` only with a scene."""
+
+
+def rig_files(rig: str) -> tuple[str, ...]:
+    """The files of a rig's output set (:func:`write_rig_result`)."""
+    table = (RIG_TABLES[rig],) if rig in RIG_TABLES else ()
+    return ("summary.json", "series.csv", *table, f"{rig}.png")
+
 
 def write_result(result: Result, out_dir: Path) -> Path:
     """Write ``signals.csv``, ``run.json`` (and ``scene.npz`` when the result has a scene) into ``out_dir``.
 
-    The files replace the old ones only once all of them are complete; other files already in
-    ``out_dir`` are kept.
+    The files replace the old ones as one set once all of them are complete (a failure leaves the old
+    set); a ``scene.npz`` of an earlier run is removed when this result has none; other files already
+    in ``out_dir`` are kept.
     """
-    with atomic_dir(out_dir) as tmp:
+    with atomic_dir(out_dir, owns=RUN_FILES) as tmp:
         result.signals.to_csv(tmp / "signals.csv", index=False, float_format="%.9g")
         (tmp / "run.json").write_text(json.dumps(result.info, indent=2, sort_keys=True) + "\n")
         if result.scene is not None:
@@ -65,14 +75,15 @@ def write_rig_result(result, out_dir: Path, plot: Callable[[object, Path], None]
 
     Args:
         result: a :class:`bunker.sim.rigs.RigResult`.
-        out_dir: the output directory; other files in it are kept.
+        out_dir: the output directory; other files in it are kept (the rig's own files of an earlier
+            run that this one does not write are removed).
         plot: draws the figure, called as ``plot(result, path)`` (:data:`bunker.viz.rig_plots.PLOTS`).
 
     ``summary.json`` is strict JSON: non-finite numbers are written as null.
     """
     import numpy as np
 
-    with atomic_dir(out_dir) as tmp:
+    with atomic_dir(out_dir, owns=rig_files(result.rig)) as tmp:
         from bunker.version import provenance
 
         summary = {**result.summary, "info": result.info, "bunker": provenance()}

@@ -58,12 +58,14 @@ def stop_time_of(setup: Setup, stop_time: float | None) -> float:
     """The simulated time of a run [s]: ``stop_time``, or the experiment's when None.
 
     Raises:
-        ArgumentError: not a positive finite number.
+        ArgumentError: not a positive finite number, or above :data:`bunker.limits.MAX_STOP_TIME_S`
+            (checked before anything is allocated).
     """
-    t_end = float(stop_time if stop_time is not None else setup.experiment.stop_time)
-    if not (t_end > 0 and math.isfinite(t_end)):
-        raise ArgumentError(f"stop time must be a positive number of seconds, got {stop_time!r}")
-    return t_end
+    from bunker.limits import check_stop_time
+
+    if stop_time is not None:
+        return check_stop_time(stop_time, "stop time")
+    return check_stop_time(setup.experiment.stop_time, f"{setup.experiment.source}: stop_time_s")
 
 
 def sinkage_element(setup: Setup) -> int:
@@ -195,6 +197,8 @@ def run(
 
     Raises:
         ArgumentError: unknown model, or a reduced-model argument for the full model.
+        DataError: the recorded input is a published file that fails its checksum (before the solve;
+            :func:`bunker.published.input_files`).
         SimulationError: the solver failed; the message gives the simulated time reached.
     """
     if model == "reduced":
@@ -219,6 +223,12 @@ def run(
     if reduced_only:
         raise ArgumentError(f"run: {', '.join(reduced_only)} apply to model='reduced' only")
     wall0 = time.perf_counter()
+    if sprocket_input is None:  # a published recording must match the manifest's checksum
+        from bunker.published import recorded_input_path, verify_published
+
+        rec = recorded_input_path(setup.experiment, data_dir, input_source)
+        if rec is not None:
+            verify_published(rec)
     built, sin, drives, t_end = prepare(
         setup,
         data_dir,

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["reduced_belt_path", "run_summary", "simulate_experiment"]
+__all__ = ["data_warnings", "reduced_belt_path", "run_summary", "simulate_experiment"]
 
 
 def simulate_experiment(
@@ -24,6 +24,8 @@ def simulate_experiment(
     allow_short_input: bool = False,
     log: IO[str] | None = None,
     summary: bool = True,
+    require_data: bool = False,
+    warn: IO[str] | None = None,
 ) -> dict[str, Any]:
     """Simulate one experiment and write ``out_dir/signals.csv``, ``run.json`` (and ``scene.npz``).
 
@@ -41,17 +43,34 @@ def simulate_experiment(
         allow_short_input: hold a recorded input that ends early at its last value (else an error).
         log: stream for progress lines (full model, about every 2 s of wall time; None: silent).
         summary: also write :func:`run_summary` to ``log`` at the end.
+        require_data: ``data_dir`` was named by the user: a directory that does not exist, a file, or
+            one without the experiment's recording (input ``auto`` or ``recorded``) is an error. Else a
+            run that falls back to the commanded profile because the recording is not there says so
+            in a warning (``warn`` and ``run.json``'s ``warnings``).
+        warn: stream for warnings, written before the solve (None: ``log``).
 
     Returns:
-        The run metadata (content of ``run.json``).
+        The run metadata (content of ``run.json``), with ``data_dir``, ``warnings`` and ``input_files``
+        (path, SHA-256 and check of the recorded input and of every parameter file).
 
     Raises:
-        BunkerError: bad names, overrides or inputs, or a failed run (nothing is written then).
+        BunkerError: bad names, overrides or inputs, a published input that fails its checksum, or a
+            failed run (nothing is written then).
+        OSError: the output directory cannot be written (checked before the solve, naming it).
     """
+    from bunker.atomic import check_output_dir
+    from bunker.published import input_files
     from bunker.sim.exudyn_module import select_exudyn
+    from bunker.sim.output import RUN_FILES
     from bunker.spec import load_setup
 
     setup = load_setup(experiment, variant, list(overrides))
+    check_output_dir(out_dir, RUN_FILES)
+    data = Path(data_dir) if data_dir is not None else None
+    warnings = data_warnings(setup.experiment, data, input_source, required=require_data)
+    for w in warnings:
+        print(f"warning: {w}", file=warn if warn is not None else log, flush=True)
+    inputs = input_files(setup, data, input_source)  # published inputs checked before the solve
     if model == "full":
         select_exudyn(setup.solver.exudyn_fast)
     from bunker.sim.output import write_result
@@ -66,7 +85,7 @@ def simulate_experiment(
 
     res = run(
         setup,
-        Path(data_dir) if data_dir is not None else None,
+        data,
         input_source,
         stop_time,
         record_scene=scene,
@@ -75,10 +94,61 @@ def simulate_experiment(
         belt_file=Path(belt_file) if belt_file is not None else None,
         allow_short_input=allow_short_input,
     )
+    res.info.update(data_dir=None if data is None else str(data), warnings=warnings, input_files=inputs)
     write_result(res, Path(out_dir))
     if log is not None and summary:
         print(run_summary(res.info, out_dir), file=log, flush=True)
     return res.info
+
+
+def data_warnings(experiment, data_dir: Path | None, input_source: str, *, required: bool) -> list[str]:
+    """What a run's data directory lacks: an error when it was named, else warnings.
+
+    Args:
+        experiment: the run's :class:`bunker.spec.ExperimentSpec`.
+        data_dir: the data directory (None: none).
+        input_source: ``auto``, ``recorded`` or ``commanded``.
+        required: the user named ``data_dir`` (``--data-dir``): what is missing is an error.
+
+    Returns:
+        Warnings (empty when the recording is there or not needed), e.g. that the run falls back to
+        the commanded profile because ``<data_dir>/<file>`` does not exist.
+
+    Raises:
+        ArgumentError: ``required`` and the directory does not exist, is a file, or lacks the
+            experiment's recording that the input source would use.
+    """
+    from bunker.errors import ArgumentError
+
+    if required and data_dir is not None:
+        if not data_dir.exists():
+            raise ArgumentError(f"--data-dir {data_dir}: no such directory")
+        if not data_dir.is_dir():
+            raise ArgumentError(f"--data-dir {data_dir}: not a directory (a file)")
+    wanted = input_source != "commanded" and experiment.recorded_file is not None
+    if not wanted:
+        return []
+    path = None if data_dir is None else data_dir / experiment.recorded_file
+    if path is not None and path.is_file():
+        return []
+    where = "no data directory" if path is None else f"{path} not found"
+    if data_dir is not None and not data_dir.is_dir():
+        where = (
+            f"the data directory {data_dir} does not exist"
+            if not data_dir.exists()
+            else f"{data_dir} is a file"
+        )
+    if required:
+        raise ArgumentError(
+            f"--data-dir {data_dir}: the recording of {experiment.name!r} is missing ({where}); "
+            "get it with `bunker fetch-data`, or run on the commanded profile with --input commanded"
+        )
+    if input_source == "recorded":
+        return []  # the runner's error names the missing file
+    return [
+        f"{experiment.name}: recorded input {experiment.recorded_file} unavailable ({where}); running on "
+        "the commanded profile (get the recordings with `bunker fetch-data`)"
+    ]
 
 
 def run_summary(info: dict[str, Any], out_dir: str | Path) -> str:

@@ -102,12 +102,15 @@ def test_check_recorded_coverage_direct(data_dir):
 
 
 def test_both_runners_check_their_stop_time(tmp_path):
-    """run()/prepare() and run_reduced() pass their stop time: a short file fails before simulating."""
+    """run()/prepare() and run_reduced() pass their stop time: a short file fails before simulating.
+
+    The file has a name of its own: under the published name it would fail its checksum first.
+    """
     from bunker.reduced import run_reduced
     from bunker.sim.run import prepare
 
-    setup = load_setup("fig20")
-    _write_mat(tmp_path, "Fig_20_speeds.mat", np.arange(0.0, 5.0 + 1e-9, 0.02))
+    setup = load_setup("fig20", overrides=["experiment.inputs.recorded.file=short_20.mat"])
+    _write_mat(tmp_path, "short_20.mat", np.arange(0.0, 5.0 + 1e-9, 0.02))
     with pytest.raises(InputError, match=r"covers t = 0 \.\. 5 s.*0 \.\. 6 s"):
         prepare(setup, tmp_path, stop_time=6.0)
     with pytest.raises(InputError, match=r"covers t = 0 \.\. 5 s.*0 \.\. 6 s"):
