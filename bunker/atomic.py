@@ -133,6 +133,13 @@ def _user_error(exc: OSError, names: dict[Path, Path]) -> OSError:
     return type(exc)(exc.errno, exc.strerror, filename, None, filename2)
 
 
+def _error(kind: type[OSError], err: int | None, message: str) -> OSError:
+    """An ``OSError`` of type ``kind`` whose text is ``message`` (path first), with errno ``err``."""
+    exc = kind(message)
+    exc.errno = err
+    return exc
+
+
 def check_output_dir(out_dir: str | Path, names: Iterable[str] = (), what: str = "output directory") -> Path:
     """Check before a run that its output set can be written to ``out_dir``; returns ``out_dir``.
 
@@ -153,24 +160,30 @@ def check_output_dir(out_dir: str | Path, names: Iterable[str] = (), what: str =
     """
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
-        raise NotADirectoryError(errno.ENOTDIR, f"{what} is a file, not a directory", str(out_dir))
+        raise _error(NotADirectoryError, errno.ENOTDIR, f"{what} {out_dir} is a file, not a directory")
     for parent in out_dir.parents:
         if parent.exists():
             if not parent.is_dir():
-                raise NotADirectoryError(
-                    errno.ENOTDIR, f"{what} cannot be created: {parent} is a file", str(out_dir)
+                raise _error(
+                    NotADirectoryError,
+                    errno.ENOTDIR,
+                    f"{what} {out_dir} cannot be created: {parent} is a file",
                 )
             break
     writable = [out_dir, out_dir.parent] if out_dir.is_dir() else [parent]
     for d in writable:
         if d.exists() and not os.access(d, os.W_OK | os.X_OK):
-            raise PermissionError(
-                errno.EACCES, f"{what} cannot be written: no write permission in {d}", str(out_dir)
+            raise _error(
+                PermissionError,
+                errno.EACCES,
+                f"{what} {out_dir} cannot be written: no write permission in {d}",
             )
     for n in names:
         if (out_dir / n).is_dir():
-            raise IsADirectoryError(
-                errno.EISDIR, f"{what}: a directory is in the way of the output file {n}", str(out_dir / n)
+            raise _error(
+                IsADirectoryError,
+                errno.EISDIR,
+                f"{what} {out_dir}: a directory is in the way of the output file {n}",
             )
     return out_dir
 
@@ -195,7 +208,7 @@ def _commit(
     targets = [t for _, t in moves] + list(removals)
     for t in targets:
         if t.is_dir() and not t.is_symlink():
-            raise IsADirectoryError(errno.EISDIR, "a directory is in the way of an output file", str(t))
+            raise _error(IsADirectoryError, errno.EISDIR, f"{t}: a directory is in the way of an output file")
     backups: dict[Path, Path] = {}
     for t in targets:
         if t.exists() or t.is_symlink():
@@ -203,8 +216,8 @@ def _commit(
             try:
                 _keep_aside(t, backups[t])
             except OSError as exc:
-                raise type(exc)(
-                    exc.errno, f"cannot keep the old file for the rollback ({exc.strerror})", str(t)
+                raise _error(
+                    type(exc), exc.errno, f"{t}: cannot keep the old file for a rollback ({exc.strerror})"
                 ) from None
     done: list[Path] = []
     try:
@@ -212,13 +225,21 @@ def _commit(
             try:
                 os.replace(new, t)
             except OSError as exc:
-                raise type(exc)(exc.errno, f"cannot be replaced ({exc.strerror})", str(t)) from None
+                raise _error(
+                    type(exc),
+                    exc.errno,
+                    f"{t}: cannot be replaced ({exc.strerror}); the earlier outputs are kept",
+                ) from None
             done.append(t)
         for t in removals:
             try:
                 t.unlink()
             except OSError as exc:
-                raise type(exc)(exc.errno, f"cannot be removed ({exc.strerror})", str(t)) from None
+                raise _error(
+                    type(exc),
+                    exc.errno,
+                    f"{t}: cannot be removed ({exc.strerror}); the earlier outputs are kept",
+                ) from None
             done.append(t)
     except BaseException:
         for t in reversed(done):

@@ -12,7 +12,7 @@ from published_data import describe, published_dir
 
 from bunker import steps
 from bunker.columns import SIGNAL_COLUMNS
-from bunker.errors import BunkerError, ConfigError
+from bunker.errors import BunkerError, ConfigError, DataError
 from bunker.spec import load_setup
 
 
@@ -338,25 +338,29 @@ def test_provide_published_copies_and_verifies(tmp_path):
     again = steps.provide_published(tmp_path / "pub", source_dir=tmp_path / "gone", download=False)
     assert {f["origin"] for f in again["files"].values()} == {"kept"}
 
-    # a source with one file missing and one corrupt: the others are still copied
+    # a source with one file missing: the others are still copied
     part = tmp_path / "part"
     part.mkdir()
     for f in src.iterdir():
         if f.name != "Fig_16_speeds.mat":
             (part / f.name).write_bytes(f.read_bytes())
-    (part / "Fig_18_speeds.mat").write_bytes(b"corrupt")
     info = steps.provide_published(tmp_path / "pub2", source_dir=part, download=False)
     assert info["source"] == "partial"
     avail = {k: v["available"] for k, v in info["files"].items()}
     assert avail == {
         "Fig_15_speeds.mat": True,
         "Fig_16_speeds.mat": False,
-        "Fig_18_speeds.mat": False,
+        "Fig_18_speeds.mat": True,
         "Fig_20_speeds.mat": True,
         "chassis.stl": True,
     }
-    assert any("Fig_18_speeds.mat unavailable: copy failed" in n and "SHA-256" in n for n in info["notes"])
+    assert any(n.startswith("Fig_16_speeds.mat unavailable: ") for n in info["notes"])
     assert not any(p.name.startswith(".") for p in (tmp_path / "pub2").iterdir())
+    # ... and one corrupt: an error (tests/faults/test_faults_data.py), not a commanded-input run
+    (part / "Fig_18_speeds.mat").write_bytes(b"corrupt")
+    with pytest.raises(DataError, match=r"Fig_18_speeds.mat: .*part/Fig_18_speeds.mat fails its checksum"):
+        steps.provide_published(tmp_path / "pub3", source_dir=part, download=False)
+    assert not (tmp_path / "pub3").exists()
 
 
 def test_runtime_minutes():

@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from bunker.atomic import atomic_path, atomic_write_text
+from bunker.atomic import atomic_dir
 
 __all__ = ["preprocess_experiment", "provide_published"]
 
@@ -22,77 +22,116 @@ def provide_published(
 
     Each file of ``raw_data/manifest.yaml`` is kept if ``dest`` already has it with the right SHA-256,
     else copied from ``source_dir`` (default :func:`bunker.published.default_data_dir`) when that has a
-    valid copy, else downloaded (if ``download``) and verified. A file that none of these provides is
-    not an error: ``inputs.json`` records it as unavailable (and why), and the experiments then run on
-    their commanded profiles.
+    valid copy, else downloaded (if ``download``) and verified. A file that none of these provides
+    because it is nowhere to be found (not in ``source_dir``, download disabled or failed) is not an
+    error: ``inputs.json`` records it as unavailable (and why), the experiments then run on their
+    commanded profiles and say so (run.json ``warnings``, the runs table). A file that is there but
+    fails its checksum (in ``dest``, ``source_dir`` or downloaded) and has no good copy is an error: a
+    corrupt or edited recording must not turn an experiment into a commanded-input run unnoticed.
+
+    The new files and ``inputs.json`` are committed together (:func:`bunker.atomic.atomic_dir`).
 
     Returns:
         The content of ``inputs.json``: ``files`` (name -> ``{"available", "origin", "experiment",
         "kind"}``), ``source`` (``copied from <dir>``, ``downloaded``, ``partial`` or ``unavailable``),
         ``directory`` and ``notes``.
-    """
-    from bunker.published import default_data_dir, published_entries, verify_file
 
-    dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    src = Path(source_dir) if source_dir else default_data_dir()
-    notes: list[str] = []
-    files: dict[str, dict[str, Any]] = {}
-    for e in published_entries():
-        name = Path(e.file).name
-        origin, why = _provide_file(
-            dest / name, src / name, e.source, e.sha256, download, timeout, verify_file
-        )
-        if why:
-            notes.append(why)
-        files[name] = {
-            "available": origin is not None,
-            "origin": origin,
-            "kind": e.kind,
-            "experiment": e.experiment,
-        }
-    origins = {f["origin"] for f in files.values()}
-    if None in origins:
-        source = "partial" if len(origins) > 1 else "unavailable"
-        notes.append("experiments whose recording is unavailable run on their commanded profiles")
-    elif origins == {"downloaded"}:
-        source = "downloaded"
-    elif origins <= {"copied", "kept"}:
-        source = f"copied from {src}"
-    else:
-        source = f"copied from {src} and downloaded"
+    Raises:
+        DataError: a published file fails its checksum and no good copy is available (naming the file,
+            where it came from and both checksums); nothing is written then.
+    """
+    from bunker.errors import DataError
+    from bunker.published import default_data_dir, published_entries
     from bunker.version import provenance
 
-    info = {"source": source, "directory": str(dest), "files": files, "notes": notes, "bunker": provenance()}
-    atomic_write_text(dest / "inputs.json", json.dumps(info, indent=2) + "\n")
+    dest = Path(dest)
+    src = Path(source_dir) if source_dir else default_data_dir()
+    notes: list[str] = []
+    corrupt: list[str] = []
+    files: dict[str, dict[str, Any]] = {}
+    with atomic_dir(dest) as tmp:
+        for e in published_entries():
+            name = Path(e.file).name
+            origin, why, bad = _provide_file(dest / name, tmp / name, src / name, e, download, timeout)
+            if why:
+                (corrupt if bad else notes).append(why)
+            files[name] = {
+                "available": origin is not None,
+                "origin": origin,
+                "kind": e.kind,
+                "experiment": e.experiment,
+            }
+        if corrupt:
+            raise DataError(
+                "published inputs: " + "; ".join(corrupt) + ". A file that fails its checksum is not "
+                "replaced by the commanded profile: restore a good copy (bunker fetch-data) or remove it"
+            )
+        origins = {f["origin"] for f in files.values()}
+        if None in origins:
+            source = "partial" if len(origins) > 1 else "unavailable"
+            notes.append("experiments whose recording is unavailable run on their commanded profiles")
+        elif origins == {"downloaded"}:
+            source = "downloaded"
+        elif origins <= {"copied", "kept"}:
+            source = f"copied from {src}"
+        else:
+            source = f"copied from {src} and downloaded"
+        info = {
+            "source": source,
+            "directory": str(dest),
+            "files": files,
+            "notes": notes,
+            "bunker": provenance(),
+        }
+        (tmp / "inputs.json").write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     return info
 
 
-def _provide_file(target, src, url, sha256, download, timeout, verify) -> tuple[str | None, str]:
-    """(origin, note) of one published file: "kept", "copied", "downloaded" or None (unavailable)."""
+def _provide_file(target, staged, src, entry, download, timeout) -> tuple[str | None, str, bool]:
+    """(origin, note, checksum failure) of one published file.
+
+    ``origin`` is "kept" (``target`` is good), "copied" or "downloaded" (written to ``staged`` and
+    verified), or None (unavailable); the note says why it is unavailable or what failed its checksum.
+    """
     import urllib.request
 
+    from bunker.data.manifest import sha256_of
+
+    def mismatch(path: Path) -> str:
+        got = sha256_of(path)
+        return "" if got == entry.sha256 else f"SHA-256 {got}, the manifest's {entry.sha256}"
+
+    failed: list[str] = []  # checksum failures
+    notes: list[str] = []
     if target.is_file():
-        try:
-            verify(target, sha256)
-            return "kept", ""
-        except ValueError:
-            target.unlink()
+        why = mismatch(target)
+        if not why:
+            return "kept", "", False
+        failed.append(f"{target} fails its checksum ({why})")
     attempts = [("copied", lambda: src.read_bytes())] if src.is_file() else []
     if download:
-        attempts.append(("downloaded", lambda: urllib.request.urlopen(url, timeout=timeout).read()))  # noqa: S310
-    notes = [] if src.is_file() else [f"{src} not found"]
+        attempts.append(
+            ("downloaded", lambda: urllib.request.urlopen(entry.source, timeout=timeout).read())  # noqa: S310
+        )
+    if not src.is_file():
+        notes.append(f"{src} not found")
     for origin, read in attempts:
+        what = "copy" if origin == "copied" else "download"
         try:
-            with atomic_path(target) as tmp:
-                tmp.write_bytes(read())
-                verify(tmp, sha256)
-            return origin, ""
-        except (OSError, ValueError) as exc:
-            notes.append(f"{'copy' if origin == 'copied' else 'download'} failed: {exc}")
+            staged.write_bytes(read())
+        except OSError as exc:
+            notes.append(f"{what} failed: {exc}")
+            continue
+        why = mismatch(staged)
+        if not why:
+            return origin, "", False
+        failed.append(f"{src if origin == 'copied' else entry.source} fails its checksum ({why})")
+        staged.unlink()
+    if failed:
+        return None, f"{target.name}: " + "; ".join(failed), True
     if not download:
         notes.append("download disabled (data.download: false)")
-    return None, f"{target.name} unavailable: " + "; ".join(notes)
+    return None, f"{target.name} unavailable: " + "; ".join(notes), False
 
 
 def preprocess_experiment(

@@ -1,10 +1,13 @@
 """Metric steps of the workflow: scores per run, the summary beside the paper, variants, sweeps, the
-reduced model against the full one. Tables are written with :func:`bunker.atomic.atomic_write_text`."""
+reduced model against the full one. Tables are written with :func:`bunker.atomic.atomic_write_text`; the
+files of a step with several outputs (a table and its figure) are committed together
+(:func:`bunker.atomic.atomic_files`): a failure leaves the old ones."""
 
 from __future__ import annotations
 
+import contextlib
 import json
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +42,20 @@ def write_csv(df: pd.DataFrame, path: str | Path) -> Path:
     from bunker.atomic import atomic_write_text
 
     return atomic_write_text(Path(path), df.to_csv(index=False, float_format="%.6g"))
+
+
+@contextlib.contextmanager
+def output_set(*paths: str | Path | None) -> Iterator[list[Path | None]]:
+    """Temporary paths for the outputs of one step, committed together (:func:`bunker.atomic.atomic_files`).
+
+    A None (an output not asked for) stays None.
+    """
+    from bunker.atomic import atomic_files
+
+    given = [p for p in paths if p is not None]
+    with atomic_files(*given) as temps:
+        it = iter(temps)
+        yield [None if p is None else next(it) for p in paths]
 
 
 def read_table(path: str | Path | None) -> pd.DataFrame | None:
@@ -141,7 +158,6 @@ def summarise(
 
     scores = pd.concat([pd.read_csv(p) for p in score_csvs], ignore_index=True)
     scores["variant"] = scores["variant"].fillna("").astype(str)
-    write_csv(scores, Path(out_scores_csv))
     parts = []
     with_paper = paper_experiments()
     for variant, group in scores.groupby("variant", sort=False):
@@ -155,7 +171,6 @@ def summarise(
     summary = (
         pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=[*cols, "project_n", "status"])
     )
-    write_csv(summary, Path(out_summary_csv))
 
     runs = []
     for p in run_jsons:
@@ -172,15 +187,19 @@ def summarise(
                 "wall_time_s": info.get("wall_time_s"),
                 "real_time_factor": info.get("real_time_factor"),
                 "overrides": " ".join(info.get("overrides", [])),
+                "warnings": "; ".join(info.get("warnings", [])),
             }
         )
-    write_csv(pd.DataFrame(runs), Path(out_runs_csv))
 
     if summary.empty:
         shown = pd.DataFrame({"status": ["no experiment with a published TIC"]})
     else:
         shown = _summary_display(summary)
-    plot_metrics_table(shown, out_png, title="TIC: paper vs project (per variant)")
+    with output_set(out_scores_csv, out_summary_csv, out_runs_csv, out_png) as (t_sc, t_su, t_ru, t_png):
+        write_csv(scores, t_sc)
+        write_csv(summary, t_su)
+        write_csv(pd.DataFrame(runs), t_ru)
+        plot_metrics_table(shown, t_png, title="TIC: paper vs project (per variant)")
     return summary
 
 
@@ -240,19 +259,25 @@ def compare_variants(
             rows.append(row)
     cols = ["experiment", "variant", "reference", "signal", "tic", "rmse", "bias", "n", "status"]
     out = pd.DataFrame(rows, columns=cols)
-    write_csv(out, Path(out_csv))
-    if out_png is not None:
-        from bunker.viz.figures import plot_metrics_table
-
-        if out.empty:
-            shown = pd.DataFrame({"status": [f"one variant only ({reference}): nothing to compare"]})
-        else:
-            rows: dict[tuple[str, str], dict[str, Any]] = {}
-            for r in out.itertuples(index=False):
-                rows.setdefault((r.experiment, r.signal), {"experiment": r.experiment})[r.variant] = r.tic
-            shown = pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
-        plot_metrics_table(shown, out_png, title=f"TIC between variants and {reference}")
+    with output_set(out_csv, out_png) as (t_csv, t_png):
+        write_csv(out, t_csv)
+        if t_png is not None:
+            _plot_variant_tic(out, reference, t_png)
     return out
+
+
+def _plot_variant_tic(out: pd.DataFrame, reference: str, png: Path) -> None:
+    """The table figure of :func:`compare_variants`: TIC per experiment and signal, one column per variant."""
+    from bunker.viz.figures import plot_metrics_table
+
+    if out.empty:
+        shown = pd.DataFrame({"status": [f"one variant only ({reference}): nothing to compare"]})
+    else:
+        rows: dict[tuple[str, str], dict[str, Any]] = {}
+        for r in out.itertuples(index=False):
+            rows.setdefault((r.experiment, r.signal), {"experiment": r.experiment})[r.variant] = r.tic
+        shown = pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
+    plot_metrics_table(shown, png, title=f"TIC between variants and {reference}")
 
 
 def _stat(values: np.ndarray, stat: str) -> float:
@@ -305,8 +330,9 @@ def sweep_summary(
             row[out] = _stat(sig[col].to_numpy(dtype=float), stat)
         rows.append(row)
     df = pd.DataFrame(rows)
-    write_csv(df, Path(out_csv))
-    plot_sweep(df, list(table.columns), list(outputs), out_png, title)
+    with output_set(out_csv, out_png) as (t_csv, t_png):
+        write_csv(df, t_csv)
+        plot_sweep(df, list(table.columns), list(outputs), t_png, title)
     return df
 
 
@@ -358,9 +384,10 @@ def compare_reduced(
         "speed_up",
     ]
     out = pd.DataFrame(rows, columns=cols)
-    write_csv(out, Path(out_csv))
-    if out_png is not None:
-        from bunker.viz.figures import plot_reduced_vs_full
+    with output_set(out_csv, out_png) as (t_csv, t_png):
+        write_csv(out, t_csv)
+        if t_png is not None:
+            from bunker.viz.figures import plot_reduced_vs_full
 
-        plot_reduced_vs_full(traces, out, Path(out_png))
+            plot_reduced_vs_full(traces, out, t_png)
     return out

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from bunker.errors import ArgumentError
-from bunker.steps.metrics import read_table
+from bunker.steps.metrics import output_set, read_table
 
 __all__ = ["record_experiment", "visualize_experiment"]
 
@@ -39,18 +39,18 @@ def visualize_experiment(
         scores_csv: ``scores.csv``; the TIC of scored signals is shown in the panel titles.
 
     Returns:
-        The written paths.
+        The written paths (both figures are committed together, :func:`bunker.steps.metrics.output_set`).
     """
     from bunker.viz.figures import plot_experiment, plot_sinkage
 
     sig = pd.read_csv(signals_csv)
     meas = read_table(measured_csv)
-    out = []
-    if out_png is not None:
-        out.append(plot_experiment(sig, meas, experiment, out_png, tic=_tic_by_signal(scores_csv)))
-    if sinkage_png is not None:
-        out.append(plot_sinkage(sig, experiment, sinkage_png, measured=meas))
-    return out
+    with output_set(out_png, sinkage_png) as (t_main, t_sink):
+        if t_main is not None:
+            plot_experiment(sig, meas, experiment, t_main, tic=_tic_by_signal(scores_csv))
+        if t_sink is not None:
+            plot_sinkage(sig, experiment, t_sink, measured=meas)
+    return [Path(p) for p in (out_png, sinkage_png) if p is not None]
 
 
 def record_experiment(

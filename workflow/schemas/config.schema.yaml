@@ -27,9 +27,12 @@ properties:
     type: [string, "null"]
     default: null
   stop_time:
-    description: Simulated time of every run [s]; null = each experiment's full stop time.
+    description: >-
+      Simulated time of every run [s]; null = each experiment's full stop time. At most 600 s
+      (bunker.limits.MAX_STOP_TIME_S).
     type: [number, "null"]
     exclusiveMinimum: 0
+    maximum: 600
     default: null
   input:
     description: >-
@@ -165,9 +168,10 @@ properties:
           type: [string, "null"]
           default: null
         stop_time:
-          description: Simulated time of each run [s]; null = the experiment's.
+          description: Simulated time of each run [s]; null = the experiment's. At most 600 s.
           type: [number, "null"]
           exclusiveMinimum: 0
+          maximum: 600
           default: null
         table:
           description: >-
