@@ -5,9 +5,9 @@ tick grid, the recorded samples) and a preprocessing run's with its time base: a
 ``--stop-time 1e9`` or ``rate_hz: 1e9`` would otherwise end, after a while, in a ``MemoryError``
 (tens of TiB). These constants are the limits the command line, the runners
 (:func:`bunker.sim.run.stop_time_of`), the preprocessing options, the workflow's config schema
-(``workflow/schemas/config.schema.yaml``, ``maximum``) and :func:`bunker.steps.check_config` apply.
-No parameter file holds such a limit, so they are documented constants here; ``tests/faults`` checks
-that the schema states the same numbers.
+(``workflow/schemas/config.schema.yaml``, ``maximum``), :func:`bunker.steps.check_config` and the
+experiment files' reader (``stop_time_s``) apply. No parameter file holds such a limit, so they are
+documented constants here; ``tests/faults`` checks that the schema states the same numbers.
 """
 
 from __future__ import annotations
@@ -24,10 +24,11 @@ __all__ = [
     "check_time_base",
 ]
 
-MAX_STOP_TIME_S = 600.0
-"""Longest simulated time of one run [s]: ten minutes, 15 times the longest published experiment
-(39 s). The motor filter's grid of either model (0.1 ms, four arrays per side) then takes 0.4 GB,
-and a full-model solve about 1.5 h of wall time (RTF ~8)."""
+MAX_STOP_TIME_S = 3600.0
+"""Longest simulated time of one run [s]: an hour, 90 times the longest published experiment (39 s),
+also the largest ``stop_time_s`` an experiment file may give. The motor filter's grid of either model
+(0.1 ms, four arrays per side) then takes 2.3 GB, and a full-model solve about 8 h of wall time
+(RTF ~8)."""
 
 MAX_PREPROCESS_RATE_HZ = 10_000.0
 """Highest rate of the preprocessing time base (``rate_hz``) [Hz]: above the fastest recording the

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from bunker.forces import soil_laws
+from bunker.limits import MAX_STOP_TIME_S
 from bunker.spec._reader import Section, SpecError
 
 SOIL_KEYS = soil_laws.PARAMETERS
@@ -704,7 +705,7 @@ def build_experiment(data: dict, source: str, firmware: dict, firmware_source: s
         solver=e.str("solver"),
         start_rp=start,
         yaw=yaw,
-        stop_time=e.float("stop_time_s", positive=True, max=3600.0),
+        stop_time=e.float("stop_time_s", positive=True, max=MAX_STOP_TIME_S),
         output_interval=e.float("output_interval_s", positive=True, max=1.0),
         recorded_file=recorded_file,
         commanded=commanded,

@@ -148,7 +148,7 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
         for e in exps:
             for v in vars_:
                 try:
-                    _bound_run(load_setup(e, v, overrides, pdir), stop, f"experiment {e}", problems)
+                    load_setup(e, v, overrides, pdir)
                     checked.append(f"{e} x {v}")
                 except SpecError as exc:
                     problems.append(f"experiment {e}, variant {v}, overrides {overrides}: {exc}")
@@ -166,7 +166,7 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
         red_ov = overrides + list(red.get("overrides", []) or [])
         for e in red.get("experiments", []) or []:
             try:
-                _bound_run(load_setup(e, rvar, red_ov, pdir), stop, f"reduced experiment {e}", problems)
+                load_setup(e, rvar, red_ov, pdir)
                 checked.append(f"reduced {e} x {rvar}")
             except SpecError as exc:
                 problems.append(f"reduced, experiment {e}, overrides {red_ov}: {exc}")
@@ -190,13 +190,11 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
         except ConfigError as exc:
             problems.append(str(exc))
             continue
-        sw_stop = sw.get("stop_time", stop)
         _bound_stop_time(sw.get("stop_time"), f"{where}: stop_time", problems)
         for run in table.index:
             ov = overrides + sweep_overrides(table, run)
             try:
-                setup = load_setup(sw["experiment"], sw.get("variant"), ov, pdir)
-                _bound_run(setup, sw_stop, f"{where}, run {run}", problems)
+                load_setup(sw["experiment"], sw.get("variant"), ov, pdir)
                 checked.append(f"sweep {sw['name']} run {run}")
             except SpecError as exc:
                 problems.append(f"{where}, run {run}: {exc}")
@@ -206,7 +204,10 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
 
 
 def _bound_stop_time(t: Any, where: str, problems: list[str]) -> None:
-    """Add a problem when a configured stop time is above what a run accepts (:mod:`bunker.limits`)."""
+    """Add a problem when a configured stop time is above what a run accepts (:mod:`bunker.limits`).
+
+    An experiment file's own ``stop_time_s`` (or an override of it) is bounded by its reader.
+    """
     from bunker.errors import ArgumentError
     from bunker.limits import check_stop_time
 
@@ -215,12 +216,6 @@ def _bound_stop_time(t: Any, where: str, problems: list[str]) -> None:
             check_stop_time(t, where)
         except ArgumentError as exc:
             problems.append(str(exc))
-
-
-def _bound_run(setup: Any, stop_time: Any, where: str, problems: list[str]) -> None:
-    """Add a problem when a run's stop time (the config's, else its experiment's) is above the limit."""
-    if stop_time is None:
-        _bound_stop_time(setup.experiment.stop_time, f"{where}: stop_time_s", problems)
 
 
 def measured_spec(config: Mapping[str, Any], experiment: str) -> dict[str, Any] | None:

@@ -26,3 +26,24 @@ def truth() -> Truth:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(11)
+
+
+def write_vicon(path: Path, duration: float, rate: int) -> Path:
+    """A one-object Vicon Tracker export (mm, deg), ``duration`` s at ``rate`` Hz: a turn at 0.2 m/s."""
+    t = np.arange(int(duration * rate)) / rate
+    yaw = 0.2 * t
+    x, y = np.cumsum(0.2 * np.cos(yaw)) / rate, np.cumsum(0.2 * np.sin(yaw)) / rate
+    lines = ["Objects", str(rate), ",,Global Angle Bunker:Bunker,,,,,", "Frame,Sub Frame,RX,RY,RZ,TX,TY,TZ"]
+    lines.append(",,deg,deg,deg,mm,mm,mm")
+    lines += [
+        f"{k + 1},0,0,0,{np.degrees(yaw[k]):.6f},{1000 * x[k]:.6f},{1000 * y[k]:.6f},250"
+        for k in range(t.size)
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture
+def vicon_csv():
+    """:func:`write_vicon`, the writer of a small Vicon export (for the preprocessing command)."""
+    return write_vicon

@@ -261,8 +261,8 @@ def test_fetch_data_and_inputs_json_honour_the_umask(tmp_path, data_dir, umask_0
     assert {_mode(f) for f in (tmp_path / "private").iterdir()} == {0o600}
 
 
-def test_preprocess_outputs_honour_the_umask(tmp_path, umask_022):
-    src = _vicon_csv(tmp_path / "v.csv", duration=3.0, rate=100)
+def test_preprocess_outputs_honour_the_umask(tmp_path, umask_022, vicon_csv):
+    src = vicon_csv(tmp_path / "v.csv", duration=3.0, rate=100)
     assert main(["preprocess", "--source", str(src), "--out", str(tmp_path / "m")]) == 0
     assert {p.name: _mode(p) for p in (tmp_path / "m").iterdir()} == {
         "measured.csv": 0o644,
@@ -273,21 +273,6 @@ def test_preprocess_outputs_honour_the_umask(tmp_path, umask_022):
 def test_run_outputs_honour_the_umask(tmp_path, umask_022):
     write_result(_result(scene=True), tmp_path / "run")
     assert {_mode(p) for p in (tmp_path / "run").iterdir()} == {0o644}
-
-
-def _vicon_csv(path: Path, duration: float, rate: int) -> Path:
-    """A one-object Vicon Tracker export (mm, deg): a slow left turn at 0.2 m/s."""
-    t = np.arange(int(duration * rate)) / rate
-    yaw = 0.2 * t
-    x, y = np.cumsum(0.2 * np.cos(yaw)) / rate, np.cumsum(0.2 * np.sin(yaw)) / rate
-    lines = ["Objects", str(rate), ",,Global Angle Bunker:Bunker,,,,,", "Frame,Sub Frame,RX,RY,RZ,TX,TY,TZ"]
-    lines.append(",,deg,deg,deg,mm,mm,mm")
-    lines += [
-        f"{k + 1},0,0,0,{np.degrees(yaw[k]):.6f},{1000 * x[k]:.6f},{1000 * y[k]:.6f},250"
-        for k in range(t.size)
-    ]
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 # ------------------------------------------------------------------------ item 21: a failed fetch-data

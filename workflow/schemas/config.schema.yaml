@@ -28,11 +28,11 @@ properties:
     default: null
   stop_time:
     description: >-
-      Simulated time of every run [s]; null = each experiment's full stop time. At most 600 s
+      Simulated time of every run [s]; null = each experiment's full stop time. At most 3600 s
       (bunker.limits.MAX_STOP_TIME_S).
     type: [number, "null"]
     exclusiveMinimum: 0
-    maximum: 600
+    maximum: 3600
     default: null
   input:
     description: >-
@@ -168,10 +168,10 @@ properties:
           type: [string, "null"]
           default: null
         stop_time:
-          description: Simulated time of each run [s]; null = the experiment's. At most 600 s.
+          description: Simulated time of each run [s]; null = the experiment's. At most 3600 s.
           type: [number, "null"]
           exclusiveMinimum: 0
-          maximum: 600
+          maximum: 3600
           default: null
         table:
           description: >-
