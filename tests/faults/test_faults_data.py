@@ -32,14 +32,18 @@ SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 
 @pytest.fixture
 def tampered(tmp_path, data_dir) -> Path:
-    """A copy of the published files with one byte of Fig_20_speeds.mat changed."""
+    """A copy of the published files with Fig_20_speeds.mat edited in its text header (still readable)."""
+    from bunker.sim.inputs import read_recorded_speeds
+
     d = tmp_path / "published"
     shutil.copytree(data_dir, d)
     f = d / "Fig_20_speeds.mat"
     f.chmod(0o644)
     data = bytearray(f.read_bytes())
-    data[-1] ^= 0x01  # still a readable .mat file: only the checksum tells
+    assert data[0x34:0x37] == b"Sat"  # "Created on: Sat Jul 20 ..." in the 116-byte MATLAB 5 header
+    data[0x34:0x37] = b"Sun"
     f.write_bytes(bytes(data))
+    assert read_recorded_speeds(f).t.size == 1901  # a reader alone would take it: only the checksum tells
     return d
 
 
