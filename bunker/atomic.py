@@ -191,9 +191,9 @@ def check_output_dir(out_dir: str | Path, names: Iterable[str] = (), what: str =
 def _keep_aside(target: Path, backup: Path) -> None:
     """Keep the old ``target`` at ``backup``: a hard link, or a copy where links are refused."""
     try:
-        os.link(target, backup)
+        os.link(target, backup, follow_symlinks=False)
     except OSError:
-        shutil.copy2(target, backup)
+        shutil.copy2(target, backup, follow_symlinks=False)
 
 
 def _commit(

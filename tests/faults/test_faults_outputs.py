@@ -212,6 +212,14 @@ def test_out_below_a_file_and_a_directory_in_the_way(tmp_path, capsys):
     assert f"--out {tmp_path / 'f'} is a file" in capsys.readouterr().err
 
 
+def test_rig_out_is_a_file_is_found_before_the_solve(tmp_path, capsys):
+    target = tmp_path / "rig.txt"
+    target.write_text("x")
+    rc, wall = _timed_main(["rig", "sinkage", "--out", str(target), "--quiet"])
+    assert rc == 2 and wall < 20.0
+    assert f"bunker rig sinkage: error: --out {target} is a file, not a directory" in capsys.readouterr().err
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_unwritable_out_is_found_before_the_solve(tmp_path):
     ro = tmp_path / "ro"
