@@ -217,7 +217,9 @@ def _commit(
                 _keep_aside(t, backups[t])
             except OSError as exc:
                 raise _error(
-                    type(exc), exc.errno, f"{t}: cannot keep the old file for a rollback ({exc.strerror})"
+                    type(exc),
+                    exc.errno,
+                    f"{t}: cannot keep the old file for a rollback ({exc.strerror or exc})",
                 ) from None
     done: list[Path] = []
     try:
@@ -228,7 +230,7 @@ def _commit(
                 raise _error(
                     type(exc),
                     exc.errno,
-                    f"{t}: cannot be replaced ({exc.strerror}); the earlier outputs are kept",
+                    f"{t}: cannot be replaced ({exc.strerror or exc}); the earlier outputs are kept",
                 ) from None
             done.append(t)
         for t in removals:
@@ -238,7 +240,7 @@ def _commit(
                 raise _error(
                     type(exc),
                     exc.errno,
-                    f"{t}: cannot be removed ({exc.strerror}); the earlier outputs are kept",
+                    f"{t}: cannot be removed ({exc.strerror or exc}); the earlier outputs are kept",
                 ) from None
             done.append(t)
     except BaseException:
