@@ -15,6 +15,7 @@ of the user's own, under another name) is hashed and recorded, not checked.
 
 from __future__ import annotations
 
+import functools
 import os
 import urllib.request
 from importlib import resources
@@ -66,14 +67,14 @@ def default_data_dir() -> Path:
 
 def published_entries(manifest: Path = MANIFEST):
     """Manifest entries of the published files (those under ``published/``)."""
-    from bunker.data.manifest import load_measurement_manifest
+    from bunker.manifest import load_measurement_manifest
 
     return [e for e in load_measurement_manifest(manifest) if e.file.startswith("published/")]
 
 
 def verify_file(path: Path, sha256: str) -> None:
     """Raise :class:`DataError` (a ``ValueError``) naming the file if its SHA-256 differs from ``sha256``."""
-    from bunker.data.manifest import sha256_of
+    from bunker.manifest import sha256_of
 
     got = sha256_of(path)
     if got != sha256:
@@ -81,8 +82,19 @@ def verify_file(path: Path, sha256: str) -> None:
 
 
 def published_checksums(manifest: Path = MANIFEST) -> dict[str, str]:
-    """File name -> SHA-256 of every published file of the manifest."""
-    return {Path(e.file).name: e.sha256 for e in published_entries(manifest)}
+    """File name -> SHA-256 of every published file of the manifest.
+
+    Read once per version of the manifest file (its path, size and modification time): parsing the
+    YAML takes tens of milliseconds, and every run asks.
+    """
+    st = Path(manifest).stat()
+    return dict(_checksums(str(manifest), st.st_size, st.st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=8)
+def _checksums(manifest: str, size: int, mtime_ns: int) -> tuple[tuple[str, str], ...]:
+    """:func:`published_checksums` of one version of the manifest (``size`` and ``mtime_ns`` key it)."""
+    return tuple((Path(e.file).name, e.sha256) for e in published_entries(Path(manifest)))
 
 
 def verify_published(path: Path, manifest: Path = MANIFEST) -> dict[str, str]:
@@ -100,7 +112,7 @@ def verify_published(path: Path, manifest: Path = MANIFEST) -> dict[str, str]:
         DataError: the name is a published file's and the SHA-256 differs; the message names the file,
             both checksums, the manifest and what to do.
     """
-    from bunker.data.manifest import sha256_of
+    from bunker.manifest import sha256_of
 
     path = Path(path)
     got = sha256_of(path)
@@ -146,7 +158,7 @@ def input_files(
     Raises:
         DataError: the recorded input is a published file that fails its checksum.
     """
-    from bunker.data.manifest import sha256_of
+    from bunker.manifest import sha256_of
 
     out = []
     path = recorded_input_path(setup.experiment, data_dir, input_source) if recorded else None

@@ -95,7 +95,7 @@ def _provide_file(target, staged, src, entry, download, timeout) -> tuple[str | 
     """
     import urllib.request
 
-    from bunker.data.manifest import sha256_of
+    from bunker.manifest import sha256_of
 
     def mismatch(path: Path) -> str:
         got = sha256_of(path)

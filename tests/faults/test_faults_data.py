@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from bunker.cli import main
-from bunker.data.manifest import sha256_of
+from bunker.manifest import sha256_of
 from bunker.errors import ArgumentError, DataError
 from bunker.limits import MAX_PREPROCESS_RATE_HZ, MAX_STOP_TIME_S, MAX_TIME_BASE_SAMPLES
 from bunker.published import published_checksums
