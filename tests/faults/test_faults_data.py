@@ -20,9 +20,9 @@ import pytest
 import yaml
 
 from bunker.cli import main
-from bunker.manifest import sha256_of
 from bunker.errors import ArgumentError, DataError
 from bunker.limits import MAX_PREPROCESS_RATE_HZ, MAX_STOP_TIME_S, MAX_TIME_BASE_SAMPLES
+from bunker.manifest import sha256_of
 from bunker.published import published_checksums
 from bunker.spec import load_setup
 

@@ -312,7 +312,16 @@ def test_ctrl_c_during_a_solve_exits_130_quietly_with_the_old_results(tmp_path):
     old = _old_run(out)
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     cmd = [sys.executable, "-m", "bunker.cli", "simulate", "fig21", "--stop-time", "5", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        # a background job of a shell without job control starts with SIGINT ignored (POSIX), and
+        # Python then installs no KeyboardInterrupt handler: give the command the terminal's default
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         lines = []
         deadline = time.monotonic() + 400
