@@ -51,7 +51,8 @@ def simulate_experiment(
 
     Returns:
         The run metadata (content of ``run.json``), with ``data_dir``, ``warnings`` and ``input_files``
-        (path, SHA-256 and check of the recorded input and of every parameter file).
+        (path, SHA-256 and check of the recorded input, every parameter file and the reduced model's
+        belt path file).
 
     Raises:
         BunkerError: bad names, overrides or inputs, a published input that fails its checksum, or a
@@ -94,6 +95,11 @@ def simulate_experiment(
         belt_file=Path(belt_file) if belt_file is not None else None,
         allow_short_input=allow_short_input,
     )
+    belt = res.info.get("belt_path")
+    if belt and Path(belt).is_file():  # the reduced model's settled belt path (a cached file)
+        from bunker.manifest import sha256_of
+
+        inputs.append({"role": "belt path", "path": str(belt), "sha256": sha256_of(belt), "checked": "-"})
     res.info.update(data_dir=None if data is None else str(data), warnings=warnings, input_files=inputs)
     write_result(res, Path(out_dir))
     if log is not None and summary:

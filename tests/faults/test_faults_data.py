@@ -104,6 +104,19 @@ def test_run_json_lists_every_input_file_with_its_sha256(tmp_path, data_dir):
     assert info["data_dir"] == str(data_dir) and info["warnings"] == []
 
 
+def test_reduced_run_json_lists_its_belt_path_file(tmp_path, data_dir):
+    """The settled belt path (``belt_path: settled``, the user cache) is an input file too."""
+    from bunker.steps import simulate_experiment
+
+    info = simulate_experiment(
+        "fig20", None, tmp_path / "out", model="reduced", data_dir=data_dir, stop_time=0.2
+    )
+    roles = [f["role"] for f in info["input_files"]]
+    assert roles[0] == "recorded input" and roles[-1] == "belt path" and set(roles[1:-1]) == {"parameters"}
+    assert info["input_files"][-1]["path"] == info["belt_path"]
+    assert info["input_files"][-1]["sha256"] == sha256_of(info["belt_path"])
+
+
 def test_pipeline_input_step_refuses_a_corrupt_copy(tmp_path, data_dir):
     """results/published: an edited copy without a good one to replace it fails the step (no fallback)."""
     from bunker import steps
