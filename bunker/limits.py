@@ -3,8 +3,9 @@
 A run's memory grows with its simulated time (the motor filter's grid at 0.1 ms, the reduced model's
 tick grid, the recorded samples) and a preprocessing run's with its time base: a mistyped
 ``--stop-time 1e9`` or ``rate_hz: 1e9`` would otherwise end, after a while, in a ``MemoryError``
-(tens of TiB). These constants are the limits the command line, the runners
-(:func:`bunker.sim.run.stop_time_of`), the preprocessing options, the workflow's config schema
+(tens of TiB). These constants are the limits the runners (:func:`bunker.sim.run.prepare` when it
+builds the motor filter, :func:`bunker.reduced.run_reduced`: every ``--stop-time``), the
+preprocessing options, the workflow's config schema
 (``workflow/schemas/config.schema.yaml``, ``maximum``), :func:`bunker.steps.check_config` and the
 experiment files' reader (``stop_time_s``) apply. No parameter file holds such a limit, so they are
 documented constants here; ``tests/faults`` checks that the schema states the same numbers.

@@ -180,6 +180,9 @@ def run(
     if initial_state is not None:
         _check_state(initial_state, setup)
     t_end = stop_time_of(setup, stop_time)
+    from bunker.limits import check_stop_time
+
+    check_stop_time(t_end)  # the grids below grow with t_end: bounded before they are allocated
     if sprocket_input is None:  # a published recording must match the manifest's checksum
         from bunker.published import recorded_input_path, verify_published
 

@@ -58,14 +58,12 @@ def stop_time_of(setup: Setup, stop_time: float | None) -> float:
     """The simulated time of a run [s]: ``stop_time``, or the experiment's when None.
 
     Raises:
-        ArgumentError: not a positive finite number, or above :data:`bunker.limits.MAX_STOP_TIME_S`
-            (checked before anything is allocated).
+        ArgumentError: not a positive finite number.
     """
-    from bunker.limits import check_stop_time
-
-    if stop_time is not None:
-        return check_stop_time(stop_time, "stop time")
-    return check_stop_time(setup.experiment.stop_time, f"{setup.experiment.source}: stop_time_s")
+    t_end = float(stop_time if stop_time is not None else setup.experiment.stop_time)
+    if not (t_end > 0 and math.isfinite(t_end)):
+        raise ArgumentError(f"stop time must be a positive number of seconds, got {stop_time!r}")
+    return t_end
 
 
 def sinkage_element(setup: Setup) -> int:
@@ -105,6 +103,10 @@ def prepare(
 
     exp = setup.experiment
     t_end = stop_time_of(setup, stop_time)
+    if drives is None:  # the filter's grid below grows with t_end: bounded before it is allocated
+        from bunker.limits import check_stop_time
+
+        check_stop_time(t_end)
     sinkage_element(setup)
     sin = (
         sprocket_input

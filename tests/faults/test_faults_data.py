@@ -206,8 +206,13 @@ def test_experiment_stop_time_is_bounded_by_the_same_limit():
         load_setup("fig21", overrides=["experiment.stop_time_s=1e9"])
     setup = load_setup("fig21", overrides=[f"experiment.stop_time_s={MAX_STOP_TIME_S}"])
     assert stop_time_of(setup, None) == MAX_STOP_TIME_S == 3600.0
+    from bunker.reduced import run_reduced
+    from bunker.sim.run import prepare
+
     with pytest.raises(ArgumentError, match=r"stop time 3600.5 s is above the limit of 3600 s"):
-        stop_time_of(setup, 3600.5)
+        prepare(setup, None, stop_time=3600.5)  # before the model is built
+    with pytest.raises(ArgumentError, match=r"stop time 3600.5 s is above the limit of 3600 s"):
+        run_reduced(setup, stop_time=3600.5)
 
 
 def test_preprocess_rate_is_bounded(tmp_path, capsys, vicon_csv):

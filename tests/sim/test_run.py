@@ -104,7 +104,7 @@ def test_bad_inputs_leave_no_output(tmp_path, capsys):
     assert (
         main(["simulate", "fig15", "--data-dir", str(corrupt), "--stop-time", "0.05", "--out", str(out)]) == 2
     )
-    assert "Fig_15_speeds.mat: not a readable MATLAB file" in capsys.readouterr().err
+    assert "Fig_15_speeds.mat: SHA-256" in capsys.readouterr().err  # a published name: its checksum first
     assert not out.exists()
 
 
