@@ -147,6 +147,8 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
         if s not in COLUMNS:
             problems.append(f"metrics.signals: unknown column {s!r}; valid: {', '.join(COLUMNS)}")
     overrides = list(config.get("overrides", []))
+    stop = config.get("stop_time")
+    _bound_stop_time(stop, "stop_time", problems)
     if not problems:
         for e in exps:
             for v in vars_:
@@ -193,6 +195,7 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
         except ConfigError as exc:
             problems.append(str(exc))
             continue
+        _bound_stop_time(sw.get("stop_time"), f"{where}: stop_time", problems)
         for run in table.index:
             ov = overrides + sweep_overrides(table, run)
             try:
@@ -203,6 +206,21 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
     if problems:
         raise ConfigError("invalid workflow configuration:\n  - " + "\n  - ".join(problems))
     return checked
+
+
+def _bound_stop_time(t: Any, where: str, problems: list[str]) -> None:
+    """Add a problem when a configured stop time is above what a run accepts (:mod:`bunker.limits`).
+
+    An experiment file's own ``stop_time_s`` (or an override of it) is bounded by its reader.
+    """
+    from bunker.errors import ArgumentError
+    from bunker.limits import check_stop_time
+
+    if t is not None:
+        try:
+            check_stop_time(t, where)
+        except ArgumentError as exc:
+            problems.append(str(exc))
 
 
 def measured_spec(config: Mapping[str, Any], experiment: str) -> dict[str, Any] | None:
