@@ -89,15 +89,16 @@ def test_slip_estimator_converges_on_the_reduced_plant(tmp_path):
     assert (out / "slip_estimator_reduced.png").read_bytes()[:8] == PNG
 
 
-def test_slip_estimator_same_seed_same_output(tmp_path):
-    """Two runs with seed 3 write identical estimates; seed 4 draws other noise and another prior."""
-    files = []
-    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
-        out = tmp_path / name
-        slip_estimator.main(["--duration", "0.6", "--seed", str(seed), "--out", str(out)])
-        files.append((out / "estimates.csv").read_bytes())
-    assert files[0] == files[1]
-    assert files[0] != files[2]
+def test_slip_estimator_same_seed_same_output():
+    """Two runs with seed 3 give identical estimates; seed 4 draws other noise and another prior."""
+    setup, path = slip_estimator.circle_setup("fig20", 2.0, 0.25)
+    controller = slip_estimator.PurePursuit(path, lookahead=0.8, speed=0.5)
+    opts = slip_estimator.parser().parse_args(["--out", "unused"])
+    runs = [slip_estimator.estimate(setup, controller, "reduced", 0.6, 0.1, seed, opts) for seed in (3, 3, 4)]
+    pd.testing.assert_frame_equal(runs[0].estimates, runs[1].estimates, check_exact=True)
+    pd.testing.assert_frame_equal(runs[0].signals, runs[1].signals, check_exact=True)
+    assert not np.allclose(runs[0].estimates.icr_y_right, runs[2].estimates.icr_y_right)
+    assert not np.allclose(runs[0].prior, runs[2].prior)
 
 
 def test_slip_estimator_names_a_bad_option(tmp_path):
@@ -110,3 +111,16 @@ def test_slip_estimator_names_a_bad_option(tmp_path):
     )
     assert proc.returncode != 0 and "Traceback" not in proc.stderr
     assert "--q-icr 0.0 must be a positive number" in proc.stderr
+
+
+def test_slip_estimator_with_motion_capture_separates_yaw_and_icr_x(tmp_path):
+    """With the motion-capture pose (``--mocap``) the yaw is known to 1e-3 rad and xc, which GNSS alone
+    confuses with the yaw in a steady turn, converges: its second-half RMS error below half the no-slip
+    prior's (measured 1.9 vs 5.3 cm after 6 s; GNSS only 6.0 cm)."""
+    summary = slip_estimator.main(["--duration", "6", "--mocap", "--out", str(tmp_path / "m")])
+    err = summary["errors"]
+    assert summary["mocap"] is True
+    assert err["yaw"]["rms_second_half"] < 1e-3
+    assert err["position"]["rms_second_half"] < 2e-3
+    assert err["icr_x"]["rms_second_half"] < 0.5 * err["icr_x"]["prior_rms_second_half"]
+    assert err["icr_y_right"]["rms_second_half"] < 0.5 * err["icr_y_right"]["prior_rms_second_half"]
