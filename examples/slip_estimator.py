@@ -28,8 +28,8 @@ speeds v_l = r_p w_l, v_r = r_p w_r with the pitch radius r_p (``bunker.sim.run.
     vx = (v_r yl - v_l yr) / (yl - yr)           RP's forward speed [m/s]
     vy = -wz xc                                  RP's lateral speed [m/s]
 
-Prediction, at every IMU output (100 Hz, T = 0.01 s) and GNSS epoch, over the step dt since the last
-event (Euler)::
+Prediction, to every reading's time (encoder message, IMU output at 100 Hz with T = 0.01 s, GNSS
+epoch, motion-capture frame) over the step dt since the last one (Euler)::
 
     x   += dt (vx cos psi - vy sin psi)
     y   += dt (vx sin psi + vy cos psi)
@@ -52,6 +52,11 @@ Updates:
   h = (x, y) + R(psi) r_A (r_A = ``antenna_offset_m`` of ``params/sensors/gnss.yaml``, horizontal
   part); R = ``std_h_m``^2 I as the receiver reports it (7 mm + 1 ppm RTK fixed). Positions fix the
   forward and lateral speed, hence (with wz) the ICRs' mean y and xc; and the heading.
+* motion capture (``--mocap``), every frame not occluded (120 Hz): z = (``x``, ``y``, ``yaw``) of the
+  tracked body against h = ((x, y) + R(psi) r_B, psi) (r_B = ``body_offset_m``), the yaw innovation
+  wrapped to (-pi, pi]; R = diag(sigma_p^2, sigma_p^2, sigma_a^2) with ``position_std_m`` (0.3 mm) and
+  ``attitude_std_rad`` (5e-4 rad) of ``params/sensors/mocap.yaml``. The paper's motion capture is
+  indoors; on the simulated field it shows what a heading sensor adds: yaw and xc separate.
 
 The standard EKF update (Joseph form): K = P H^T (H P H^T + R)^-1, s += K (z - h), P = (I - K H) P
 (I - K H)^T + K R K^T. When the vehicle drives straight (wz -> 0) the ICRs are not observable and their
@@ -62,13 +67,8 @@ error 6.0 cm after 6 s, no better than the prior's 0, and 2.6 cm after 20 s, see
 error stays a few tenths of the prior's sigma; both separate faster when the yaw rate changes (an
 S-curve) or with a heading sensor (``--mocap``: 1.9 cm and 2e-4 rad after 6 s). yl and yr converge
 within a second of turning (second-half RMS 4.1 and 4.8 cm after 6 s, the prior's 7.7 and 15.1 cm;
-the truth itself wanders by ~ +-5 cm at 50 Hz in the steady turn).
-
-* motion capture (``--mocap``), every frame not occluded (120 Hz): z = (``x``, ``y``, ``yaw``) of the
-  tracked body against h = ((x, y) + R(psi) r_B, psi) (r_B = ``body_offset_m``), the yaw innovation
-  wrapped to (-pi, pi]; R = diag(sigma_p^2, sigma_p^2, sigma_a^2) with ``position_std_m`` (0.3 mm) and
-  ``attitude_std_rad`` (5e-4 rad) of ``params/sensors/mocap.yaml``. The paper's motion capture is
-  indoors; on the simulated field it shows what a heading sensor adds: yaw and xc separate.
+the truth itself wanders by ~ +-5 cm at 50 Hz in the steady turn). The full model's ICRs vibrate more
+(+-10 cm at ~10 Hz): after 3 s, second-half RMS 9.3 and 10.4 cm against the prior's 12.5 and 20.4 cm.
 
 Prior: the pose drawn about the true start pose with the standard deviations ``--sigma0-pos`` (0.05 m)
 and ``--sigma0-yaw`` (0.05 rad) (the user placing the robot); the ICRs on the no-slip geometry: yl, yr
