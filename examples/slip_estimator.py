@@ -175,16 +175,27 @@ class IcrEkf:
         self.noise = noise
         self.antenna = np.asarray(antenna, float)
         self.u = (0.0, 0.0)  # track speeds (left, right) [m/s], the latest encoder message
+        self.t = 0.0  # the time the estimate is at [s]
 
     def velocities(self) -> tuple[float, float, float]:
         """(vx, vy, wz) of the current state and input [m/s, m/s, rad/s]."""
         return icr_kinematics(self.s, *self.u)
 
     def predict(self, dt: float) -> None:
-        """Propagate over ``dt`` [s] with the held input."""
+        """Propagate over ``dt`` [s] with the held input.
+
+        Raises:
+            FloatingPointError: the ICRs' spread yl - yr has collapsed (below 1 cm: the filter diverged;
+                a smaller ``--q-icr`` or a tighter prior keeps it apart).
+        """
         if dt <= 0.0:
             return
         s, n = self.s, self.noise
+        if not s[3] - s[4] > 0.01:
+            raise FloatingPointError(
+                f"IcrEkf: at t = {self.t:.3f} s the ICRs' spread yl - yr = {s[3] - s[4]:.4g} m has "
+                "collapsed (below 0.01 m)"
+            )
         vx, vy, wz = icr_kinematics(s, *self.u)
         J, Ju = kinematics_jacobians(s, *self.u)
         c, sn = math.cos(s[2]), math.sin(s[2])
@@ -243,14 +254,12 @@ class IcrEkf:
         r[2] = math.remainder(yaw - self.s[2], 2 * math.pi)  # the tracker's yaw is wrapped
         self._update(r, H, np.diag([std_pos**2, std_pos**2, std_yaw**2]))
 
-    def step(
-        self, obs: Observation, pitch_radius: float, t_last: float, mocap=None
-    ) -> list[tuple[float, np.ndarray]]:
+    def step(self, obs: Observation, pitch_radius: float, mocap=None) -> list[tuple[float, np.ndarray]]:
         """Process one observation's readings in time order (encoders, then IMU, then GNSS at a tie).
 
         Args:
             obs: the plant's observation (its readings due in the step).
-            pitch_radius: r_p [m/rad]; t_last: the time the filter is at [s].
+            pitch_radius: r_p [m/rad].
             mocap: None (GNSS only), or the motion-capture spec (``setup.sensors.mocap``: its body
                 offset and sigmas) to update with its frames too (after the GNSS at a tie).
 
@@ -279,8 +288,8 @@ class IcrEkf:
                     events.append((t, 3, v))
         out = []
         for t, kind, val in sorted(events, key=lambda e: (e[0], e[1])):
-            self.predict(t - t_last)
-            t_last = t
+            self.predict(t - self.t)
+            self.t = t
             if kind == 0:
                 self.u = val
             elif kind == 1:
@@ -353,13 +362,11 @@ def estimate(
     s0[:3] += sig0[:3] * rng.standard_normal(3)
     ekf = IcrEkf(s0, np.diag(sig0**2), noise, antenna=sensors.gnss.antenna_offset[:2])
     rows = [(0.0, np.concatenate([s0, sig0, np.zeros(5)]))]
-    t_last = 0.0
     for _ in range(int(round(duration / dt))):
         tr = obs.truth
         v, omega, _e = controller.command(tr["x"], tr["y"], tr["yaw"])
         obs = plant.step(dt, v=v, omega=omega)
-        rows += ekf.step(obs, geometry.pitch_radius, t_last, sensors.mocap if a.mocap else None)
-        t_last = obs.t
+        rows += ekf.step(obs, geometry.pitch_radius, sensors.mocap if a.mocap else None)
     signals = plant.signals()
     t = np.array([r[0] for r in rows])
     est = pd.DataFrame(
@@ -490,7 +497,7 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(str(exc))
     try:
         run = estimate(setup, controller, a.model, a.duration, a.dt, a.seed, a)
-    except BunkerError as exc:  # a bad period (PlantError), a solver failure (SimulationError)
+    except (BunkerError, FloatingPointError) as exc:  # a bad period, a solver failure, a diverged filter
         sys.exit(f"slip_estimator.py: {exc}")
     geometry = track_geometry(setup.vehicle)
     err = errors(run, geometry.track_y)

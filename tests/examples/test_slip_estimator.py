@@ -124,3 +124,12 @@ def test_slip_estimator_with_motion_capture_separates_yaw_and_icr_x(tmp_path):
     assert err["position"]["rms_second_half"] < 2e-3
     assert err["icr_x"]["rms_second_half"] < 0.5 * err["icr_x"]["prior_rms_second_half"]
     assert err["icr_y_right"]["rms_second_half"] < 0.5 * err["icr_y_right"]["prior_rms_second_half"]
+
+
+def test_filter_refuses_a_collapsed_icr_spread():
+    """With the two track ICRs on top of each other the ICR model has no yaw rate: predict() says so
+    (with the time and the spread) instead of dividing by zero."""
+    noise = slip_estimator.Noise(1e-3, 1e-3, 0.005, 0.002, 0.05)
+    ekf = slip_estimator.IcrEkf(np.array([0, 0, 0, 0.1, 0.095, 0.0]), np.eye(6) * 0.01, noise)
+    with pytest.raises(FloatingPointError, match=r"spread yl - yr = 0.005 m has collapsed"):
+        ekf.predict(0.01)
