@@ -41,7 +41,6 @@ the results) and those of the law (see :mod:`bunker.forces.terrain_contact`).
 from __future__ import annotations
 
 import math
-import types
 from collections import namedtuple
 
 import numpy as np
@@ -322,13 +321,15 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
         else:
             z, isoil = sf.query(px, py, tf, soils)
             sigma[p] = z - pz
-            soil[p, :] = soils[isoil, :]
+            for c in range(soils.shape[1]):
+                soil[p, c] = soils[isoil, c]
         if sigma[p] > 0.0 and (p < 2 or has):
             any_contact = True
     if any_contact and flat:
         for p in range(tc.N_POINTS):
             _, isoil = sf.query(pts[p, 0], pts[p, 1], tf, soils)
-            soil[p, :] = soils[isoil, :]
+            for c in range(soils.shape[1]):
+                soil[p, c] = soils[isoil, c]
     if not any_contact:
         # no active point below the surface: the law reduces to the exact decay of the shear state
         decay = math.exp(-consts[tc.C_KAPPA_J] * h)
@@ -367,22 +368,8 @@ def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, w
     return ElementLoad(True, (f0, f1, f2), (t0, t1, t2), (rs[0], rs[1], rs[2]))
 
 
-def inline_clone(dispatcher, **globals_update):
-    """An ``inline='always'`` numba function with the SAME Python source as ``dispatcher`` (its globals
-    optionally redirected, e.g. to inlined callees)."""
-    py = dispatcher.py_func
-    g = dict(py.__globals__)
-    g.update(globals_update)
-    fn = types.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
-    return njit(inline="always")(fn)
-
-
-element_contact_inline = inline_clone(element_contact)
-""":func:`element_contact` inlined into the caller (the law stays a call): a call with this many array
-arguments costs about as much as a far-away element's whole evaluation."""
-
-_tc_inline = types.ModuleType("bunker.forces.terrain_contact_inline")
-_tc_inline.__dict__.update({k: v for k, v in vars(tc).items() if not k.startswith("__")})
-_tc_inline.element_terrain_load = inline_clone(tc.element_terrain_load)
-element_contact_law_inline = inline_clone(element_contact, tc=_tc_inline)
-""":func:`element_contact` with the law inlined too (same source; the reduced model's element loop)."""
+element_contact_inline = njit(inline="always")(element_contact.py_func)
+""":func:`element_contact` inlined into the caller (same source; the law stays a call): a call with this
+many array arguments costs about as much as a far-away element's whole evaluation. Inlined into a
+function compiled without reference counting (``_nrt=False``, :func:`bunker.reduced.model._loads_track`)
+it costs no reference-count updates for the arrays it takes out of its bundles."""

@@ -230,15 +230,20 @@ Recording = namedtuple("Recording", "reference_point sinkage_element")
 """What the samples report: the reference point RP in C [m] (3,), the element whose grouser sinkage is
 recorded."""
 
-_element_contact = te.element_contact_law_inline
+_element_contact = te.element_contact_inline
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _loads_track(s, r, R, nu, step, model, committed, trial, sc):
     """Terrain force and torque about the CoM (both world) of the elements of track s at (r, R, nu).
 
     Writes the trial contact states of that track's elements; the force and torque go to ``sc.Fp``,
     ``sc.Tp`` (``sc``: this track's :data:`Scratch`).
+
+    Compiled without numba's reference counting (``_nrt=False``; numba refuses to compile an
+    allocation here, so every array is one the caller owns): taking the ~30 arrays of the bundles apart
+    per element cost an atomic increment and decrement each, 48 of 78 us per residual on fig15 (100 of the
+    160 elements near the ground, 21 in contact).
     """
     slot_p = model.slot_p
     slot_d = model.slot_d

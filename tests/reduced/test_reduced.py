@@ -66,7 +66,7 @@ def test_belt_pitch_radius_is_the_firmware_wheel_radius():
 
 
 def test_the_element_law_is_the_full_models():
-    """The reduced loop calls the full model's per-element contact (an inlined clone of the same source)."""
+    """The reduced loop calls the full model's per-element contact (inlined, the same source)."""
     from bunker.conventions import M_AUTHORS
     from bunker.forces import terrain_contact as tc
     from bunker.forces import track_element as te
@@ -75,7 +75,7 @@ def test_the_element_law_is_the_full_models():
 
     setup = load_setup("fig20")
     P = _consts(setup, rm.lumped_vehicle(setup.vehicle))
-    assert rm._element_contact is te.element_contact_law_inline
+    assert rm._element_contact is te.element_contact_inline
     consts = ad._effective_consts(P.law, 5e-3)
     rng = np.random.default_rng(3)
     n_contact = 0
