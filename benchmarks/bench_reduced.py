@@ -16,6 +16,12 @@ Target: >= 100x faster than real time (RTF <= 0.01) on this 2-core machine.
 ``--horizon H`` measures a controller's loop instead: the experiment in calls of H seconds, each
 continuing from the last one's ``result.state``; it prints the wall time per call, the loop's speed
 against real time and the TIC of the joined signals against one call over the whole time.
+
+``--residual N`` measures the compiled core's cost per Newton residual instead (the place to profile
+the per-element contact): it runs the experiment to ``--stop-time`` (default 10 s) and evaluates the
+residual at the state reached (step h = ``reduced.step_size_s``) N times in a compiled loop, 7 repeats,
+and prints the CPU time per residual (``time.process_time``: less sensitive to a busy second core than
+wall time) and the elements in contact.
 """
 
 from __future__ import annotations
@@ -57,9 +63,19 @@ def main() -> int:
         help="instead: a controller's loop, calls of this many seconds each continuing from the last "
         "one's state (initial_state) over the experiment's recorded input; prints the wall time per call",
     )
+    ap.add_argument(
+        "--residual",
+        type=int,
+        default=None,
+        metavar="N",
+        help="instead: the CPU time of one Newton residual at the state reached at --stop-time "
+        "(default 10 s), from N evaluations in a compiled loop",
+    )
     args = ap.parse_args()
     if args.horizon is not None:
         return horizon_loop(args)
+    if args.residual is not None:
+        return residual_cost(args)
 
     import pandas as pd
 
@@ -160,6 +176,69 @@ def horizon_loop(args) -> int:
             "loop_times_faster_than_real_time": round(n_calls * h / walls.sum(), 1),
             "one_call_times_faster_than_real_time": round(1.0 / one.info["real_time_factor"], 1),
             "tic_loop_vs_one_call": {k: float(f"{v:.3g}") for k, v in tics(joined, one.signals).items()},
+        }
+        report.append(row)
+        print(json.dumps(row, indent=2), flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def residual_cost(args) -> int:
+    """CPU time per residual of the reduced model's compiled core at the state of a run's end."""
+    import time
+
+    import numpy as np
+    from numba import njit
+
+    from bunker.conventions import GRAVITY_W
+    from bunker.forces import track_element as te
+    from bunker.model import adapter as ad
+    from bunker.published import default_data_dir
+    from bunker.reduced import model as rm
+    from bunker.reduced import run_reduced
+    from bunker.reduced.belt import belt_path
+    from bunker.reduced.run import _model_consts
+    from bunker.spec import SIDES, load_setup
+
+    @njit
+    def evaluate(n, nu, step, body, model, committed, trial, sc, res):
+        for _ in range(n):
+            rm._residual(nu, step, body, model, committed, trial, sc, res)
+
+    data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
+    t_end = 10.0 if args.stop_time is None else args.stop_time
+    report = []
+    for exp in args.experiment or ["fig15", "fig20"]:
+        setup = load_setup(exp, overrides=args.overrides)
+        st = run_reduced(setup, data_dir, "auto", t_end).state
+        rv, P = _model_consts(setup, belt_path(setup, None))
+        h = float(setup.reduced.step_size)
+        model = P._replace(law=ad._effective_consts(P.law, h))
+        ne = setup.vehicle.track.n
+        committed = te.PointStates(*(np.array(a, float) for a in st.contact), np.zeros((2 * ne, 4)))
+        trial = te.point_states(2 * ne)
+        # belt speeds at the end: the motor speeds (SIDES order) through the drive to the belt coordinate
+        belt_speed = rv.belt_sign * rv.sprocket_radius * rv.drive_ratio * np.asarray(st.motor_speed, float)
+        step = rm.Step(h, st.nu.copy(), st.r.copy(), st.R.copy(), st.belt.copy(), belt_speed)
+        body = rm.Body(float(rv.mass), np.ascontiguousarray(rv.inertia), np.asarray(GRAVITY_W, float))
+        inputs = (st.nu.copy(), step, body, model, committed, trial, rm.scratch(), np.zeros(6))
+        evaluate(1, *inputs)  # compile
+        per_call = []
+        for _ in range(7):
+            t0 = time.process_time()
+            evaluate(args.residual, *inputs)
+            per_call.append((time.process_time() - t0) / args.residual)
+        in_contact = np.any(trial.pressure > 0.0, axis=1).reshape(len(SIDES), ne).sum(axis=1)
+        row = {
+            "experiment": exp,
+            "state_at_s": t_end,
+            "residual_cpu_us": {
+                "min": round(1e6 * min(per_call), 2),
+                "median": round(1e6 * np.median(per_call), 2),
+            },
+            "elements": 2 * ne,
+            "elements_in_contact": dict(zip(SIDES, (int(c) for c in in_contact), strict=True)),
         }
         report.append(row)
         print(json.dumps(row, indent=2), flush=True)

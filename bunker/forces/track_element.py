@@ -238,7 +238,7 @@ def far_states(geometry, grousers, e, decay, v_origin, omega, committed, k, tria
         trial.pressure[k, p] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def element_contact(motion, track, e, consts, h, committed, delayed, k, trial, work):
     """Terrain load on one element and its trial contact states (module docstring: frames, points, signs).
 

@@ -192,7 +192,7 @@ def _n_point(frames, i, pair, rN):
         rN[j] = x[j] + A[j, 0] * o[0] + A[j, 1] * o[1] + A[j, 2] * o[2]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _pair(x, xt, frames, pair, rollers, r, out, lin, work, rN):
     """Generalized forces (14: element then roller) of one roller-element pair; returns the window s.
 
@@ -206,7 +206,7 @@ def _pair(x, xt, frames, pair, rollers, r, out, lin, work, rN):
     return _pair_core(frames, 0, 1, rN, pair, rollers, r, out, work, lin)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _pair_core(frames, ie, ir, rN, pair, rollers, r, out, work, lin):
     """Load of the pair (element node ie, roller node ir of ``frames``, roller r of ``rollers``) from the
     precomputed frames and the N point rN; adds the 14 generalized forces to ``out``; returns the window s.
@@ -314,7 +314,7 @@ def _pair_core(frames, ie, ir, rN, pair, rollers, r, out, work, lin):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _element_terrain(x, xt, model, e, consts, h, committed, delayed, k, trial, frames, work, out):
     """Generalized forces (7, added to ``out``) of the terrain load on element e (row k) at the node
     coordinates x and rates xt; writes row k of ``trial``; returns whether a point is in contact.
@@ -416,27 +416,46 @@ def kernel_force(t, q, qt, model, state, out):
         model: :data:`KernelModel`; state: :data:`KernelState` (trial states and active sets written).
         out: (n_coordinates,) generalized forces, overwritten.
     """
-    out[:] = 0.0
-    ne = model.n_elements
-    nr = model.n_rollers
-    nn = ne + nr
-    ref = model.reference
-    pair = model.pair
     h, consts, delayed = _step_setup(t, model, state)
     loc = np.empty(2 * NC)
     loc7 = np.empty(NC)
     work = te.element_work()
     pwork = PairWork(np.empty(64), np.empty((2, 3, 3)))
     lin0 = np.zeros(3)
+    frames = _node_frames(model.n_sides * (model.n_elements + model.n_rollers))
+    scratch = ForceWork(loc, loc7, work, pwork, lin0, frames, np.empty(3))
+    _force_loops(q, qt, model, state, out, h, consts, delayed, scratch)
+
+
+ForceWork = namedtuple("ForceWork", "pair_load element_load element pair lin frames n_point")
+"""Scratch of :func:`_force_loops`: a pair's 14 and an element's 7 generalized forces, the
+:data:`bunker.forces.track_element.ElementWork`, the :data:`PairWork`, the friction linearisation
+control (3,), the :data:`NodeFrames` of every node and an N point (3,)."""
+
+
+@njit(cache=True, _nrt=False)
+def _force_loops(q, qt, model, state, out, h, consts, delayed, scratch):
+    """The loops of :func:`kernel_force` over the nodes, pairs and elements (``scratch``:
+    :data:`ForceWork`; the other arguments as :func:`kernel_force` and :func:`_step_setup` give them).
+
+    Compiled without numba's reference counting (``_nrt=False``; numba refuses to compile an allocation
+    here, so every array is one the caller owns): taking the arrays of the bundles apart per pair and
+    element cost an atomic increment and decrement each.
+    """
+    loc, loc7, work, pwork, lin0, frames, rN = scratch
+    out[:] = 0.0
+    ne = model.n_elements
+    nr = model.n_rollers
+    nn = ne + nr
+    ref = model.reference
+    pair = model.pair
     ntot = model.n_sides * nn
-    frames = _node_frames(ntot)
     for n in range(ntot):
         for c in range(NC):
             frames.pos[n, c] = q[n * NC + c] + ref[n * NC + c]
             frames.vel[n, c] = qt[n * NC + c]
         _frame(frames.pos[n], frames.vel[n], frames.rot[n], frames.axes[n], frames.G[n], frames.omega[n])
     X = frames.pos
-    rN = np.empty(3)
     state.pair_active[:, :, :] = False
     for s in range(model.n_sides):
         base = s * nn
@@ -495,6 +514,33 @@ def kernel_jacobian(t, q, qt, fq, fqt, model, state, steps, triplets):
     Returns:
         the number of triplets written.
     """
+    h, consts, delayed = _step_setup(t, model, state)
+    n = model.n_sides * model.n_elements
+    jw = JacobianWork(
+        np.empty(2 * NC), np.empty(2 * NC), np.empty(2 * NC), np.empty(2 * NC), np.empty(2 * NC, np.int64),
+        te.PointStates(
+            np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
+            np.empty((n, 4)), np.empty((n, 4)),
+        ),
+        np.zeros(3), PairWork(np.empty(64), np.empty((2, 3, 3))), _node_frames(2), np.empty(3),
+        te.element_work(),
+    )  # fmt: skip
+    return _jacobian_loops(q, qt, fq, fqt, model, state, steps, triplets, h, consts, delayed, jw)
+
+
+JacobianWork = namedtuple("JacobianWork", "x xt f0 f1 index trial lin pair frames n_point element")
+"""Scratch of :func:`_jacobian_loops`: a pair's coordinates, rates, unperturbed and perturbed
+generalized forces (14,) and their coordinate indices (14,) int64, the trial
+:data:`bunker.forces.track_element.PointStates` the differences write, the friction linearisation
+control (3,), the :data:`PairWork`, a 2-node :data:`NodeFrames`, an N point (3,) and the
+:data:`bunker.forces.track_element.ElementWork`."""
+
+
+@njit(cache=True, _nrt=False)
+def _jacobian_loops(q, qt, fq, fqt, model, state, steps, triplets, h, consts, delayed, jw):
+    """The loops of :func:`kernel_jacobian` over the active pairs and elements (``jw``:
+    :data:`JacobianWork`); compiled without reference counting as :func:`_force_loops`."""
+    x, xt, f0, f1, idx, scratch, lin, pwork, frames, rN, work = jw
     ne = model.n_elements
     nr = model.n_rollers
     nn = ne + nr
@@ -502,23 +548,7 @@ def kernel_jacobian(t, q, qt, fq, fqt, model, state, steps, triplets):
     rows = triplets.rows
     cols = triplets.cols
     vals = triplets.vals
-    h, consts, delayed = _step_setup(t, model, state)
     cnt = 0
-    x = np.empty(2 * NC)
-    xt = np.empty(2 * NC)
-    f0 = np.empty(2 * NC)
-    f1 = np.empty(2 * NC)
-    idx = np.empty(2 * NC, np.int64)
-    n = model.n_sides * ne
-    scratch = te.PointStates(
-        np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4)),
-        np.empty((n, 4)), np.empty((n, 4)),
-    )  # fmt: skip
-    lin = np.zeros(3)
-    pwork = PairWork(np.empty(64), np.empty((2, 3, 3)))
-    frames = _node_frames(2)
-    rN = np.empty(3)
-    work = te.element_work()
     fr = model.rollers.friction
     for s in range(model.n_sides):
         base = s * nn

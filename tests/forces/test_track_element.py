@@ -146,3 +146,11 @@ def test_a_far_height_inside_the_points_reach_is_refused():
         ValueError, match=r"as_published\.yaml.*terrain_contact\.far_height_m = 0\.1 must exceed"
     ):
         te.element_geometry(setup.vehicle)
+
+
+def test_one_source_for_the_called_and_the_inlined_contact():
+    """The inlined contact the loops use is the same Python function as :func:`element_contact`, and the
+    called one runs without numba's reference counting (no allocation inside; the full model's
+    Jacobian calls it 8 times per element in contact)."""
+    assert te.element_contact_inline.py_func is te.element_contact.py_func
+    assert te.element_contact.targetoptions.get("_nrt") is False

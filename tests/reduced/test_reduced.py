@@ -483,3 +483,16 @@ def test_step_halvings_are_counted_by_cause():
     # the levels balance: halvings minus doublings is the number of levels below the largest step at the
     # end, between 0 and 3 (10 ms down to 1.25 ms)
     assert 0 <= total - info["doubled_steps"] <= 3
+
+
+def test_the_element_loop_is_compiled_without_reference_counting():
+    """``_loads_track`` runs with numba's reference counting off (``_nrt=False``): with it on, the atomic
+    updates for the arrays taken out of the bundles per element doubled the residual's cost (78 against
+    31 us on fig15). numba refuses an allocation there, so an edit that needs one fails to compile rather
+    than silently slowing the loop down."""
+    from bunker.model import adapter as ad
+
+    assert rm._loads_track.targetoptions.get("_nrt") is False
+    # the full model's loops over the same per-element contact, and the callable contact itself
+    for fn in (ad._force_loops, ad._jacobian_loops, ad._element_terrain, ad._pair, ad._pair_core):
+        assert fn.targetoptions.get("_nrt") is False, fn.__name__
