@@ -39,11 +39,24 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="full: the Exudyn model (80 elements per track); reduced: the rigid-track body model for "
         "control design (bunker.reduced, settings in params/reduced/default.yaml, same soil law)",
     )
+    p.add_argument(
+        "--bag", default=None, metavar="DIR", help="also write the sensor readings as a ROS 2 bag directory"
+    )
+    p.add_argument("--bag-storage", default="mcap", choices=("mcap", "sqlite3"), help="the bag's storage")
+    p.add_argument(
+        "--noise", default="on", choices=("on", "off"), help="sensor noise in the bag (off: ideal sensors)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise streams")
     add_output(p)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the experiment, write its outputs, print one line about it (progress on stderr)."""
+    """Run the experiment, write its outputs, print one line about it (progress on stderr).
+
+    A ``--data-dir`` that does not exist, is a file or lacks the experiment's recording is an error;
+    without ``--data-dir`` (``$BUNKER_DATA_DIR`` or the default directory) a missing recording is a
+    warning on stderr (also in run.json) and the run uses the commanded profile.
+    """
     from pathlib import Path
 
     from bunker.published import default_data_dir
@@ -55,13 +68,19 @@ def run(args: argparse.Namespace) -> int:
         args.out,
         model=args.model,
         data_dir=Path(args.data_dir) if args.data_dir else default_data_dir(),
+        require_data=bool(args.data_dir),
         input_source=args.input,
         stop_time=args.stop_time,
         overrides=args.overrides,
         scene=args.scene,
         allow_short_input=args.allow_short_input,
         log=None if args.quiet else sys.stderr,
+        warn=sys.stderr,
         summary=False,
+        bag=args.bag,
+        bag_storage=args.bag_storage,
+        noise=args.noise == "on",
+        seed=args.seed,
     )
     print(run_summary(info, args.out))
     return 0

@@ -42,7 +42,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 from scipy.spatial.transform import Rotation
 
 from bunker.atomic import atomic_dir
@@ -69,7 +68,9 @@ from bunker.data.sync import (
     initial_pose,
 )
 from bunker.data.vicon_csv import ROTATIONS, read_vicon_csv
+from bunker.limits import MAX_PREPROCESS_RATE_HZ, check_time_base
 from bunker.version import provenance
+from bunker.yamlio import YamlError, read_yaml
 
 ONSET_SIGNALS = ("auto", "sprocket", "cmd", "speed", "yaw_rate")
 """Signals :func:`preprocess` can find the motion onset on."""
@@ -169,6 +170,8 @@ class PreprocessOptions:
         for name in ("rate_hz", "savgol_window_s", "initial_window_s"):
             if not getattr(self, name) > 0:
                 raise bad(name, "must be > 0")
+        if not self.rate_hz <= MAX_PREPROCESS_RATE_HZ:  # bound before a grid is allocated
+            raise bad("rate_hz", f"must be <= {MAX_PREPROCESS_RATE_HZ:g} Hz (bunker.limits)")
         for name in ("max_gap_s", "max_gnss_gap_s", "onset_min_duration_s"):
             if not getattr(self, name) >= 0:
                 raise bad(name, "must be >= 0")
@@ -312,9 +315,9 @@ def load_options(path: Path | str) -> PreprocessOptions:
     if not path.is_file():
         raise FileNotFoundError(f"preprocess config not found: {path}")
     try:
-        doc = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: invalid YAML ({exc})") from None
+        doc = read_yaml(path) or {}
+    except YamlError as exc:
+        raise ValueError(str(exc)) from None
     return options_from_dict(doc, where=str(path))
 
 
@@ -732,6 +735,7 @@ def preprocess(
     dt = 1.0 / opt.rate_hz
     ref_t = _shifted(ref, shifts)
     t_lo, t_hi = float(ref_t[0]), float(ref_t[-1])
+    check_time_base(t_hi - t_lo, opt.rate_hz, f"preprocess {[str(s) for s in sources]}")
 
     onset = None
     if opt.sim_onset_time is None:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -127,7 +127,9 @@ def settle(setup, settle_time: float) -> BeltPath:
     if not (settle_time > 0 and math.isfinite(settle_time)):
         raise ValueError(f"belt path: settle_time_s must be positive, got {settle_time!r}")
     name = setup.reduced.settle_experiment
-    s = load_setup(name, setup.vehicle.variant, _vehicle_overrides(setup.overrides), setup.layers or None)
+    # a rest run from the layout (the settling itself: no settled start before it)
+    over = [*_vehicle_overrides(setup.overrides), "experiment.initial_state=layout"]
+    s = load_setup(name, setup.vehicle.variant, over, setup.layers or None)
     if float(s.experiment.commanded.V[1, 0]) < settle_time:
         raise ValueError(
             f"belt path: settle_time_s = {settle_time} s is longer than the rest phase of "
@@ -198,7 +200,10 @@ def load(file: Path, vehicle) -> BeltPath:
 
 
 def cache_dir() -> Path:
-    return Path(os.environ.get("BUNKER_CACHE_DIR", Path.home() / ".cache" / "bunker")) / "reduced"
+    """Where the belt paths are cached: ``reduced/`` in :func:`bunker.sim.settle.cache_root`."""
+    from bunker.sim.settle import cache_root
+
+    return cache_root() / "reduced"
 
 
 def belt_path(setup, file: Path | None = None) -> BeltPath:
@@ -214,10 +219,16 @@ def belt_path(setup, file: Path | None = None) -> BeltPath:
     key = cache_key(setup, cfg.settle_time)
     target = Path(file) if file is not None else cache_dir() / f"belt_{key}.npz"
     if target.is_file():
-        with np.load(target) as d:
-            stored = str(d["key"]) if "key" in d else ""
-        if stored == key:
-            return load(target, setup.vehicle)
+        try:
+            with np.load(target) as d:
+                stored = str(d["key"]) if "key" in d else ""
+            if stored == key:
+                return load(target, setup.vehicle)
+        except Exception as exc:  # truncated or foreign (zipfile, numpy, OS errors): settle again
+            warnings.warn(
+                f"belt path: cache file {target} unreadable ({type(exc).__name__}: {exc}); recomputing",
+                stacklevel=2,
+            )
     bp = settle(setup, cfg.settle_time)
     save(bp, target, key)
     return BeltPath(bp.p, bp.th, str(target), bp.dz, bp.R_rel)

@@ -17,6 +17,7 @@ import numpy as np
 from bunker.conventions import GRAVITY_W
 from bunker.forces import track_element as te
 from bunker.reduced import model as rm
+from bunker.sensors.truth import TruthSamples
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.sim.run import (
     Result,
@@ -28,6 +29,7 @@ from bunker.sim.run import (
     stop_time_of,
     terrain_extent_check,
     track_geometry,
+    truth_sample_interval,
 )
 from bunker.spec import Setup, SpecError
 
@@ -147,9 +149,11 @@ def run(
             controller's plan); the experiment still sets the start pose, terrain and output interval.
             Its times count from the start of this run.
         initial_state: continue from where an earlier run of the same setup ended (its
-            ``result.state``) instead of the experiment's start at rest: pose, velocities, belt
-            positions, the input filter, the contact states and the integrator's memory. The signals'
-            ``t`` then continues from ``initial_state.t`` (their first row is that state again).
+            ``result.state``) instead of the experiment's start at rest (its settled start,
+            :mod:`bunker.sim.settle`, or with ``initial_state: layout`` the layout pose): pose,
+            velocities, belt positions, the input filter, the contact states and the integrator's
+            memory. The signals' ``t`` then continues from ``initial_state.t`` (their first row is that
+            state again).
 
         record_scene: also return the poses for the 3D scene (``result.scene``, the full model's
             layout, :mod:`bunker.viz.from_result`): the chassis, every element on its belt path and the
@@ -161,6 +165,7 @@ def run(
     The result's ``state`` (:class:`ReducedState`) is where the run ended.
 
     Raises:
+        DataError: the recorded input is a published file that fails its checksum (before the solve).
         SimulationError: Newton did not converge or the state became non-finite; the message gives the
             simulated time reached.
     """
@@ -179,6 +184,15 @@ def run(
     if initial_state is not None:
         _check_state(initial_state, setup)
     t_end = stop_time_of(setup, stop_time)
+    from bunker.limits import check_stop_time
+
+    check_stop_time(t_end)  # the grids below grow with t_end: bounded before they are allocated
+    if sprocket_input is None:  # a published recording must match the manifest's checksum
+        from bunker.published import recorded_input_path, verify_published
+
+        rec = recorded_input_path(exp, data_dir, input_source)
+        if rec is not None:
+            verify_published(rec)
     sensor = sinkage_element(setup)
     h = cfg.step_size
     hmin = cfg.min_step_size
@@ -196,6 +210,8 @@ def run(
             f"{cfg.source}: step_size_s = {h} must divide the output interval {dt_out} s of {exp.name}"
         )
     stride = stride_h * 2**nlev  # in ticks of hmin
+    sub = _samples_per_output(stride, dt_out, truth_sample_interval(setup))
+    rec_stride = stride // sub  # the truth is recorded every rec_stride ticks reached by a step
     nticks = int(math.ceil(t_end / hmin - 1e-9))
     from bunker.reduced.belt import belt_path
 
@@ -215,6 +231,13 @@ def run(
     u_belt = np.zeros((2, nticks + 1))
     spr = np.zeros((2, nticks + 1))
     st0 = initial_state
+    start_info = {"initial_state": "layout"}
+    if st0 is None and exp.initial_state == "settled":
+        # the settled start (bunker.sim.settle): a pre-roll at rest, continued from at t = 0
+        from bunker.sim.settle import reduced_settled_state
+
+        st0, start_info = reduced_settled_state(setup, path, belt_file)
+        start_info = {"initial_state": "settled", **start_info}
     motor_end = np.zeros(2)
     for i, side in enumerate(("left", "right")):  # bunker.spec.SIDES order
         w0 = None if st0 is None else float(st0.motor_speed[i])
@@ -243,7 +266,7 @@ def run(
         t_start = float(st0.t)
     trial = te.point_states(2 * ne)
     committed = te.PointStates(*st_c, np.zeros((2 * ne, 4)))
-    out = np.zeros((nticks // stride + 2, rm.N_OUT))
+    out = np.zeros((nticks // rec_stride + 2, rm.N_OUT))
     stats = np.zeros(rm.N_STATS, np.int64)
     settings = rm.Settings(
         max_iterations=int(cfg.max_iterations),
@@ -269,7 +292,7 @@ def run(
     t_compile = time.perf_counter() - t_c
     t_build = time.perf_counter() - wall0 - t_compile - t_belt
     t0 = time.perf_counter()
-    nsamp = rm.integrate(rm.Grid(hmin, nlev, nticks, stride), *start, settings, out, stats, mem)
+    nsamp = rm.integrate(rm.Grid(hmin, nlev, nticks, rec_stride), *start, settings, out, stats, mem)
     wall_solve = time.perf_counter() - t0
     if stats[3] >= 0:
         raise SimulationError(
@@ -277,11 +300,14 @@ def run(
             f"(smallest step {hmin} s, {cfg.max_iterations} iterations; {cfg.source})"
         )
     data = out[:nsamp]
+    on_grid = np.round(data[:, 0] / hmin).astype(np.int64) % stride == 0  # the output grid's rows
     if not np.all(np.isfinite(data)):
         raise SimulationError(f"experiment {exp.name} (reduced model): non-finite state in the outputs")
     geometry = track_geometry(setup.vehicle, rv.pitch_radius)
     rows = np.concatenate([data[:, 1:], track_soil_approximation(data[:, 1:], setup.vehicle, rv)], axis=1)
-    signals = signals_table(data[:, 0], rows, sin, dt_out, t_end, geometry=geometry)
+    # the signals read the output grid's samples only (they do not depend on the sensors' sample interval)
+    signals = signals_table(data[on_grid, 0], rows[on_grid], sin, dt_out, t_end, geometry=geometry)
+    samples = TruthSamples(np.round(data[:, 0] + t_start, 12), rows, rec_stride * hmin)
     if st0 is not None:
         signals["t"] = np.round(signals["t"].to_numpy() + t_start, 10)
         # continue the unwrapped yaw of the run this one continues
@@ -311,6 +337,7 @@ def run(
         "stop_time_s": t_end,
         "start_time_s": t_start,
         "output_interval_s": dt_out,
+        "sample_interval_s": rec_stride * hmin,
         "step_size_s": h,
         "min_step_size_s": hmin,
         "wall_time_s": time.perf_counter() - wall0,
@@ -332,6 +359,8 @@ def run(
         "halved_after_slow_newton": int(stats[9]),
         "total_mass_kg": rv.mass,
         "terrain_area_margin_m": extent,
+        "initial_state": start_info["initial_state"],
+        "settled_start": start_info,
         "overrides": list(setup.overrides),
         "parameter_files": sorted({*(str(p) for p in setup.files), str(cfg.source)}),
         "params": setup.params_info("reduced"),
@@ -339,8 +368,18 @@ def run(
     }
     scene = None
     if record_scene:
-        scene = _scene(setup, rv, data, s_belt, stride, t_start)
-    return Result(signals=signals, info=info, state=state, scene=scene)
+        scene = _scene(setup, rv, data[on_grid], s_belt, stride, t_start)
+    return Result(signals=signals, info=info, state=state, scene=scene, samples=samples)
+
+
+def _samples_per_output(stride: int, dt_out: float, interval: float) -> int:
+    """Truth samples per output interval: the smallest divisor of ``stride`` (output interval in ticks)
+    that makes the sample interval no longer than ``interval`` [s] (all of them: every tick)."""
+    want = max(1, int(math.ceil(dt_out / interval - 1e-9)))
+    for n in range(want, stride + 1):
+        if stride % n == 0:
+            return n
+    return stride
 
 
 def track_soil_approximation(d: np.ndarray, vehicle, rv: rm.ReducedVehicle) -> np.ndarray:

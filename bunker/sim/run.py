@@ -12,8 +12,9 @@ import numpy as np
 import pandas as pd
 
 from bunker.columns import SIGNAL_COLUMNS
-from bunker.conventions import GRAVITY_W
 from bunker.errors import ArgumentError, BunkerError
+from bunker.sensors.imu import imu_columns
+from bunker.sensors.truth import TruthSamples
 from bunker.sim.inputs import SprocketInput, filter_drive, select_input
 from bunker.spec import SIDES, Setup, SpecError
 
@@ -33,6 +34,8 @@ class Result:
         extra: rows of the ``extra_sample`` callback of :func:`simulate` (with a ``t`` column) or None.
         state: where the run ended, to continue from (reduced mode: :class:`bunker.reduced.ReducedState`),
             or None.
+        samples: the recorded truth samples (:class:`bunker.sensors.TruthSamples`, at the setup's sensor
+            sample interval) that :func:`bunker.sensors.readings_for_run` reads, or None.
     """
 
     signals: pd.DataFrame
@@ -40,6 +43,7 @@ class Result:
     scene: dict | None = None
     extra: pd.DataFrame | None = None
     state: object | None = None
+    samples: object | None = None
 
 
 @dataclass
@@ -47,6 +51,7 @@ class _Recorder:
     t: list = field(default_factory=list)
     rows: list = field(default_factory=list)
     scene: list = field(default_factory=list)
+    output: list = field(default_factory=list)  # per sample: True for the output schedule's samples
 
 
 MODELS = ("full", "reduced")
@@ -94,7 +99,10 @@ def prepare(
     """Inputs and the built model of a setup. Returns (model, sprocket_input, drives, t_end).
 
     With ``assemble=False`` the caller may add items (e.g. a test-rig constraint) and must call
-    ``model.mbs.Assemble()`` before :func:`simulate`. ``sprocket_input`` replaces the experiment's
+    ``model.mbs.Assemble()`` before :func:`simulate`; the model then starts from its layout (a settled
+    state belongs to the system without those items). With ``assemble=True`` and the experiment's
+    ``initial_state: settled`` the model starts from its settled state (:mod:`bunker.sim.settle`,
+    computed or read from the cache; ``model.start`` says which). ``sprocket_input`` replaces the experiment's
     input (as in :func:`run`). ``drives`` (side -> an object with ``angle_at(t)`` [rad] and
     ``speed_at(t)`` [rad/s], e.g. the plant's growing filter output) replaces the filtered input;
     ``allow_short_input`` as in :func:`run`.
@@ -103,6 +111,10 @@ def prepare(
 
     exp = setup.experiment
     t_end = stop_time_of(setup, stop_time)
+    if drives is None:  # the filter's grid below grows with t_end: bounded before it is allocated
+        from bunker.limits import check_stop_time
+
+        check_stop_time(t_end)
     sinkage_element(setup)
     sin = (
         sprocket_input
@@ -122,6 +134,10 @@ def prepare(
     model = build_model(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns)
     if assemble:
         model.mbs.Assemble()
+        if exp.initial_state == "settled":
+            from bunker.sim.settle import apply_full
+
+            model.start = apply_full(model, setup)
     return model, sin, drives, t_end
 
 
@@ -195,6 +211,8 @@ def run(
 
     Raises:
         ArgumentError: unknown model, or a reduced-model argument for the full model.
+        DataError: the recorded input is a published file that fails its checksum (before the solve;
+            :func:`bunker.published.input_files`).
         SimulationError: the solver failed; the message gives the simulated time reached.
     """
     if model == "reduced":
@@ -219,6 +237,12 @@ def run(
     if reduced_only:
         raise ArgumentError(f"run: {', '.join(reduced_only)} apply to model='reduced' only")
     wall0 = time.perf_counter()
+    if sprocket_input is None:  # a published recording must match the manifest's checksum
+        from bunker.published import recorded_input_path, verify_published
+
+        rec = recorded_input_path(setup.experiment, data_dir, input_source)
+        if rec is not None:
+            verify_published(rec)
     built, sin, drives, t_end = prepare(
         setup,
         data_dir,
@@ -254,6 +278,7 @@ def simulate(
         progress=progress,
         extra_sample=extra_sample,
         wall0=wall0,
+        sample_interval=truth_sample_interval(setup),
     )
     integ.solve_all()
     return integ.result(sin)
@@ -288,6 +313,14 @@ N_SAMPLE = 33
 """Values per recorded sample (without the time), the layout :func:`signals_table` reads."""
 
 
+def truth_sample_interval(setup: Setup) -> float:
+    """How often a run of ``setup`` records its truth [s]: often enough for its sensors
+    (:func:`bunker.sensors.sample_interval`; the output interval without ``setup.sensors``)."""
+    from bunker.sensors.truth import sample_interval
+
+    return sample_interval(setup.experiment.output_interval, setup.sensors)
+
+
 class Integration:
     """An assembled full model under Exudyn's implicit solver: the batch run and the plant's stepping.
 
@@ -302,6 +335,10 @@ class Integration:
         t_end: the end time of a batch run, or the horizon of a stepped one (sets the step size
             ``t_end / round(t_end / step_size)``) [s].
         record_scene, progress, extra_sample, wall0: as in :func:`simulate`.
+        sample_interval: how often the truth is recorded [s] (a divisor of the output interval; default
+            the output interval; :func:`truth_sample_interval` for the setup's sensors). Samples are
+            taken at the first step at or after each multiple; the signals read only the output
+            schedule's samples (the first step at or after each output time), as without sensors.
     """
 
     def __init__(
@@ -313,6 +350,7 @@ class Integration:
         progress: Callable[[float, float, float], None] | None = None,
         extra_sample: Callable[[object, float], dict] | None = None,
         wall0: float | None = None,
+        sample_interval: float | None = None,
     ):
         import exudyn as exu
 
@@ -324,6 +362,7 @@ class Integration:
         self.rec = _Recorder()
         self.state = {"next": 0.0, "last_print": time.perf_counter(), "t_post": 0.0, "t_commit": -math.inf}
         self.dt_out = setup.experiment.output_interval
+        self.dt_sample = float(self.dt_out if sample_interval is None else sample_interval)
         self._ovt = exu.OutputVariableType
         self._sensor = sinkage_element(setup)
         self.geometry = track_geometry(setup.vehicle)
@@ -332,7 +371,9 @@ class Integration:
         # Exudyn's solver timers (solver.timer): compiled out of the fast module, where this costs nothing
         self.ss.show.computationTime = True
         self.sample(0.0)
-        self.state["next"] = self.dt_out
+        self._n_next = 1  # the next truth sample is due at _n_next * dt_sample
+        self.state["next"] = self.dt_out  # the next output sample (the signals read these only)
+        self.state["next_truth"] = self.dt_sample
         self.t_build = time.perf_counter() - self.wall0
         self.solver = exu.MainSolverImplicitSecondOrder()
         if solver_type == exu.DynamicSolverType.TrapezoidalIndex2:
@@ -344,8 +385,10 @@ class Integration:
         self._k0 = kernel_clock(model.kernel)
         self._started = False
 
-    def sample(self, t: float) -> None:
-        """Record the sample layout of :func:`signals_table` (and the scene, the extra columns) at t."""
+    def sample(self, t: float, output: bool = True) -> None:
+        """Record the sample layout of :func:`signals_table` at t; an output sample (``output``: the
+        first step at or after a multiple of the output interval, the only ones the signals read) also
+        records the scene and the extra columns."""
         mbs, model, ovt = self.model.mbs, self.model, self._ovt
         kernel = model.kernel
         rp = list(self.setup.vehicle.chassis.reference_point)
@@ -368,6 +411,9 @@ class Integration:
         sink = [kernel.grouser_sinkage(side_idx[s], self._sensor) for s in ("left", "right")]
         self.rec.t.append(t)
         self.rec.rows.append(np.concatenate([p, v, a, w, R.ravel(), spr, sink, track_soil_truth(kernel)]))
+        self.rec.output.append(output)
+        if not output:
+            return
         if self.record_scene:
             self.rec.scene.append(_scene_sample(mbs, model))
         if self.extra_sample is not None:
@@ -383,10 +429,14 @@ class Integration:
             return True
         st["t_commit"] = t
         self.model.kernel.commit(t)
-        if t >= st["next"] - 1e-9:
-            self.sample(t)
+        output = t >= st["next"] - 1e-9
+        if output or t >= st["next_truth"] - 1e-9:
+            self.sample(t, output)
             while st["next"] <= t + 1e-9:
                 st["next"] += self.dt_out
+            while st["next_truth"] <= t + 1e-9:
+                self._n_next += 1
+                st["next_truth"] = self._n_next * self.dt_sample
         now = time.perf_counter()
         if self.progress is not None and now - st["last_print"] > 2.0:
             st["last_print"] = now
@@ -462,11 +512,28 @@ class Integration:
                 f"t = {t_reached:.4f} s"
             )
 
-    def samples(self, since: float = -math.inf) -> tuple[np.ndarray, np.ndarray]:
-        """The recorded samples with ``t >= since``: times (n,) [s] and rows (n, :data:`N_SAMPLE`)."""
+    def samples(self, since: float = -math.inf, output: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The recorded samples with ``t >= since``: times (n,) [s] and rows (n, :data:`N_SAMPLE`).
+
+        Args:
+            since: the earliest time [s].
+            output: only the output schedule's samples (what :func:`signals_table` reads, so the
+                signals do not depend on the sensors' sample interval); False: every truth sample.
+        """
         t = np.array(self.rec.t)
         k = int(np.searchsorted(t, since - 1e-9))
-        return t[k:], np.array(self.rec.rows[k:])
+        rows = self.rec.rows[k:]
+        if not output:
+            return t[k:], np.array(rows)
+        keep = np.array(self.rec.output[k:], bool)
+        return t[k:][keep], np.array([r for r, o in zip(rows, keep, strict=True) if o])
+
+    def truth(self, since: float = -math.inf):
+        """Every truth sample with ``t >= since`` as :class:`bunker.sensors.TruthSamples`."""
+        from bunker.sensors.truth import TruthSamples
+
+        t, d = self.samples(since, output=False)
+        return TruthSamples(t, d, self.dt_sample)
 
     def result(self, sin: SprocketInput, t_end: float | None = None) -> Result:
         """The :class:`Result` of the integration so far (to ``t_end``, default the horizon)."""
@@ -477,10 +544,10 @@ class Integration:
         t_end = self.t_end if t_end is None else t_end
         k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel).items()}
         wall_solve = self.wall_solve
-        data = np.array(self.rec.rows)
+        t_out, data = self.samples()
         if not np.all(np.isfinite(data)):
             raise SimulationError(f"experiment {exp.name}: non-finite state in the outputs")
-        signals = signals_table(np.array(self.rec.t), data, sin, self.dt_out, t_end, geometry=self.geometry)
+        signals = signals_table(t_out, data, sin, self.dt_out, t_end, geometry=self.geometry)
         mass = _total_mass(model)
         extent = terrain_extent_check(signals, setup.terrain.area, footprint_half_length(setup.vehicle))
         info = {
@@ -492,6 +559,7 @@ class Integration:
             "input_description": sin.description,
             "stop_time_s": t_end,
             "output_interval_s": self.dt_out,
+            "sample_interval_s": self.dt_sample,
             "wall_time_s": time.perf_counter() - self.wall0,
             "wall_time_solve_s": wall_solve,
             "wall_time_build_s": self.t_build,
@@ -504,17 +572,20 @@ class Integration:
             "time_split_s": time_split(solver.timer, k_solve, self.state["t_post"], wall_solve),
             "total_mass_kg": mass,
             "terrain_area_margin_m": extent,
+            "initial_state": model.start["initial_state"],
+            "settled_start": model.start,
             "overrides": list(setup.overrides),
             "parameter_files": [str(p) for p in setup.files],
             "params": setup.params_info("full"),
             "versions": _versions(),
         }
-        scene = _scene_arrays(np.array(self.rec.t), self.rec.scene, model) if self.record_scene else None
+        scene = _scene_arrays(self.samples()[0], self.rec.scene, model) if self.record_scene else None
         extra = None
         if self.extra_sample is not None:
             extra = pd.DataFrame(self.extra_rows)
             extra.insert(0, "t", self.extra_t)
-        return Result(signals=signals, info=info, scene=scene, extra=extra)
+        samples = self.truth()
+        return Result(signals=signals, info=info, scene=scene, extra=extra, samples=samples)
 
 
 def track_soil_truth(kernel) -> np.ndarray:
@@ -698,7 +769,10 @@ def signals_table(
         t_start: the first output time [s] (a window of a stepped run; a multiple of ``dt_out``).
 
     Returns:
-        The columns of :data:`bunker.columns.SIGNAL_COLUMNS`.
+        The columns of :data:`bunker.columns.SIGNAL_COLUMNS`. The ``imu_*`` columns are the noise-free
+        integrating IMU at RP (:func:`bunker.sensors.imu_columns`): the mean specific force and angular
+        rate over the output interval ending at each row, from the samples at its two ends (the RP
+        acceleration of the samples is not used); the row at t = 0 is the vehicle at rest before it.
     """
     if t_start == 0.0:
         grid = np.round(np.arange(0.0, t_end + 0.5 * dt_out, dt_out), 10)
@@ -714,7 +788,6 @@ def signals_table(
 
     p = np.stack([col(j) for j in range(0, 3)], 1)
     v = np.stack([col(j) for j in range(3, 6)], 1)
-    a = np.stack([col(j) for j in range(6, 9)], 1)
     w = np.stack([col(j) for j in range(9, 12)], 1)
     Rs = d[:, 12:21].reshape(-1, 3, 3)
     # orientation: interpolate angles after unwrapping at the sample times
@@ -727,7 +800,8 @@ def signals_table(
     R = np.stack([np.stack([np.interp(grid, t, Rs[:, i, j]) for j in range(3)], -1) for i in range(3)], -2)
     # body-frame quantities
     wb = np.einsum("nji,nj->ni", R, w)
-    f = np.einsum("nji,nj->ni", R, a - GRAVITY_W)
+    # the IMU columns: the integrating IMU at RP, averaging over the output interval (docs/model.md §12.3)
+    imu = imu_columns(TruthSamples(t, d, dt_out), grid, dt_out)
     vf = np.einsum("nj,nj->n", v, R[:, :, 0])
     ref_r, ref_l = sin.at(grid)
     out = {
@@ -745,12 +819,12 @@ def signals_table(
         "yaw_rate": w[:, 2],
         "pitch_rate": wb[:, 1],
         "roll_rate": wb[:, 0],
-        "imu_ax": f[:, 0],
-        "imu_ay": f[:, 1],
-        "imu_az": f[:, 2],
-        "imu_gx": wb[:, 0],
-        "imu_gy": wb[:, 1],
-        "imu_gz": wb[:, 2],
+        "imu_ax": imu[:, 0],
+        "imu_ay": imu[:, 1],
+        "imu_az": imu[:, 2],
+        "imu_gx": imu[:, 3],
+        "imu_gy": imu[:, 4],
+        "imu_gz": imu[:, 5],
         "sprocket_ref_right": ref_r,
         "sprocket_ref_left": ref_l,
         "sprocket_right": col(21),
