@@ -111,6 +111,10 @@ def prepare(
 
     exp = setup.experiment
     t_end = stop_time_of(setup, stop_time)
+    if drives is None:  # the filter's grid below grows with t_end: bounded before it is allocated
+        from bunker.limits import check_stop_time
+
+        check_stop_time(t_end)
     sinkage_element(setup)
     sin = (
         sprocket_input
@@ -207,6 +211,8 @@ def run(
 
     Raises:
         ArgumentError: unknown model, or a reduced-model argument for the full model.
+        DataError: the recorded input is a published file that fails its checksum (before the solve;
+            :func:`bunker.published.input_files`).
         SimulationError: the solver failed; the message gives the simulated time reached.
     """
     if model == "reduced":
@@ -231,6 +237,12 @@ def run(
     if reduced_only:
         raise ArgumentError(f"run: {', '.join(reduced_only)} apply to model='reduced' only")
     wall0 = time.perf_counter()
+    if sprocket_input is None:  # a published recording must match the manifest's checksum
+        from bunker.published import recorded_input_path, verify_published
+
+        rec = recorded_input_path(setup.experiment, data_dir, input_source)
+        if rec is not None:
+            verify_published(rec)
     built, sin, drives, t_end = prepare(
         setup,
         data_dir,

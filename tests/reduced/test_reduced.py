@@ -66,7 +66,7 @@ def test_belt_pitch_radius_is_the_firmware_wheel_radius():
 
 
 def test_the_element_law_is_the_full_models():
-    """The reduced loop calls the full model's per-element contact (an inlined clone of the same source)."""
+    """The reduced loop calls the full model's per-element contact (inlined, the same source)."""
     from bunker.conventions import M_AUTHORS
     from bunker.forces import terrain_contact as tc
     from bunker.forces import track_element as te
@@ -75,7 +75,7 @@ def test_the_element_law_is_the_full_models():
 
     setup = load_setup("fig20")
     P = _consts(setup, rm.lumped_vehicle(setup.vehicle))
-    assert rm._element_contact is te.element_contact_law_inline
+    assert rm._element_contact is te.element_contact_inline
     consts = ad._effective_consts(P.law, 5e-3)
     rng = np.random.default_rng(3)
     n_contact = 0
@@ -485,3 +485,16 @@ def test_step_halvings_are_counted_by_cause():
     # the levels balance: halvings minus doublings is the number of levels below the largest step at the
     # end, between 0 and 3 (10 ms down to 1.25 ms)
     assert 0 <= total - info["doubled_steps"] <= 3
+
+
+def test_the_element_loop_is_compiled_without_reference_counting():
+    """``_loads_track`` runs with numba's reference counting off (``_nrt=False``): with it on, the atomic
+    updates for the arrays taken out of the bundles per element doubled the residual's cost (78 against
+    31 us on fig15). numba refuses an allocation there, so an edit that needs one fails to compile rather
+    than silently slowing the loop down."""
+    from bunker.model import adapter as ad
+
+    assert rm._loads_track.targetoptions.get("_nrt") is False
+    # the full model's loops over the same per-element contact, and the callable contact itself
+    for fn in (ad._force_loops, ad._jacobian_loops, ad._element_terrain, ad._pair, ad._pair_core):
+        assert fn.targetoptions.get("_nrt") is False, fn.__name__
