@@ -153,14 +153,31 @@ class Plant:
         seed: seed of the plant's :class:`numpy.random.Generator` and of the sensor suite's streams
             (:class:`bunker.sensors.SensorSuite`): same seed, same readings.
         noise: False: ideal sensors (the noise-free truth at the sensors' instants, no outages).
+        sensors: the sensors read (names of :data:`bunker.sensors.SENSORS`: ``imu``, ``gnss``,
+            ``mocap``, ``encoders``); None: all; ``()``: none (a controller that reads the ground truth
+            only: the readings cost about half of a reduced-model step). The others' readings are
+            empty; the active sensors read the same values for a seed whichever others are read.
 
     Raises:
-        PlantError: unknown model.
+        PlantError: unknown model or sensor name.
     """
 
-    def __init__(self, setup: Setup, model: str = "full", seed: int = 0, noise: bool = True):
+    def __init__(
+        self,
+        setup: Setup,
+        model: str = "full",
+        seed: int = 0,
+        noise: bool = True,
+        sensors: tuple[str, ...] | list[str] | None = None,
+    ):
         if model not in MODELS:
             raise PlantError(f"Plant: model {model!r} unknown; valid: {', '.join(MODELS)}")
+        if isinstance(sensors, str):
+            sensors = (sensors,)
+        self.active_sensors = SENSORS if sensors is None else tuple(sensors)
+        unknown = sorted(set(self.active_sensors) - set(SENSORS))
+        if unknown:
+            raise PlantError(f"Plant: sensors {unknown} unknown; valid: {', '.join(SENSORS)}")
         self.setup = setup
         self.model = model
         self.seed = seed
@@ -193,7 +210,7 @@ class Plant:
     def reset(self) -> Observation:
         """Start again at the experiment's start pose, at rest with zero command, t = 0."""
         self.rng = np.random.default_rng(self.seed)
-        self.sensors = SensorSuite(self.setup.sensors, self.seed, self.noise)
+        self.sensors = SensorSuite(self.setup.sensors, self.seed, self.noise, self.active_sensors)
         self._k = 0  # time in filter samples
         self._tp = [0.0]
         self._right = [0.0]
@@ -266,7 +283,10 @@ class Plant:
         self._k = k1
         self._steps += 1
         t1 = self.t
-        readings = self.sensors.read(self._truth_samples(t0), t1)
+        if self.sensors.active:
+            readings = self.sensors.read(self._truth_samples(t0), t1)
+        else:
+            readings = {name: Readings.empty(self.sensors.channels(name)) for name in SENSORS}
         return Observation(t=t1, truth=self._truth_rows[-1], **readings)
 
     def _truth_samples(self, t0: float) -> TruthSamples:

@@ -123,7 +123,7 @@ def follow(setup: Setup, controller: PurePursuit, model: str, duration: float, d
         controller: the pure pursuit law; model: "reduced" or "full"; duration, dt: [s].
     """
     t0 = time.perf_counter()
-    plant = Plant(setup, model=model)
+    plant = Plant(setup, model=model, sensors=())  # steers on the ground truth: no sensor readings
     obs = plant.reset()
     t1, c1 = time.perf_counter(), time.process_time()
     rows = []

@@ -29,10 +29,23 @@ class SensorSuite:
         seed: the seed every stream is spawned from.
         noise: False: ideal sensors (the noise-free truth at the sensors' instants and mount points, no
             biases, no outages; no draws).
+        active: the sensors read (names of :data:`SENSORS`; None: all). The others return empty
+            readings and draw nothing; each sensor has its own streams, so the active sensors' readings
+            are the same whichever others are read.
+
+    Raises:
+        ValueError: an unknown sensor name in ``active``.
     """
 
-    def __init__(self, spec: SensorsSpec, seed: int = 0, noise: bool = True):
+    def __init__(
+        self, spec: SensorsSpec, seed: int = 0, noise: bool = True, active: tuple[str, ...] | None = None
+    ):
         self.spec, self.seed, self.noise = spec, seed, noise
+        active = SENSORS if active is None else tuple(active)
+        unknown = sorted(set(active) - set(SENSORS))
+        if unknown:
+            raise ValueError(f"sensors {unknown} unknown; valid: {', '.join(SENSORS)}")
+        self.active = tuple(name for name in SENSORS if name in active)
         imu_ss, gnss_ss, mocap_ss, enc_ss = np.random.SeedSequence(seed).spawn(4)
         g_state, g_noise = (np.random.default_rng(s) for s in gnss_ss.spawn(2))
         m_state, m_noise = (np.random.default_rng(s) for s in mocap_ss.spawn(2))
@@ -64,7 +77,12 @@ class SensorSuite:
         if t1 < self.t - 1e-12:
             raise ValueError(f"SensorSuite.read: t1 = {t1} s is before the last interval's end {self.t} s")
         self.t = t1
-        return {name: getattr(self, name).read(samples, t1) for name in SENSORS}
+        return {
+            name: getattr(self, name).read(samples, t1)
+            if name in self.active
+            else Readings.empty(self.channels(name))
+            for name in SENSORS
+        }
 
 
 def readings_for_run(

@@ -221,3 +221,24 @@ def test_reduced_plant_readings_are_seeded_and_do_not_depend_on_the_control_peri
     coarse = dataclasses.replace(one.samples, interval=0.02)
     with pytest.raises(ValueError, match=r"every 0.02 s, its sensors need 0.005 s \(imu 200 Hz"):
         readings_for_run(setup, coarse)
+
+
+def test_a_plant_reads_only_the_sensors_asked_for():
+    """sensors=("imu", "gnss"): those read what a plant of all four reads for the seed (own streams), the
+    others are empty; sensors=(): no readings, the same truth; an unknown sensor is named."""
+    setup = load_setup("fig15", overrides=LAYOUT)
+    cmd = dict(v=0.5, omega=0.4)
+    every = _readings(Plant(setup, model="reduced", seed=3), 0.1, 0.4, **cmd)
+    some_plant = Plant(setup, model="reduced", seed=3, sensors=("gnss", "imu"))
+    some = _readings(some_plant, 0.1, 0.4, **cmd)
+    for k in ("imu", "gnss"):
+        assert len(some[k]) == len(every[k]) > 0, k
+        np.testing.assert_array_equal(some[k].values, every[k].values, err_msg=k)
+    for k in ("mocap", "encoders"):
+        assert len(some[k]) == 0 and some[k].channels == every[k].channels, k
+    none_plant = Plant(setup, model="reduced", seed=3, sensors=())
+    none = _readings(none_plant, 0.1, 0.4, **cmd)
+    assert all(len(r) == 0 for r in none.values()) and len(every["imu"]) == 40
+    assert none_plant.signals().equals(some_plant.signals())
+    with pytest.raises(PlantError, match=r"sensors \['lidar'\] unknown; valid: imu, gnss, mocap, encoders"):
+        Plant(setup, model="reduced", sensors=("imu", "lidar"))
