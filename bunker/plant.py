@@ -410,3 +410,12 @@ class Plant:
         )
         self._tables.append(sig)
         self._truth_rows.append({c: float(x) for c, x in sig.iloc[-1].items()})
+
+    def truth_samples_since(self, t0: float) -> TruthSamples:
+        """The recorded truth samples from ``t0`` [s] on (at least those after the last step's start; the
+        bag recorder :class:`bunker.data.bag_out.PlantRecorder` keeps them step by step)."""
+        if not self._ready:
+            raise PlantError("Plant.truth_samples_since: call reset() first")
+        if self.model == "full":
+            return self._integ.truth(t0 - 1e-12)
+        return self._samples.since(t0)

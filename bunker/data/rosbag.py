@@ -21,9 +21,11 @@ geometry_msgs/msg/Twist               cmd      cmd_v, cmd_omega (``cmd_vel``); b
 geometry_msgs/msg/TwistStamped        cmd      same; header stamp
 ====================================  =======  ===========================================================
 
-A header stamp of zero falls back to the receive time (noted in ``info.notes``). Poses are those of the
-tracked body in the tracking system's world frame (z up assumed) and its body frame (FLU assumed); IMU
-data are taken as REP-103 FLU. All times are UNIX epoch seconds (clock domain ``epoch``).
+A ``/tf_static`` topic (static transforms: sensor mounts) is not read unless named in
+``BagOptions.topics``. A header stamp of zero falls back to the receive time (noted in ``info.notes``).
+Poses are those of the tracked body in the tracking system's world frame (z up assumed) and its body
+frame (FLU assumed); IMU data are taken as REP-103 FLU. All times are UNIX epoch seconds (clock domain
+``epoch``).
 
 ``bunker_msgs/msg/BunkerStatus`` is not part of any ROS distribution; :data:`BUNKER_STATUS_MSG` and
 :data:`BUNKER_MOTOR_STATE_MSG` define it as in the AgileX/Weston Robot ``bunker_ros`` driver
@@ -83,6 +85,8 @@ SUPPORTED_TYPES: dict[str, str] = {
     "geometry_msgs/msg/TwistStamped": "cmd",
 }
 """Message types this module reads, and the kind of stream each becomes."""
+
+_TF = "tf2_msgs/msg/TFMessage"
 
 _ROSBAG2_STORAGE = {"sqlite3": "rosbag2_sqlite3", "mcap": "rosbag2_mcap"}
 
@@ -531,6 +535,11 @@ def _select_topics(path: Path | str, types: dict[str, str], opt: BagOptions, ski
         selected = set(opt.topics)
     else:
         selected = {t for t, m in types.items() if m in SUPPORTED_TYPES}
+        static = sorted(t for t in selected if t.rstrip("/").endswith("/tf_static") and types[t] == _TF)
+        skipped.extend(
+            f"{t}: skipped: static transforms, not a trajectory (name it in topics)" for t in static
+        )
+        selected -= set(static)
     if opt.gear_ratio is None:
         status = sorted(t for t in selected if types[t] == "bunker_msgs/msg/BunkerStatus")
         if status and opt.topics is not None:

@@ -129,3 +129,184 @@ def test_simulate_writes_a_bag_that_preprocess_reads(tmp_path, capsys):
     )
     measured = pd.read_csv(pre / "measured.csv")
     assert {"x", "y", "yaw", "imu_gz"} <= set(measured.columns)
+
+
+# ---- the run's truth, transforms and commands; round trips scored as the pipeline scores ------------
+
+
+def _messages(bag, topic):
+    """(receive time [ns], message) of one topic of a bag."""
+    from rosbags.highlevel import AnyReader
+
+    from bunker.data.rosbag import make_typestore
+
+    with AnyReader([bag], default_typestore=make_typestore()) as r:
+        conns = [c for c in r.connections if c.topic == topic]
+        return [(t, r.deserialize(raw, c.msgtype)) for c, t, raw in r.messages(connections=conns)]
+
+
+def _stamp(msg_header):
+    return msg_header.stamp.sec + 1e-9 * msg_header.stamp.nanosec - T0_EPOCH
+
+
+def _cli(*args):
+    from bunker import cli
+
+    assert cli.main([str(a) for a in args]) == 0
+
+
+def _tic(signals_csv, measured_csv, tmp_path):
+    """The pipeline's scores (bunker.steps.metrics.score_experiment) of yaw, yaw rate and speed."""
+    from bunker.steps.metrics import score_experiment
+
+    table = score_experiment(
+        signals_csv, tmp_path / "scores.csv", "fig15", measured_csv=measured_csv, signals=SCORED
+    )
+    assert (table.status == "ok").all() and (table.n > 200).all(), table
+    return dict(zip(table.signal, table.tic, strict=True))
+
+
+SCORED = ["yaw", "yaw_rate", "speed"]
+
+
+def test_reduced_run_bag_round_trip_scores_below_0_01(tmp_path):
+    """``bunker simulate fig15 --model reduced --bag B --noise off``, ``bunker preprocess --source B``: the
+    measured table scores TIC < 0.01 against the run on yaw, yaw rate and speed (20 s: the turn starts at
+    4.6 s; over 6 s the 0.2 s Savitzky-Golay derivative at the start step alone gives 0.02). The bag's
+    truth, transforms and commands are the run's, with REP-105 frames and the run's stamps."""
+    out, bag, pre = tmp_path / "run", tmp_path / "bag", tmp_path / "pre"
+    run = ["simulate", "fig15", "--model", "reduced", "--input", "commanded", "--stop-time", 20]
+    _cli(*run, "--set", "reduced.belt_path=layout", "--out", out, "--bag", bag, "--noise", "off", "--quiet")
+    _cli("preprocess", "--source", bag, "--out", pre)
+    tic = _tic(out / "signals.csv", pre / "measured.csv", tmp_path)
+    assert max(tic.values()) < 0.01, tic
+    assert tic["yaw"] < 1e-3, tic  # the pose itself (the 1/120 s of the first mocap frame aside)
+
+    sig = pd.read_csv(out / "signals.csv")
+    assert float(sig.yaw_rate.abs().max()) > 0.3 and float(sig.speed.max()) > 0.4  # it drove and turned
+    topics = bag_topics(bag)
+    assert topics["/ground_truth/odom"] == "nav_msgs/msg/Odometry"
+    assert topics["/tf"] == topics["/tf_static"] == "tf2_msgs/msg/TFMessage"
+    assert topics["/cmd_vel"] == "geometry_msgs/msg/TwistStamped"
+    assert topics["/sprocket_cmd"] == "sensor_msgs/msg/JointState"
+    # odometry: pose of base_link (RP) in odom, twist in base_link, at the signals' times
+    odom = _messages(bag, "/ground_truth/odom")
+    assert len(odom) == len(sig)
+    assert {(m.header.frame_id, m.child_frame_id) for _, m in odom} == {("odom", "base_link")}
+    t = np.array([_stamp(m.header) for _, m in odom])
+    np.testing.assert_allclose(t, sig.t, atol=1e-6)
+    np.testing.assert_allclose([ns * 1e-9 - T0_EPOCH for ns, _ in odom], sig.t, atol=1e-6)
+    np.testing.assert_allclose([m.pose.pose.position.x for _, m in odom], sig.x, atol=1e-9)
+    np.testing.assert_allclose([m.pose.pose.position.y for _, m in odom], sig.y, atol=1e-9)
+    np.testing.assert_allclose([m.twist.twist.linear.x for _, m in odom], sig.v_forward, atol=1e-6)
+    wz = np.array([m.twist.twist.angular.z for _, m in odom])
+    assert np.max(np.abs(wz - sig.yaw_rate)) < 0.01 * np.max(np.abs(sig.yaw_rate))  # body z ~ yaw axis
+    # /tf: map -> odom (identity) and odom -> base_link (the truth); /tf_static: the sensor mounts
+    tf = _messages(bag, "/tf")
+    assert len(tf) == len(sig)
+    pairs = {(x.header.frame_id, x.child_frame_id) for _, m in tf for x in m.transforms}
+    assert pairs == {("map", "odom"), ("odom", "base_link")}
+    base = [x for _, m in tf for x in m.transforms if x.child_frame_id == "base_link"]
+    np.testing.assert_allclose([x.transform.translation.x for x in base], sig.x, atol=1e-9)
+    (static,) = _messages(bag, "/tf_static")
+    mounts = {x.child_frame_id: x for x in static[1].transforms}
+    assert set(mounts) == {"imu_link", "gnss_link", "mocap_marker"}
+    assert {x.header.frame_id for x in mounts.values()} == {"base_link"}
+    # the sensors' frames
+    assert _messages(bag, "/imu/data")[0][1].header.frame_id == "imu_link"
+    assert _messages(bag, "/fix")[0][1].header.frame_id == "gnss_link"
+    assert _messages(bag, "/vicon/pose")[0][1].header.frame_id == "map"
+    # commands: the sprocket references, and v, omega of the firmware map (the run was commanded by them)
+    spr = _messages(bag, "/sprocket_cmd")
+    assert list(spr[0][1].name) == ["sprocket_right", "sprocket_left"]
+    vel = np.array([m.velocity for _, m in spr])
+    np.testing.assert_allclose(vel, sig[["sprocket_ref_right", "sprocket_ref_left"]], atol=1e-12)
+    cm = load_setup("fig15").experiment.commanded
+    cmd = _messages(bag, "/cmd_vel")
+    v = np.array([m.twist.linear.x for _, m in cmd])
+    w = np.array([m.twist.angular.z for _, m in cmd])
+    np.testing.assert_allclose(v, cm.wheel_radius * vel.sum(axis=1) / 2, atol=1e-12)
+    np.testing.assert_allclose(w, cm.wheel_radius * (vel[:, 0] - vel[:, 1]) / cm.track_base, atol=1e-12)
+    assert v.max() == pytest.approx(0.5, abs=0.02) and {m.header.frame_id for _, m in cmd} == {"base_link"}
+    # the truth as the pose: /tf's base_link through preprocess (tf_child_frame) is the run's yaw
+    (tmp_path / "tf.yaml").write_text("tf_child_frame: base_link\n")
+    _cli("preprocess", "--source", bag, "--out", tmp_path / "pre_tf", "--config", tmp_path / "tf.yaml")
+    assert _tic(out / "signals.csv", tmp_path / "pre_tf" / "measured.csv", tmp_path)["yaw"] < 1e-6
+
+
+def test_noise_is_on_by_default_and_a_recorded_input_has_no_cmd_vel(tmp_path):
+    from bunker.published import default_data_dir
+
+    data = default_data_dir()
+    if not (data / load_setup("fig15").experiment.recorded_file).is_file():
+        pytest.skip("published fig15 recording not available (BUNKER_DATA_DIR)")
+    common = ["simulate", "fig15", "--model", "reduced", "--stop-time", 1, "--input", "recorded"]
+    common += ["--set", "reduced.belt_path=layout", "--quiet"]
+    _cli(*common, "--out", tmp_path / "r1", "--bag", tmp_path / "noisy")
+    _cli(*common, "--out", tmp_path / "r2", "--bag", tmp_path / "ideal", "--noise", "off")
+    topics = bag_topics(tmp_path / "noisy")
+    assert "/cmd_vel" not in topics and "/sprocket_cmd" in topics  # v, omega unknown for a recording
+    noisy = np.array([m.angular_velocity.z for _, m in _messages(tmp_path / "noisy", "/imu/data")])
+    ideal = np.array([m.angular_velocity.z for _, m in _messages(tmp_path / "ideal", "/imu/data")])
+    assert noisy.shape == ideal.shape == (100,)
+    assert 1e-4 < np.std(noisy - ideal) < 0.01  # the gyro's white noise, 1.75e-4 rad/s/sqrt(Hz) at 100 Hz
+
+
+def _ramp_recorder(model, seed, noise, horizon, dt=0.1):
+    """A plant stepped through PlantRecorder: v and omega ramp to 0.4 m/s, 0.3 rad/s over 1 s."""
+    from bunker.data.bag_out import PlantRecorder
+
+    setup = load_setup("fig15", overrides=["reduced.belt_path=layout"])
+    rec = PlantRecorder(Plant(setup, model=model, seed=seed, noise=noise))
+    obs = [rec.reset()]
+    while rec.plant.t < horizon - 1e-9:
+        s = min(1.0, (rec.plant.t + dt) / 1.0)
+        obs.append(rec.step(dt, v=0.4 * s, omega=0.3 * s))
+    return rec, obs
+
+
+def test_plant_recorder_readings_are_the_plants_and_its_bag_round_trips(tmp_path):
+    """The recorder's readings (readings_for_run of the kept truth samples) are those the plant returned
+    (same seed, noise on); its bag, with noise off, through preprocess scores TIC < 0.01 against the
+    plant's signals (5 s of the reduced plant; smooth commands: the 0.2 s Savitzky-Golay derivative of
+    a step at t = 0 alone gives 0.04)."""
+    from bunker.data.bag_out import write_plant_bag
+
+    rec, obs = _ramp_recorder("reduced", seed=7, noise=True, horizon=2.0)
+    got = rec.readings()
+    for name in TOPICS:
+        stepped = Readings.concat([getattr(o, name) for o in obs], got[name].channels)
+        assert len(stepped) == len(got[name]) > 0, name
+        np.testing.assert_allclose(got[name].t, stepped.t, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(got[name].values, stepped.values, atol=1e-9, err_msg=name)
+    bag = write_plant_bag(rec, tmp_path / "noisy")
+    imu = {r.info.kind: r.table for r in read_bag(bag).recordings}["imu"]
+    np.testing.assert_allclose(imu.imu_gz, got["imu"].column("imu_gz"), atol=1e-12)
+    assert len(imu) == 200
+
+    rec, _ = _ramp_recorder("reduced", seed=7, noise=False, horizon=5.0)
+    bag = rec.write(tmp_path / "ideal", storage="sqlite3")
+    assert bag_topics(bag)["/cmd_vel"] == "geometry_msgs/msg/TwistStamped"  # every step gave v, omega
+    _cli("preprocess", "--source", bag, "--out", tmp_path / "pre")
+    rec.plant.signals().to_csv(tmp_path / "signals.csv", index=False)
+    tic = _tic(tmp_path / "signals.csv", tmp_path / "pre" / "measured.csv", tmp_path)
+    assert max(tic.values()) < 0.01, tic
+    cmd = _messages(bag, "/cmd_vel")
+    last = cmd[-1][1].twist
+    assert last.linear.x == pytest.approx(0.4) and last.angular.z == pytest.approx(0.3)
+
+
+def test_plant_recorder_and_bag_errors_are_named(tmp_path):
+    from bunker.data.bag_out import PlantRecorder
+    from bunker.plant import PlantError
+
+    rec = PlantRecorder(Plant(load_setup("fig15", overrides=["reduced.belt_path=layout"]), model="reduced"))
+    with pytest.raises(PlantError, match="call reset"):
+        rec.step(0.1, v=0.1, omega=0.0)
+    rec.reset()
+    with pytest.raises(ValueError, match="nothing to write"):
+        rec.write(tmp_path / "b")
+    readings, _ = _plant_readings()
+    with pytest.raises(ValueError, match=r"mount frames \['lidar'\] unknown; valid: imu, gnss, mocap"):
+        write_bag(tmp_path / "b", readings, mounts={"lidar": (0.0, 0.0, 0.0)})
+    assert not (tmp_path / "b").exists()
