@@ -40,7 +40,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "control design (bunker.reduced, settings in params/reduced/default.yaml, same soil law)",
     )
     p.add_argument(
-        "--bag", default=None, metavar="DIR", help="also write the sensor readings as a ROS 2 bag directory"
+        "--bag",
+        default=None,
+        metavar="DIR",
+        help="also write the run as a ROS 2 bag directory: IMU, GNSS, motion capture, status, the ground "
+        "truth (/ground_truth/odom, /tf), the sensor mounts (/tf_static) and the commands (/sprocket_cmd, "
+        "/cmd_vel) (bunker.data.bag_out)",
     )
     p.add_argument("--bag-storage", default="mcap", choices=("mcap", "sqlite3"), help="the bag's storage")
     p.add_argument(

@@ -47,8 +47,9 @@ def simulate_experiment(
         allow_short_input: hold a recorded input that ends early at its last value (else an error).
         log: stream for progress lines (full model, about every 2 s of wall time; None: silent).
         summary: also write :func:`run_summary` to ``log`` at the end.
-        bag, bag_storage, noise, seed: also write the run's sensor readings as a ROS 2 bag directory
-            (:func:`bunker.data.bag_out.write_run_bag`; ``mcap`` or ``sqlite3``; noise off: ideal sensors).
+        bag, bag_storage, noise, seed: also write the run (its sensor readings, truth, transforms and
+            commands) as a ROS 2 bag directory (:func:`bunker.data.bag_out.write_run_bag`; ``mcap`` or
+            ``sqlite3``; noise off: ideal sensors).
         require_data: ``data_dir`` was named by the user: a directory that does not exist, a file, or
             one without the experiment's recording (input ``auto`` or ``recorded``) is an error. Else a
             run that falls back to the commanded profile because the recording is not there says so
