@@ -310,3 +310,21 @@ def test_plant_recorder_and_bag_errors_are_named(tmp_path):
     with pytest.raises(ValueError, match=r"mount frames \['lidar'\] unknown; valid: imu, gnss, mocap"):
         write_bag(tmp_path / "b", readings, mounts={"lidar": (0.0, 0.0, 0.0)})
     assert not (tmp_path / "b").exists()
+
+
+def test_full_plant_recorder_keeps_the_integrations_samples(tmp_path):
+    """The full model's plant through the recorder (0.3 s, noise on): the readings of the kept samples
+    are the plant's, and the bag's truth has one message per output interval. (No TIC round trip on the
+    full model: 1.5 s of its plant cost 20 s of wall time and score 0.04 on yaw rate, the 0.2 s
+    Savitzky-Golay derivative of the start against the exact, vibrating 50 Hz truth.)"""
+    rec, obs = _ramp_recorder("full", seed=3, noise=True, horizon=0.3)
+    got = rec.readings()
+    for name in TOPICS:
+        stepped = Readings.concat([getattr(o, name) for o in obs], got[name].channels)
+        assert len(stepped) == len(got[name]) > 0, name
+        np.testing.assert_allclose(got[name].values, stepped.values, atol=1e-9, err_msg=name)
+    bag = rec.write(tmp_path / "bag")
+    sig = rec.plant.signals()
+    odom = _messages(bag, "/ground_truth/odom")
+    assert len(odom) == len(sig) == 16
+    np.testing.assert_allclose([m.pose.pose.position.x for _, m in odom], sig.x, atol=1e-9)
