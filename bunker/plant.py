@@ -462,3 +462,12 @@ class Plant:
             j = SIGNAL_COLUMNS.index("yaw")
             block[:, j] += 2 * np.pi * np.round((start - block[0, j]) / (2 * np.pi))
         return pd.DataFrame(block, columns=list(SIGNAL_COLUMNS))
+
+    def truth_samples_since(self, t0: float) -> TruthSamples:
+        """The recorded truth samples from ``t0`` [s] on (at least those after the last step's start; the
+        bag recorder :class:`bunker.data.bag_out.PlantRecorder` keeps them step by step)."""
+        if not self._ready:
+            raise PlantError("Plant.truth_samples_since: call reset() first")
+        if self.model == "full":
+            return self._integ.truth(t0 - 1e-12)
+        return self._samples.since(t0)
