@@ -234,13 +234,9 @@ def test_reduced_run_bag_round_trip_scores_below_0_01(tmp_path):
     assert _tic(out / "signals.csv", tmp_path / "pre_tf" / "measured.csv", tmp_path)["yaw"] < 1e-6
 
 
-def test_noise_is_on_by_default_and_a_recorded_input_has_no_cmd_vel(tmp_path):
-    from bunker.published import default_data_dir
-
-    data = default_data_dir()
-    if not (data / load_setup("fig15").experiment.recorded_file).is_file():
-        pytest.skip("published fig15 recording not available (BUNKER_DATA_DIR)")
+def test_noise_is_on_by_default_and_a_recorded_input_has_no_cmd_vel(tmp_path, data_dir):
     common = ["simulate", "fig15", "--model", "reduced", "--stop-time", 1, "--input", "recorded"]
+    common += ["--data-dir", data_dir]
     common += ["--set", "reduced.belt_path=layout", "--quiet"]
     _cli(*common, "--out", tmp_path / "r1", "--bag", tmp_path / "noisy")
     _cli(*common, "--out", tmp_path / "r2", "--bag", tmp_path / "ideal", "--noise", "off")
