@@ -34,12 +34,13 @@ import pandas as pd
 
 from bunker.columns import SIGNAL_COLUMNS
 from bunker.errors import BunkerError
-from bunker.sensors import SENSORS, SensorSuite, TruthSamples
+from bunker.sensors import SensorSuite, TruthSamples
 from bunker.sensors.encoders import CHANNELS as ENCODER_CHANNELS
 from bunker.sensors.gnss import CHANNELS as GNSS_CHANNELS
 from bunker.sensors.imu import CHANNELS as IMU_CHANNELS
 from bunker.sensors.mocap import CHANNELS as MOCAP_CHANNELS
 from bunker.sensors.readings import Readings
+from bunker.sensors.suite import active_sensors
 from bunker.sim.inputs import SprocketInput, _filter_response, _interp
 from bunker.sim.run import (
     MODELS,
@@ -172,12 +173,10 @@ class Plant:
     ):
         if model not in MODELS:
             raise PlantError(f"Plant: model {model!r} unknown; valid: {', '.join(MODELS)}")
-        if isinstance(sensors, str):
-            sensors = (sensors,)
-        self.active_sensors = SENSORS if sensors is None else tuple(sensors)
-        unknown = sorted(set(self.active_sensors) - set(SENSORS))
-        if unknown:
-            raise PlantError(f"Plant: sensors {unknown} unknown; valid: {', '.join(SENSORS)}")
+        try:
+            self.active_sensors = active_sensors(sensors)
+        except ValueError as exc:
+            raise PlantError(f"Plant: {exc}") from None
         self.setup = setup
         self.model = model
         self.seed = seed
@@ -223,8 +222,7 @@ class Plant:
         else:
             self._reset_reduced()
         self._ready = True
-        empty = {name: Readings.empty(self.sensors.channels(name)) for name in SENSORS}
-        return Observation(t=0.0, truth=self._truth_rows[-1], **empty)
+        return Observation(t=0.0, truth=self._truth_rows[-1], **self.sensors.empty())
 
     def sprocket_input(self) -> SprocketInput:
         """The commands so far as sprocket speed references (right, left) [rad/s] (replayable by ``run``)."""
@@ -283,10 +281,10 @@ class Plant:
         self._k = k1
         self._steps += 1
         t1 = self.t
-        if self.sensors.active:
-            readings = self.sensors.read(self._truth_samples(t0), t1)
-        else:
-            readings = {name: Readings.empty(self.sensors.channels(name)) for name in SENSORS}
+        # no sensor: no truth window to gather
+        readings = (
+            self.sensors.read(self._truth_samples(t0), t1) if self.sensors.active else self.sensors.empty()
+        )
         return Observation(t=t1, truth=self._truth_rows[-1], **readings)
 
     def _truth_samples(self, t0: float) -> TruthSamples:

@@ -21,6 +21,19 @@ SENSORS = SENSOR_FILES
 """The sensors of a suite, in reading order (the keys of :meth:`SensorSuite.read`)."""
 
 
+def active_sensors(names) -> tuple[str, ...]:
+    """The sensors named (None: all), in reading order.
+
+    Raises:
+        ValueError: an unknown sensor name.
+    """
+    names = SENSORS if names is None else (names,) if isinstance(names, str) else tuple(names)
+    unknown = sorted(set(names) - set(SENSORS))
+    if unknown:
+        raise ValueError(f"sensors {unknown} unknown; valid: {', '.join(SENSORS)}")
+    return tuple(name for name in SENSORS if name in names)
+
+
 class SensorSuite:
     """The four sensors of a setup, read interval by interval.
 
@@ -41,11 +54,7 @@ class SensorSuite:
         self, spec: SensorsSpec, seed: int = 0, noise: bool = True, active: tuple[str, ...] | None = None
     ):
         self.spec, self.seed, self.noise = spec, seed, noise
-        active = SENSORS if active is None else tuple(active)
-        unknown = sorted(set(active) - set(SENSORS))
-        if unknown:
-            raise ValueError(f"sensors {unknown} unknown; valid: {', '.join(SENSORS)}")
-        self.active = tuple(name for name in SENSORS if name in active)
+        self.active = active_sensors(active)
         imu_ss, gnss_ss, mocap_ss, enc_ss = np.random.SeedSequence(seed).spawn(4)
         g_state, g_noise = (np.random.default_rng(s) for s in gnss_ss.spawn(2))
         m_state, m_noise = (np.random.default_rng(s) for s in mocap_ss.spawn(2))
@@ -64,6 +73,10 @@ class SensorSuite:
         """The channels of one sensor."""
         return getattr(self, name).channels
 
+    def empty(self) -> dict[str, Readings]:
+        """No reading of any sensor (each with its channels)."""
+        return {name: Readings.empty(self.channels(name)) for name in SENSORS}
+
     def read(self, samples: TruthSamples, t1: float) -> dict[str, Readings]:
         """Every sensor's readings due in (last t1, t1] [s], in time order.
 
@@ -77,12 +90,9 @@ class SensorSuite:
         if t1 < self.t - 1e-12:
             raise ValueError(f"SensorSuite.read: t1 = {t1} s is before the last interval's end {self.t} s")
         self.t = t1
-        return {
-            name: getattr(self, name).read(samples, t1)
-            if name in self.active
-            else Readings.empty(self.channels(name))
-            for name in SENSORS
-        }
+        out = self.empty()
+        out.update({name: getattr(self, name).read(samples, t1) for name in self.active})
+        return out
 
 
 def readings_for_run(
