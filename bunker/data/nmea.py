@@ -10,6 +10,10 @@
 * GGA fix quality: 4 (RTK fixed) is kept, 5 (RTK float) is kept and flagged (``rtk_float``), 0 (no
   fix) is dropped; other qualities (1 GPS, 2 DGPS, 3 PPS, 6 dead reckoning, ...) are dropped unless listed
   in ``accept_quality``. Dropped fixes appear as gaps (GPS dropouts).
+* Accuracy (:mod:`bunker.data.gnss_quality`): each kept fix gets ``gnss_fix_type`` (from the quality),
+  ``hdop`` (GGA field 8) and ``gnss_sigma_h_m``: from a GST sentence of the same time stamp
+  (``sqrt((sigma_lat^2 + sigma_lon^2) / 2)``) when there is one, else HDOP x the fix type's
+  :data:`bunker.data.gnss_quality.EPE_M`.
 * Ellipsoidal height = GGA altitude (above mean sea level) + geoid separation; positions become a local
   ENU frame (x east, y north, z up) with :func:`pymap3d.geodetic2enu`, origin the first kept fix or
   ``origin``.
@@ -33,6 +37,7 @@ import pandas as pd
 import pymap3d
 import pynmea2
 
+from bunker.data.gnss_quality import fix_sigma, gga_fix_type, quality_columns
 from bunker.data.recording import CLOCK_EPOCH, Recording, make_recording, printable
 
 KNOT = 1852.0 / 3600.0
@@ -57,8 +62,9 @@ def _float(s: object) -> float:
         return math.nan
 
 
-def _gga_fields(msg: pynmea2.types.talker.GGA) -> tuple[float, int, float, float, float, float]:
-    """(time of day [s], quality, latitude [deg], longitude [deg], altitude [m], geoid separation [m])."""
+def _gga_fields(msg: pynmea2.types.talker.GGA) -> tuple[float, int, float, float, float, float, float]:
+    """(time of day [s], quality, latitude [deg], longitude [deg], altitude [m], geoid separation [m],
+    HDOP [-])."""
     ts = msg.timestamp
     if not isinstance(ts, dt.time):
         raise ValueError(f"GGA time field {msg.data[0]!r} is not hhmmss.ss")
@@ -67,12 +73,12 @@ def _gga_fields(msg: pynmea2.types.talker.GGA) -> tuple[float, int, float, float
     except (TypeError, ValueError):
         raise ValueError(f"GGA fix quality {msg.data[5]!r} is not an integer") from None
     if q == 0:
-        return _sod(ts), 0, math.nan, math.nan, math.nan, math.nan
+        return _sod(ts), 0, math.nan, math.nan, math.nan, math.nan, math.nan
     try:
         lat, lon = float(msg.latitude), float(msg.longitude)
     except (TypeError, ValueError):
         raise ValueError(f"GGA position fields {msg.data[1:5]} are not valid") from None
-    return _sod(ts), q, lat, lon, _float(msg.altitude), _float(msg.geo_sep)
+    return _sod(ts), q, lat, lon, _float(msg.altitude), _float(msg.geo_sep), _float(msg.horizontal_dil)
 
 
 def read_nmea(
@@ -95,8 +101,9 @@ def read_nmea(
             repeats instead of raising (reported in ``info.time_repair``).
 
     Returns:
-        Columns t [s], x, y, z [m, ENU], fix_quality [-], rtk_float [bool], and speed_over_ground [m/s],
-        course_yaw [rad] where an RMC sentence has the same time stamp.
+        Columns t [s], x, y, z [m, ENU], fix_quality [-], rtk_float [bool], speed_over_ground [m/s] and
+        course_yaw [rad] where an RMC sentence has the same time stamp, hdop [-], gnss_fix_type,
+        gnss_sigma_h_m [m], gnss_sigma_source (:mod:`bunker.data.gnss_quality`).
 
     Raises:
         FileNotFoundError: the file does not exist.
@@ -109,7 +116,8 @@ def read_nmea(
         raise FileNotFoundError(f"NMEA log not found: {path}")
     if 0 in accept_quality:
         raise ValueError(f"accept_quality must not contain 0 (no fix), got {accept_quality}")
-    gga: list[tuple[float, float, float, float, int, bool]] = []
+    gga: list[tuple[float, float, float, float, int, bool, float]] = []
+    gst: dict[float, float] = {}
     gga_lines: list[int] = []
     rmc: dict[float, tuple[float, float]] = {}
     dates: list[tuple[float, dt.date]] = []
@@ -145,7 +153,7 @@ def read_nmea(
                 continue
             if isinstance(msg, pynmea2.types.talker.GGA):
                 try:
-                    sod, q, lat, lon, alt, sep = _gga_fields(msg)
+                    sod, q, lat, lon, alt, sep, hdop = _gga_fields(msg)
                 except ValueError as exc:
                     if strict:
                         raise ValueError(f"{path}: line {lineno}: rejected GGA sentence: {exc}") from None
@@ -160,8 +168,13 @@ def read_nmea(
                 if math.isnan(sep):
                     no_geoid += 1
                     sep = 0.0
-                gga.append((sod, lat, lon, alt + sep, q, q == 5))
+                gga.append((sod, lat, lon, alt + sep, q, q == 5, hdop))
                 gga_lines.append(lineno)
+            elif isinstance(msg, pynmea2.types.talker.GST):
+                ts = getattr(msg, "timestamp", None)
+                s_lat, s_lon = _float(msg.std_dev_latitude), _float(msg.std_dev_longitude)
+                if isinstance(ts, dt.time) and s_lat > 0 and s_lon > 0:
+                    gst[_sod(ts)] = math.sqrt(0.5 * (s_lat**2 + s_lon**2))
             elif isinstance(msg, pynmea2.types.talker.RMC):
                 ts, date = getattr(msg, "timestamp", None), getattr(msg, "datestamp", None)
                 if not isinstance(ts, dt.time):
@@ -209,6 +222,8 @@ def read_nmea(
     e, n, u = pymap3d.geodetic2enu(a[:, 1], a[:, 2], a[:, 3], lat0, lon0, h0)
     sog = np.array([rmc.get(s, (math.nan, math.nan))[0] for s in sod])
     cog = np.array([rmc.get(s, (math.nan, math.nan))[1] for s in sod])
+    kinds = [gga_fix_type(q) for q in a[:, 4].astype(int)]
+    sigma, source = fix_sigma(kinds, gst=np.array([gst.get(s, math.nan) for s in sod]), hdop=a[:, 6])
     df = pd.DataFrame(
         {
             "t": t,
@@ -219,6 +234,8 @@ def read_nmea(
             "rtk_float": a[:, 5].astype(bool),
             "speed_over_ground": sog,
             "course_yaw": cog,
+            "hdop": a[:, 6],
+            **quality_columns(kinds, sigma, source),
         }
     )
     notes.append(f"ENU origin lat={lat0:.9f} deg, lon={lon0:.9f} deg, h={h0:.3f} m (WGS84 ellipsoidal)")

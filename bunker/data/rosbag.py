@@ -13,13 +13,24 @@ geometry_msgs/msg/Pose2D              pose2d   x, y, yaw (= theta); bag receive 
 sensor_msgs/msg/Imu                   imu      imu_ax..imu_az, imu_gx..imu_gz, and roll/pitch/yaw when the
                                                orientation is given (covariance[0] != -1); header stamp
 sensor_msgs/msg/NavSatFix             gnss     x, y, z in a local ENU frame (pymap3d; the altitude is
-                                               ellipsoidal by the message definition), fix_quality;
-                                               fixes with status -1 (no fix) are dropped; header stamp
+                                               ellipsoidal by the message definition), fix_quality
+                                               (status), gnss_fix_type, gnss_sigma_h_m (from status and
+                                               covariance, :mod:`bunker.data.gnss_quality`); fixes with
+                                               status -1 (no fix) are dropped; header stamp
+nav_msgs/msg/Odometry                 odom     odom_v_forward, odom_v_lateral, odom_yaw_rate (twist, in
+                                               ``child_frame_id``), and x, y, z, roll, pitch, yaw (pose, in
+                                               ``header.frame_id``); header stamp. Odometry, never the
+                                               pose: see below
 bunker_msgs/msg/BunkerStatus          motors   sprocket_right, sprocket_left from the motor rpm;
                                                odom_v, odom_omega; header stamp
 geometry_msgs/msg/Twist               cmd      cmd_v, cmd_omega (``cmd_vel``); bag receive time
 geometry_msgs/msg/TwistStamped        cmd      same; header stamp
 ====================================  =======  ===========================================================
+
+``nav_msgs/msg/Odometry`` (a wheel/track controller's ``/odom``, ``/odometry/wheel``, frame ``odom``,
+child ``base_link``) is dead reckoning from the drive: :mod:`bunker.data.preprocess` keeps its twist as
+the ``odom_*`` columns to compare with the model's sprocket speeds and never takes it as the ground
+truth unless ``pose_source`` names the topic (e.g. the simulator's ``/ground_truth/odom``).
 
 A ``/tf_static`` topic (static transforms: sensor mounts) is not read unless named in
 ``BagOptions.topics``. A header stamp of zero falls back to the receive time (noted in ``info.notes``).
@@ -48,6 +59,7 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
+from bunker.data.gnss_quality import fix_sigma, navsat_fix_type, navsat_sigma_h, quality_columns
 from bunker.data.recording import CLOCK_EPOCH, Recording, make_recording, quat_to_ypr
 from bunker.yamlio import YamlError, read_yaml
 
@@ -83,6 +95,7 @@ SUPPORTED_TYPES: dict[str, str] = {
     "bunker_msgs/msg/BunkerStatus": "motors",
     "geometry_msgs/msg/Twist": "cmd",
     "geometry_msgs/msg/TwistStamped": "cmd",
+    "nav_msgs/msg/Odometry": "odom",
 }
 """Message types this module reads, and the kind of stream each becomes."""
 
@@ -247,6 +260,7 @@ class _Collector:
         self.zero_stamps: dict[tuple[str, str], int] = defaultdict(int)
         self.rejected: dict[tuple[str, str], int] = defaultdict(int)
         self.tf_frames: dict[str, set[tuple[str, str]]] = defaultdict(set)
+        self.frames: dict[tuple[str, str], set[tuple[str, str]]] = defaultdict(set)  # Odometry (frame, child)
 
     def time(self, key: tuple[str, str], header: Any, t_receive: float) -> float:
         t = _stamp(header)
@@ -299,6 +313,7 @@ def _decode(col: _Collector, topic: str, msgtype: str, msg: Any, t_rx: float, op
         if status < 0:
             col.rejected[key] += 1
             return
+        cov = msg.position_covariance
         col.rows[key].append(
             (
                 col.time(key, msg.header, t_rx),
@@ -306,6 +321,19 @@ def _decode(col: _Collector, topic: str, msgtype: str, msg: Any, t_rx: float, op
                 float(msg.longitude),
                 float(msg.altitude),
                 float(status),
+                navsat_sigma_h(float(cov[0]), float(cov[4]), int(msg.position_covariance_type)),
+            )
+        )
+    elif msgtype == "nav_msgs/msg/Odometry":
+        p, tw = msg.pose.pose, msg.twist.twist
+        col.frames[key].add((msg.header.frame_id.lstrip("/"), msg.child_frame_id.lstrip("/")))
+        col.rows[key].append(
+            (
+                col.time(key, msg.header, t_rx),
+                *_pose_row(p.position, p.orientation),
+                float(tw.linear.x),
+                float(tw.linear.y),
+                float(tw.angular.z),
             )
         )
     elif msgtype == "bunker_msgs/msg/BunkerStatus":
@@ -369,7 +397,16 @@ def _table(msgtype: str, rows: list[tuple[float, ...]], opt: BagOptions) -> tupl
         notes.append(
             f"ENU origin lat={origin[0]:.9f} deg, lon={origin[1]:.9f} deg, h={origin[2]:.3f} m (WGS84)"
         )
-        return pd.DataFrame({"t": a[:, 0], "x": e, "y": n, "z": u, "fix_quality": a[:, 4]}), notes
+        status = a[:, 4].astype(int)
+        kinds = [navsat_fix_type(st, sg) for st, sg in zip(status, a[:, 5], strict=True)]
+        sigma, source = fix_sigma(kinds, covariance=a[:, 5])
+        quality = quality_columns(kinds, sigma, source)
+        df = pd.DataFrame({"t": a[:, 0], "x": e, "y": n, "z": u, "fix_quality": a[:, 4], **quality})
+        return df, notes
+    if msgtype == "nav_msgs/msg/Odometry":
+        df = _pose_frame([r[:8] for r in rows])
+        df["odom_v_forward"], df["odom_v_lateral"], df["odom_yaw_rate"] = a[:, 8], a[:, 9], a[:, 10]
+        return df, notes
     if msgtype == "bunker_msgs/msg/BunkerStatus":
         assert opt.gear_ratio is not None
         k = 2.0 * math.pi / 60.0 / opt.gear_ratio
@@ -401,6 +438,7 @@ _STAMPED = {
     "sensor_msgs/msg/NavSatFix",
     "bunker_msgs/msg/BunkerStatus",
     "geometry_msgs/msg/TwistStamped",
+    "nav_msgs/msg/Odometry",
 }
 
 
@@ -486,6 +524,9 @@ def read_bag(path: Path | str, options: BagOptions | None = None) -> BagContents
             notes.append(f"{col.zero_stamps[key]} messages with zero header stamp: bag receive time used")
         if col.rejected.get(key):
             notes.append(f"{col.rejected[key]} NavSatFix messages with status -1 (no fix) dropped")
+        if col.frames.get(key):
+            pairs = sorted(col.frames[key])
+            notes.append(f"odometry: pose of child_frame_id in frame_id, twist in child_frame_id: {pairs}")
         out.append(
             make_recording(
                 table,
