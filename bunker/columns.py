@@ -119,12 +119,30 @@ _COLUMNS = [
     ),
     Column("sinkage_right", "m", "-", "mean sinkage of the right track's loaded elements (as sinkage_left)"),
     Column("long_accel", "m/s^2", "B", "longitudinal acceleration (measured: derived; simulated: imu_ax)"),
+    # measured only: a wheel/track controller's odometry (nav_msgs/Odometry twist), never the truth
+    Column(
+        "odom_v_forward",
+        "m/s",
+        "B",
+        "measured only: forward velocity reported by the drive's odometry (Odometry twist.linear.x in its "
+        "child frame); compare with the model's r (sprocket_right + sprocket_left) / 2",
+    ),
+    Column("odom_v_lateral", "m/s", "B", "measured only: lateral velocity of the odometry (twist.linear.y)"),
+    Column(
+        "odom_yaw_rate",
+        "rad/s",
+        "B",
+        "measured only: yaw rate reported by the drive's odometry (Odometry twist.angular.z)",
+    ),
 ]
 
 COLUMNS: dict[str, Column] = {c.name: c for c in _COLUMNS}
 """All known columns by name."""
 
-SIGNAL_COLUMNS: tuple[str, ...] = tuple(c.name for c in _COLUMNS if c.name != "long_accel")
+MEASURED_ONLY: tuple[str, ...] = ("long_accel", "odom_v_forward", "odom_v_lateral", "odom_yaw_rate")
+"""Columns of ``measured.csv`` that ``signals.csv`` does not have."""
+
+SIGNAL_COLUMNS: tuple[str, ...] = tuple(c.name for c in _COLUMNS if c.name not in MEASURED_ONLY)
 """Columns of ``signals.csv`` in order (the public interface of ``bunker simulate``)."""
 
 

@@ -305,6 +305,40 @@ def signal_noise(
     return out
 
 
+RULE = (
+    "noise of x, y = sigma_h (median per-axis sigma of the fixes); of vx, vy, speed, v_forward = sigma_h "
+    "sqrt(12 / (n (n^2 - 1))) / dt_fix over the n fixes of the derivative window (white errors); "
+    "TIC floor = e / (sqrt(rms_m^2 - e^2) + rms_m); receiver-limited when the floor >= "
+    f"{TIC_FLOOR_LIMIT}"
+)
+"""The rule of the module docstring in one line (``preprocess.json``, score warnings)."""
+
+
+def stream_accuracy(
+    table: pd.DataFrame, fix_rate_hz: float | None, columns: Iterable[str], window_s: float | None
+) -> dict[str, Any]:
+    """``gnss_accuracy`` of ``preprocess.json``: :func:`accuracy_summary` of the stream, the measured
+    columns that come from its positions and their noise (:func:`signal_noise`).
+
+    Args:
+        table: the GNSS recording's table (with the per-fix quality columns).
+        fix_rate_hz: its nominal fix rate [Hz] (None: a single fix, no derivatives).
+        columns: measured columns derived from its positions (empty when a pose stream gives them).
+        window_s: derivative window [s] (None: central differences).
+    """
+    out = accuracy_summary(table)
+    cols = list(columns)
+    median = out["sigma_h_m"]["median"]
+    sigma = float(median) if median is not None else math.nan
+    n = window_fixes(window_s, fix_rate_hz) if fix_rate_hz else 2
+    out["used_for"] = cols
+    out["fix_rate_hz"] = fix_rate_hz
+    out["window_fixes"] = n
+    out["signal_noise"] = signal_noise(sigma, fix_rate_hz, n, cols) if fix_rate_hz and cols else {}
+    out["rule"] = RULE
+    return out
+
+
 def tic_floor(noise: float, rms_measured: float) -> float:
     """TIC of a perfect model against a measurement of RMS ``rms_measured`` whose noise has RMS
     ``noise`` (same unit): ``e / (sqrt(max(r^2 - e^2, 0)) + r)``, at most 1 [-]; NaN for NaN inputs."""
@@ -357,6 +391,7 @@ __all__ = [
     "quality_columns",
     "signal_noise",
     "slope_noise_gain",
+    "stream_accuracy",
     "tic_floor",
     "window_fixes",
 ]

@@ -4,9 +4,12 @@
 
 1. **selects one stream per role**: ``pose`` (VICON Pose/PoseStamped/tf/Vicon CSV; Pose2D as a fallback),
    ``gnss`` (positions only when there is no pose stream), ``imu``, ``motors`` (sprocket speeds from
-   BunkerStatus) and ``cmd`` (cmd_vel, used for the motion onset only). The first stream of a role in
-   source order (topics alphabetically within a bag) wins unless ``pose_source``/``imu_source`` name
-   one; the others are listed as ignored in ``preprocess.json``.
+   BunkerStatus), ``cmd`` (cmd_vel, used for the motion onset only) and ``odom`` (``nav_msgs/Odometry``:
+   its twist becomes ``odom_v_forward``, ``odom_v_lateral``, ``odom_yaw_rate``; odometry is never the
+   pose unless ``pose_source`` names the topic, and a topic named ``*ground_truth*`` (the simulator's
+   ``/ground_truth/odom``) is not odometry either). The first stream of a role in source order (topics
+   alphabetically within a bag) wins unless ``pose_source``/``imu_source`` name one; the others are
+   listed as ignored in ``preprocess.json``.
 2. **aligns clocks**: the reference is the clock of the pose stream (else GNSS, IMU, motors, cmd).
    Streams of other clock domains (relative clocks of CSV files, or bags vs. a Vicon CSV) are shifted by
    ``clock_offsets[file name]`` when given, otherwise by the cross-correlation of the IMU yaw rate
@@ -27,8 +30,9 @@
 
 It writes ``out_dir/measured.csv`` (column ``t`` and the project columns the sources provide, in the
 order of :mod:`bunker.columns`) and ``out_dir/preprocess.json`` (sources, rates, gaps, clock offsets,
-onset, frame alignment, derivations, options). Both are written to temporary files and renamed at the
-end, so a failure leaves no partial output.
+onset, frame alignment, derivations, options, and ``gnss_accuracy``: fix types, sigma and the noise of
+the position-derived signals, :func:`bunker.data.gnss_quality.stream_accuracy`). Both are written to
+temporary files and renamed at the end, so a failure leaves no partial output.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ from scipy.spatial.transform import Rotation
 from bunker.atomic import atomic_dir
 from bunker.columns import COLUMNS
 from bunker.data.detect import detect_source
+from bunker.data.gnss_quality import accuracy_summary, stream_accuracy
 from bunker.data.imu_csv import FRAMES, read_imu_csv
 from bunker.data.nmea import read_nmea
 from bunker.data.recording import Recording
@@ -78,8 +83,11 @@ ONSET_SIGNALS = ("auto", "sprocket", "cmd", "speed", "yaw_rate")
 DEFAULT_ONSET_THRESHOLDS = {"sprocket": 0.5, "cmd": 0.01, "speed": 0.05, "yaw_rate": 0.1}
 """Default onset thresholds: sprocket [rad/s], cmd [m/s or rad/s], speed [m/s], yaw_rate [rad/s]."""
 
-ROLES = ("pose", "gnss", "imu", "motors", "cmd")
+ROLES = ("pose", "gnss", "imu", "motors", "cmd", "odom")
 _SYNC_DT = 0.005
+
+GROUND_TRUTH_NAMES = ("ground_truth", "groundtruth")
+"""An Odometry topic whose name contains one of these is a ground truth, not the drive's odometry."""
 
 
 @dataclass(frozen=True)
@@ -381,7 +389,9 @@ def _select(recs: list[Recording], opt: PreprocessOptions) -> tuple[dict[str, Re
 
     full = [r for r in recs if r.info.kind == "pose"]
     planar = [r for r in recs if r.info.kind == "pose2d"]
-    pick("pose", full + planar, opt.pose_source, "pose_source")
+    odom = [r for r in recs if r.info.kind == "odom"]
+    named = [r for r in odom if opt.pose_source in (r.info.stream, r.info.path)]  # odometry as truth
+    pick("pose", named + full + planar, opt.pose_source, "pose_source")
     gnss = [r for r in recs if r.info.kind == "gnss"]
     if "pose" in roles and gnss:
         notes.extend(
@@ -392,6 +402,15 @@ def _select(recs: list[Recording], opt: PreprocessOptions) -> tuple[dict[str, Re
     pick("imu", [r for r in recs if r.info.kind == "imu"], opt.imu_source, "imu_source")
     pick("motors", [r for r in recs if r.info.kind == "motors"], None, "")
     pick("cmd", [r for r in recs if r.info.kind == "cmd"], None, "")
+    truth = [
+        r for r in odom if r not in named and any(k in r.info.stream.lower() for k in GROUND_TRUTH_NAMES)
+    ]
+    notes.extend(
+        f"odom: {r.info.path}:{r.info.stream} not used: named as ground truth "
+        "(set pose_source to use it as the pose)"
+        for r in truth
+    )
+    pick("odom", [r for r in odom if r not in named and r not in truth], None, "")
     return roles, notes
 
 
@@ -551,6 +570,8 @@ def _base_table(
         take("motors", ["sprocket_right", "sprocket_left"], opt.max_gap_s)
     if "cmd" in roles:
         take("cmd", ["cmd_v", "cmd_omega"], opt.max_gap_s)
+    if "odom" in roles:
+        take("odom", ["odom_v_forward", "odom_v_lateral", "odom_yaw_rate"], opt.max_gap_s)
     df = pd.DataFrame({"t": t_grid_ref, **cols})
     return df, origin, rates
 
@@ -597,6 +618,33 @@ def _onset(df: pd.DataFrame, opt: PreprocessOptions) -> dict[str, Any]:
     except ValueError as exc:
         raise ValueError(f"onset_signal {name!r} ({', '.join(available[name])}): {exc}") from None
     return {"signal": name, "columns": available[name], "threshold": thr, "t_onset_reference_clock": t_on}
+
+
+def _gnss_accuracy(
+    roles: dict[str, Recording],
+    recs: list[Recording],
+    origin: dict[str, str],
+    derivations: dict[str, str],
+    keep: list[str],
+    opt: PreprocessOptions,
+) -> dict[str, Any] | None:
+    """``gnss_accuracy`` of preprocess.json: the GNSS stream used (else the first read), the columns its
+    positions give and their noise (:func:`bunker.data.gnss_quality.stream_accuracy`); None without GNSS."""
+    rec = roles.get("gnss") or next((r for r in recs if r.info.kind == "gnss"), None)
+    if rec is None or "gnss_sigma_h_m" not in rec.table:
+        return None
+    used: list[str] = []
+    if rec is roles.get("gnss") and any(origin.get(c, "").startswith("gnss:") for c in ("x", "y")):
+        used = [c for c in ("x", "y", "vx", "vy", "speed", "v_forward") if c in keep]
+        if "long_accel" in keep and "v_forward" in derivations.get("long_accel", ""):
+            used.append("long_accel")
+    rate = rec.info.rate_hz
+    window_s = None
+    if opt.derivative == "savgol" and rate:
+        w = max(opt.savgol_window_s, MIN_SOURCE_SAMPLES_PER_WINDOW / rate)
+        window_s = savgol_samples(w, 1.0 / opt.rate_hz, opt.savgol_polyorder) / opt.rate_hz
+    out = stream_accuracy(rec.table, rate, used, window_s)
+    return {"stream": f"{rec.info.path}:{rec.info.stream}", **out}
 
 
 # ---------------------------------------------------------------------------------------------- writing
@@ -678,6 +726,8 @@ def _stream_report(
     d["gaps"] = [g.to_dict() for g in gap_reports([(g.start + k, g.end + k) for g in rec.info.gaps], max_gap)]
     d["gap_times"] = "s on the output time base"
     d["t_start"], d["t_end"] = rec.info.t_start + k, rec.info.t_end + k
+    if "gnss_sigma_h_m" in rec.table:
+        d["accuracy"] = accuracy_summary(rec.table)
     if "rtk_float" in rec.table:
         d["rtk_float_intervals"] = [[a + k, b + k] for a, b in _true_runs(rec.table, "rtk_float")]
     return d
@@ -800,6 +850,7 @@ def preprocess(
         ],
         "derivations": {c: v for c, v in derivations.items() if c in keep},
         "all_nan_columns_dropped": empty,
+        "gnss_accuracy": _gnss_accuracy(roles, all_recs, origin, derivations, keep, opt),
         "options": asdict(opt),
     }
     summary = _jsonable(summary)

@@ -28,6 +28,10 @@ EXTRA_COLUMNS: dict[str, str] = {
     "cmd_omega": "commanded angular velocity, Twist angular.z on cmd_vel [rad/s]",
     "odom_v": "robot-reported linear velocity (BunkerStatus.linear_velocity) [m/s]",
     "odom_omega": "robot-reported angular velocity (BunkerStatus.angular_velocity) [rad/s]",
+    "hdop": "GGA horizontal dilution of precision [-]",
+    "gnss_fix_type": "GNSS fix type, one of bunker.data.gnss_quality.FIX_TYPES [-]",
+    "gnss_sigma_h_m": "GNSS horizontal standard deviation per axis (bunker.data.gnss_quality) [m]",
+    "gnss_sigma_source": "where gnss_sigma_h_m came from: covariance, gst, hdop or fix_type [-]",
 }
 """Source-specific columns a reader may add beside the project columns (not written to measured.csv)."""
 
