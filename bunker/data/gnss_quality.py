@@ -12,8 +12,9 @@ gives velocities whose noise is as large as the signal: their TIC measures the r
    the GGA HDOP x :data:`EPE_M` of the fix type; :data:`EPE_M` alone (HDOP taken as 1),
 3. **summarises** a stream (:func:`accuracy_summary`: fraction of fixes per type, median and 95th
    percentile sigma, the accuracy class of :data:`ACCURACY_CLASSES`) for ``preprocess.json``,
-4. turns sigma into the **noise of each position-derived signal** (:func:`signal_noise`) and the
-   **TIC floor** (:func:`tic_floor`): the TIC a perfect model would score against that noise alone.
+4. turns sigma into the **noise of each position-derived signal** (:func:`signal_noise`), from which
+   scoring computes the **TIC floor** (:func:`bunker.metrics.accuracy.tic_floor`): the TIC a perfect
+   model would score against that noise alone.
 
 Per-fix columns of a GNSS recording (beside x, y, z, ``fix_quality``):
 
@@ -21,17 +22,17 @@ Per-fix columns of a GNSS recording (beside x, y, z, ``fix_quality``):
 * ``gnss_sigma_h_m``: horizontal standard deviation per axis [m] (NaN when unknown);
 * ``gnss_sigma_source``: ``covariance``, ``gst``, ``hdop`` or ``fix_type`` [-].
 
-**The rule** (scoring, :func:`tic_floor`): positions are taken to carry independent (white) errors of
-standard deviation sigma (the median ``gnss_sigma_h_m``) per axis at the fix rate. A velocity from the
-least-squares slope over ``n`` fixes spaced ``dt_fix`` (what the Savitzky-Golay derivative of
-:mod:`bunker.data.preprocess` computes over its window; ``n = 2``, consecutive fixes, for central
-differences) has the noise ``sigma_v = sigma sqrt(12 / (n (n^2 - 1))) / dt_fix`` (``sqrt(2) sigma /
-dt_fix`` for ``n = 2``); an acceleration differentiates once more (the same gain again, approximate).
-A perfect model ``s`` against ``m = s + noise`` of RMS ``e`` scores ``TIC = e / (rms(s) + rms(m))`` with
-``rms(s) = sqrt(rms(m)^2 - e^2)``: this is the floor computed from the measured RMS. A TIC whose floor is
-at least :data:`TIC_FLOOR_LIMIT` is marked ``receiver-limited``: the receiver, not the model, decides it.
-Errors of a non-RTK receiver are correlated in time (slow wander), so for velocities the white-noise
-figure is an upper bound and for positions it is the actual scale.
+**The rule** (scoring: :mod:`bunker.metrics.accuracy`): positions are taken to carry independent
+(white) errors of standard deviation sigma (the median ``gnss_sigma_h_m``) per axis at the fix rate. A
+velocity from the least-squares slope over ``n`` fixes spaced ``dt_fix`` (what the Savitzky-Golay
+derivative of :mod:`bunker.data.preprocess` computes over its window; ``n = 2``, consecutive fixes, for
+central differences) has the noise ``sigma_v = sigma sqrt(12 / (n (n^2 - 1))) / dt_fix`` (``sqrt(2)
+sigma / dt_fix`` for ``n = 2``); an acceleration differentiates once more (the same gain again,
+approximate). A perfect model ``s`` against ``m = s + noise`` of RMS ``e`` scores ``TIC = e / (rms(s) +
+rms(m))`` with ``rms(s) = sqrt(rms(m)^2 - e^2)``: the floor, from the measured RMS. A TIC whose floor
+is at least :data:`bunker.metrics.accuracy.TIC_FLOOR_LIMIT` (0.1) is marked ``receiver-limited``: the
+receiver, not the model, decides it. Errors of a non-RTK receiver are correlated in time (slow wander),
+so for velocities the white-noise figure is an upper bound and for positions it is the actual scale.
 """
 
 from __future__ import annotations
@@ -105,25 +106,12 @@ ACCURACY_CLASSES: tuple[tuple[str, float], ...] = (
 )
 """Accuracy class of a stream by its median sigma: the first whose bound [m] is not exceeded."""
 
-TIC_FLOOR_LIMIT = 0.1
-"""A TIC whose floor (:func:`tic_floor`) is at least this is ``receiver-limited`` [-] (a third of the
-TIC < 0.3 the paper calls good: the receiver alone would use a third of the budget)."""
-
 SIGMA_SOURCES = ("covariance", "gst", "hdop", "fix_type")
 """Where a fix's sigma came from, most direct first."""
 
 POSITION_SIGNALS = ("x", "y")
 VELOCITY_SIGNALS = ("vx", "vy", "speed", "v_forward")
 ACCELERATION_SIGNALS = ("long_accel",)
-
-RECEIVER_LIMITED = "receiver-limited"
-"""``accuracy`` of a score whose TIC floor reaches :data:`TIC_FLOOR_LIMIT`."""
-ACCURACY_OK = "ok"
-"""``accuracy`` of a score whose measurement is fine enough."""
-ACCURACY_UNKNOWN = "unknown"
-"""``accuracy`` of a GNSS-derived score whose receiver sigma is unknown."""
-NOT_ASSESSED = "not assessed"
-"""``accuracy`` of a score whose signal does not come from GNSS positions."""
 
 
 def navsat_sigma_h(cov_ee: float, cov_nn: float, cov_type: int) -> float:
@@ -308,8 +296,7 @@ def signal_noise(
 RULE = (
     "noise of x, y = sigma_h (median per-axis sigma of the fixes); of vx, vy, speed, v_forward = sigma_h "
     "sqrt(12 / (n (n^2 - 1))) / dt_fix over the n fixes of the derivative window (white errors); "
-    "TIC floor = e / (sqrt(rms_m^2 - e^2) + rms_m); receiver-limited when the floor >= "
-    f"{TIC_FLOOR_LIMIT}"
+    "scoring: bunker.metrics.accuracy.tic_floor"
 )
 """The rule of the module docstring in one line (``preprocess.json``, score warnings)."""
 
@@ -339,28 +326,6 @@ def stream_accuracy(
     return out
 
 
-def tic_floor(noise: float, rms_measured: float) -> float:
-    """TIC of a perfect model against a measurement of RMS ``rms_measured`` whose noise has RMS
-    ``noise`` (same unit): ``e / (sqrt(max(r^2 - e^2, 0)) + r)``, at most 1 [-]; NaN for NaN inputs."""
-    if not (math.isfinite(noise) and math.isfinite(rms_measured)):
-        return math.nan
-    if noise <= 0:
-        return 0.0
-    if rms_measured <= 0:
-        return 1.0
-    return min(1.0, noise / (math.sqrt(max(rms_measured**2 - noise**2, 0.0)) + rms_measured))
-
-
-def accuracy_flag(floor: float, gnss_derived: bool) -> str:
-    """``accuracy`` of one score: :data:`NOT_ASSESSED`, :data:`ACCURACY_UNKNOWN`, :data:`ACCURACY_OK` or
-    :data:`RECEIVER_LIMITED` (floor at least :data:`TIC_FLOOR_LIMIT`)."""
-    if not gnss_derived:
-        return NOT_ASSESSED
-    if not math.isfinite(floor):
-        return ACCURACY_UNKNOWN
-    return RECEIVER_LIMITED if floor >= TIC_FLOOR_LIMIT else ACCURACY_OK
-
-
 def noise_from_summary(summary: Mapping[str, Any] | None) -> dict[str, float]:
     """Per-signal noise [unit of the signal] from ``preprocess.json`` (its ``gnss_accuracy``); NaN for
     a GNSS-derived signal of unknown sigma; empty when no signal comes from GNSS positions."""
@@ -372,17 +337,29 @@ def noise_from_summary(summary: Mapping[str, Any] | None) -> dict[str, float]:
     return out
 
 
+def describe_accuracy(summary: Mapping[str, Any] | None) -> str:
+    """One line on the GNSS of a ``preprocess.json``, e.g. ``metre: sbas (100% of fixes), median sigma
+    0.90 m, positions used`` ; "" when it has no GNSS stream."""
+    acc = (summary or {}).get("gnss_accuracy")
+    if not acc:
+        return ""
+    main = acc.get("main_fix_type")
+    share = (acc.get("fix_types") or {}).get(main, 0.0)
+    med = (acc.get("sigma_h_m") or {}).get("median")
+    sigma = f"median sigma {med:.3g} m" if med is not None else "sigma unknown"
+    used = "positions used" if acc.get("used_for") else "positions not used"
+    return f"{acc.get('accuracy_class')}: {main} ({100 * share:.0f}% of fixes), {sigma}, {used}"
+
+
 __all__ = [
     "ACCURACY_CLASSES",
     "EPE_M",
     "FIX_TYPES",
     "GGA_QUALITY",
     "NAVSAT_STATUS",
-    "RECEIVER_LIMITED",
-    "TIC_FLOOR_LIMIT",
     "accuracy_class",
-    "accuracy_flag",
     "accuracy_summary",
+    "describe_accuracy",
     "fix_sigma",
     "gga_fix_type",
     "navsat_fix_type",
@@ -392,6 +369,5 @@ __all__ = [
     "signal_noise",
     "slope_noise_gain",
     "stream_accuracy",
-    "tic_floor",
     "window_fixes",
 ]

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from bunker.columns import COLUMNS
+from bunker.metrics.accuracy import accuracy_flag, tic_floor
 from bunker.metrics.tic import bias, n_pairs, rmse, tic
 
 NO_MEASUREMENT = "no measurement"
@@ -92,16 +94,45 @@ def _scores(a: np.ndarray, b: np.ndarray) -> dict[str, float | int | str]:
     return {"tic": tic(a, b), "rmse": rmse(a, b), "bias": bias(a, b), "n": n, "status": "ok"}
 
 
-_SCORE_COLUMNS = ["experiment", "signal", "unit", "tic", "rmse", "bias", "n", "status"]
+_SCORE_COLUMNS = [
+    "experiment",
+    "signal",
+    "unit",
+    "tic",
+    "rmse",
+    "bias",
+    "n",
+    "status",
+    "noise",
+    "tic_floor",
+    "accuracy",
+]
+
+
+def _floor(sim: np.ndarray, meas: np.ndarray, noise: float) -> float:
+    """:func:`bunker.metrics.accuracy.tic_floor` from the measured RMS over the scored pairs."""
+    ok = np.isfinite(sim) & np.isfinite(meas)
+    if not ok.any():
+        return math.nan
+    return tic_floor(noise, float(np.sqrt(np.mean(meas[ok] ** 2))))
 
 
 def score_table(
-    sim_df: pd.DataFrame, meas_df: pd.DataFrame, columns: Sequence[str], experiment: str, dt: float = 0.02
+    sim_df: pd.DataFrame,
+    meas_df: pd.DataFrame,
+    columns: Sequence[str],
+    experiment: str,
+    dt: float = 0.02,
+    noise: Mapping[str, float] | None = None,
 ) -> pd.DataFrame:
-    """TIC, RMSE, bias and number of pairs per signal of one experiment.
+    """TIC, RMSE, bias and number of pairs per signal of one experiment, and whether the measurement's
+    accuracy lets the TIC mean anything (:mod:`bunker.metrics.accuracy`).
 
     A signal absent from the measured table, or NaN wherever both overlap, gets ``status`` "no
-    measurement" and NaN scores with ``n = 0``.
+    measurement" and NaN scores with ``n = 0``. A signal with an entry in ``noise`` gets its TIC floor
+    (the TIC of a perfect model against that noise, from the measured RMS over the scored pairs) and
+    ``accuracy`` "ok", "receiver-limited" (floor >= :data:`bunker.metrics.accuracy.TIC_FLOOR_LIMIT`)
+    or "unknown" (NaN noise); the others are "not assessed".
 
     Args:
         sim_df: simulated table (``t`` [s] and the columns).
@@ -109,10 +140,12 @@ def score_table(
         columns: signals to score (project column names).
         experiment: experiment name written in each row.
         dt: common time base spacing [s].
+        noise: RMS noise of measured signals [unit of the signal] (e.g. from GNSS positions,
+            :func:`bunker.data.gnss_quality.noise_from_summary`); NaN: due but unknown.
 
     Returns:
         One row per signal: experiment, signal, unit, tic [-], rmse, bias (simulated - measured) [unit],
-        n [-], status ("ok" or "no measurement").
+        n [-], status ("ok" or "no measurement"), noise [unit] (NaN if none), tic_floor [-], accuracy.
 
     Raises:
         KeyError: a signal is missing from the simulated table.
@@ -124,13 +157,20 @@ def score_table(
     rows = []
     if present:
         sa, ma = align_on_common_time(sim_df, meas_df, present, dt)
+    noise = dict(noise or {})
     for c in columns:
         unit = COLUMNS[c].unit if c in COLUMNS else ""
+        e = float(noise.get(c, math.nan))
+        floor = math.nan
         if c in present:
             s = _scores(sa[c].to_numpy(), ma[c].to_numpy())
+            if c in noise:
+                floor = _floor(sa[c].to_numpy(), ma[c].to_numpy(), e)
         else:
             s = {"tic": np.nan, "rmse": np.nan, "bias": np.nan, "n": 0, "status": NO_MEASUREMENT}
-        rows.append({"experiment": experiment, "signal": c, "unit": unit, **s})
+        assessed = c in noise and s["status"] == "ok"
+        acc = {"noise": e, "tic_floor": floor, "accuracy": accuracy_flag(floor, assessed)}
+        rows.append({"experiment": experiment, "signal": c, "unit": unit, **s, **acc})
     return pd.DataFrame(rows, columns=_SCORE_COLUMNS)
 
 

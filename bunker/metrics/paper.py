@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from bunker.metrics.accuracy import NOT_ASSESSED
 from bunker.metrics.compare import NO_MEASUREMENT
 
 NOT_SCORED = "not scored"
@@ -76,9 +77,12 @@ def summary_table(
         params_dir: where the paper's values are read (:func:`paper_tic_table`; default ``params/``).
 
     Returns:
-        Columns figure, experiment, signal, paper_label, paper_tic, project_tic, project_n, status.
-        ``project_tic`` is the project's TIC where a measurement exists and otherwise the text
-        "no measurement" (or "not scored" when the experiment has no scores at all), never a number.
+        Columns figure, experiment, signal, paper_label, paper_tic, project_tic, project_n, status,
+        accuracy. ``project_tic`` is the project's TIC where a measurement exists and otherwise the text
+        "no measurement" (or "not scored" when the experiment has no scores at all), never a number;
+        ``accuracy`` is the score's (:mod:`bunker.metrics.accuracy`: "receiver-limited" when the
+        measurement's noise alone would give a TIC of at least 0.1; "not assessed" without a score or
+        noise estimate).
 
     Raises:
         KeyError: an unknown figure key, or ``project_scores`` lacks a required column.
@@ -97,6 +101,7 @@ def summary_table(
         scores = project_scores[project_scores["experiment"] == exp]
         for _, p in paper[paper["figure"] == fig].iterrows():
             hit = scores[scores["signal"] == p["signal"]]
+            accuracy = str(hit.iloc[0]["accuracy"]) if not hit.empty and "accuracy" in hit else NOT_ASSESSED
             if scores.empty:
                 value, n, status = NOT_SCORED, 0, NOT_SCORED
             elif hit.empty or hit.iloc[0]["status"] != "ok" or not int(hit.iloc[0]["n"]) > 0:
@@ -113,6 +118,7 @@ def summary_table(
                     "project_tic": value,
                     "project_n": n,
                     "status": status,
+                    "accuracy": accuracy if status == "ok" else NOT_ASSESSED,
                 }
             )
     cols = [
@@ -124,6 +130,7 @@ def summary_table(
         "project_tic",
         "project_n",
         "status",
+        "accuracy",
     ]
     out = pd.DataFrame(rows, columns=cols)
     out["project_tic"] = out["project_tic"].astype(object)

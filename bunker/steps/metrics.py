@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import sys
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -92,11 +93,18 @@ def score_experiment(
     measured_csv: str | Path | None = None,
     signals: Sequence[str] | None = None,
     dt: float = 0.02,
+    preprocess_json: str | Path | None = None,
 ) -> pd.DataFrame:
     """TIC, RMSE and bias per signal of one run against its measurement (``scores.csv``).
 
     Without a measurement (``measured_csv`` None) every row says "no measurement"; when the two do not
     overlap in time every row says "no common time". ``long_accel`` of the simulation is ``imu_ax``.
+
+    The measurement's accuracy comes from ``preprocess.json`` (its ``gnss_accuracy``, written by
+    :func:`bunker.data.preprocess.preprocess` beside ``measured.csv``): signals derived from GNSS
+    positions get their noise, TIC floor and ``accuracy`` (:func:`bunker.metrics.score_table`), every
+    row the receiver's ``gnss_accuracy`` (class, main fix type, median sigma; "" without GNSS), and each
+    "receiver-limited" or "unknown" TIC a warning on stderr.
 
     Args:
         signals_csv: the run's ``signals.csv``.
@@ -105,10 +113,14 @@ def score_experiment(
         measured_csv: ``measured.csv`` of :func:`preprocess_experiment`, or None.
         signals: signals to score; None = :func:`paper_signals` of the experiment.
         dt: common time base [s].
+        preprocess_json: the measurement's ``preprocess.json``; None: the one beside ``measured_csv``
+            if there is one (no accuracy information otherwise).
 
     Returns:
-        Columns experiment, variant, signal, unit, tic, rmse, bias, n, status.
+        Columns experiment, variant, signal, unit, tic, rmse, bias, n, status, noise, tic_floor,
+        accuracy, gnss_accuracy.
     """
+    from bunker.data.gnss_quality import describe_accuracy, noise_from_summary
     from bunker.metrics import score_table
 
     sim = with_derived(pd.read_csv(signals_csv))
@@ -116,16 +128,44 @@ def score_experiment(
     meas = read_table(measured_csv)
     if meas is None:
         meas = pd.DataFrame({"t": pd.Series(dtype=float)})
+    if preprocess_json is None and measured_csv is not None:
+        beside = Path(measured_csv).with_name("preprocess.json")
+        preprocess_json = beside if beside.is_file() else None
+    pre = json.loads(Path(preprocess_json).read_text()) if preprocess_json is not None else None
+    noise = noise_from_summary(pre)
     try:
-        table = score_table(sim, meas, cols, experiment, dt)
+        table = score_table(sim, meas, cols, experiment, dt, noise=noise)
     except ValueError as exc:
         if "no common time" not in str(exc) and "no grid point" not in str(exc):
             raise
         table = score_table(sim, pd.DataFrame({"t": pd.Series(dtype=float)}), cols, experiment, dt)
         table["status"] = "no common time"
     table.insert(1, "variant", variant)
+    table["gnss_accuracy"] = describe_accuracy(pre)
+    _warn_accuracy(table)
     write_csv(table, Path(out_csv))
     return table
+
+
+def _warn_accuracy(table: pd.DataFrame) -> None:
+    """One line on stderr per TIC that the GNSS receiver limits or whose accuracy is unknown."""
+    from bunker.metrics.accuracy import ACCURACY_UNKNOWN, RECEIVER_LIMITED, TIC_FLOOR_LIMIT
+
+    receiver = table["gnss_accuracy"].iloc[0] if len(table) else ""
+    for r in table.itertuples(index=False):
+        if r.accuracy == RECEIVER_LIMITED:
+            print(
+                f"warning: {r.experiment} {r.signal}: TIC {r.tic:.3f} is receiver-limited: the measurement "
+                f"noise {r.noise:.3g} {r.unit} ({receiver}) alone gives a perfect model "
+                f"TIC {r.tic_floor:.3f} >= {TIC_FLOOR_LIMIT}; the TIC measures the receiver, not the model",
+                file=sys.stderr,
+            )
+        elif r.accuracy == ACCURACY_UNKNOWN:
+            print(
+                f"warning: {r.experiment} {r.signal}: from GNSS positions of unknown accuracy ({receiver}): "
+                "the TIC may measure the receiver",
+                file=sys.stderr,
+            )
 
 
 def summarise(
@@ -151,7 +191,9 @@ def summarise(
 
     Returns:
         The summary table (columns variant, figure, experiment, signal, paper_label, paper_tic,
-        project_tic, project_n, status).
+        project_tic, project_n, status, accuracy); a receiver-limited TIC (``accuracy``, see
+        :func:`score_experiment`) is marked "(receiver-limited)" in the figure, and ``runs.csv`` has the
+        receiver's ``gnss_accuracy`` per run.
     """
     from bunker.metrics import paper_experiments, summary_table
     from bunker.viz.figures import plot_metrics_table
@@ -169,9 +211,15 @@ def summarise(
         parts.append(part)
     cols = ["variant", "figure", "experiment", "signal", "paper_label", "paper_tic", "project_tic"]
     summary = (
-        pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=[*cols, "project_n", "status"])
+        pd.concat(parts, ignore_index=True)
+        if parts
+        else pd.DataFrame(columns=[*cols, "project_n", "status", "accuracy"])
     )
 
+    gnss = {}
+    if "gnss_accuracy" in scores:
+        for (exp, var), g in scores.groupby(["experiment", "variant"], sort=False):
+            gnss[(exp, var)] = next((str(v) for v in g["gnss_accuracy"] if isinstance(v, str) and v), "")
     runs = []
     for p in run_jsons:
         info = json.loads(Path(p).read_text())
@@ -183,6 +231,7 @@ def summarise(
                 "input_source": info.get("input_source", ""),
                 "input_description": info.get("input_description", ""),
                 "measurement": "yes" if (measured or {}).get(exp) else "no measurement",
+                "gnss_accuracy": gnss.get((exp, info.get("variant", "")), ""),
                 "stop_time_s": info.get("stop_time_s"),
                 "wall_time_s": info.get("wall_time_s"),
                 "real_time_factor": info.get("real_time_factor"),
@@ -205,10 +254,13 @@ def summarise(
 
 def _summary_display(summary: pd.DataFrame) -> pd.DataFrame:
     """One row per published TIC in paper order (label: signal): figure, paper TIC, one column per variant."""
+    from bunker.metrics.accuracy import RECEIVER_LIMITED
+
     rows: dict[tuple[str, str], dict[str, Any]] = {}
     for r in summary.itertuples(index=False):
         row = rows.setdefault((r.figure, r.signal), {"figure": r.figure, "paper TIC": r.paper_tic})
-        row[str(r.variant)] = _fmt_tic(r.project_tic)
+        limited = getattr(r, "accuracy", "") == RECEIVER_LIMITED
+        row[str(r.variant)] = _fmt_tic(r.project_tic) + (f" ({RECEIVER_LIMITED})" if limited else "")
     return pd.DataFrame(list(rows.values()), index=[sig for _, sig in rows])
 
 
