@@ -23,11 +23,12 @@ Per-fix columns of a GNSS recording (beside x, y, z, ``fix_quality``):
 * ``gnss_sigma_source``: ``covariance``, ``gst``, ``hdop`` or ``fix_type`` [-].
 
 **The rule** (scoring: :mod:`bunker.metrics.accuracy`): positions are taken to carry independent
-(white) errors of standard deviation sigma (the median ``gnss_sigma_h_m``) per axis at the fix rate. A
-velocity from the least-squares slope over ``n`` fixes spaced ``dt_fix`` (what the Savitzky-Golay
-derivative of :mod:`bunker.data.preprocess` computes over its window; ``n = 2``, consecutive fixes, for
-central differences) has the noise ``sigma_v = sigma sqrt(12 / (n (n^2 - 1))) / dt_fix`` (``sqrt(2)
-sigma / dt_fix`` for ``n = 2``); an acceleration differentiates once more (the same gain again,
+(white) errors of standard deviation sigma (the median ``gnss_sigma_h_m``) per axis at the fix rate.
+Velocities are their derivative as :mod:`bunker.data.preprocess` computes it (linear interpolation to
+the grid, Savitzky-Golay derivative over the window); the chain is linear, so its white-noise gain ``g``
+(:func:`derivative_noise_gain`) gives ``sigma_v = g sigma``; ``g`` is close to the least-squares slope
+over the ``n`` fixes of the window, ``sqrt(12 / (n (n^2 - 1))) / dt_fix`` (:func:`slope_noise_gain`;
+``sqrt(2) / dt_fix`` for consecutive fixes); an acceleration differentiates once more (``g^2``,
 approximate). A perfect model ``s`` against ``m = s + noise`` of RMS ``e`` scores ``TIC = e / (rms(s) +
 rms(m))`` with ``rms(s) = sqrt(rms(m)^2 - e^2)``: the floor, from the measured RMS. A TIC whose floor
 is at least :data:`bunker.metrics.accuracy.TIC_FLOOR_LIMIT` (0.1) is marked ``receiver-limited``: the
@@ -251,42 +252,62 @@ def slope_noise_gain(n_fixes: int) -> float:
     return math.sqrt(12.0 / (n_fixes * (n_fixes**2 - 1)))
 
 
-def window_fixes(window_s: float | None, fix_rate_hz: float) -> int:
-    """Fixes within a derivative window: ``round(window_s x fix_rate_hz)``, at least 2; 2 for None
-    (central differences between consecutive fixes)."""
-    if window_s is None:
-        return 2
-    return max(2, int(round(window_s * fix_rate_hz)))
+def derivative_noise_gain(
+    fix_rate_hz: float, dt: float, *, method: str = "savgol", window: int = 11, polyorder: int = 2
+) -> float:
+    """Noise of the preprocessed derivative of positions, per unit of white position noise [1/s].
+
+    The chain of :mod:`bunker.data.preprocess`: fixes at ``fix_rate_hz`` interpolated linearly onto the
+    grid of spacing ``dt``, then :func:`bunker.data.signals.derivative` (``method``, ``window``
+    samples, ``polyorder``). The chain is linear: the response to each fix's unit impulse gives the
+    variance at every grid point; the result is its RMS over one fix interval. Close to
+    :func:`slope_noise_gain` of the fixes within the window divided by the fix spacing.
+
+    Args:
+        fix_rate_hz: fix rate [Hz].
+        dt: grid spacing [s].
+        method, window, polyorder: the derivative's settings.
+    """
+    from bunker.data.signals import derivative
+
+    dt_fix = 1.0 / fix_rate_hz
+    span = (window + 2) * dt if method == "savgol" else 2 * dt
+    k = int(math.ceil(span / dt_fix)) + 3
+    fixes = np.arange(-k, k + 1) * dt_fix
+    grid = np.arange(int(np.floor(fixes[0] / dt)), int(np.ceil(fixes[-1] / dt)) + 1) * dt
+    grid = grid[(grid >= fixes[0]) & (grid <= fixes[-1])]
+    eye = np.eye(fixes.size)
+    resp = np.column_stack(
+        [
+            derivative(np.interp(grid, fixes, eye[i]), dt, method=method, window=window, polyorder=polyorder)
+            for i in range(fixes.size)
+        ]
+    )
+    mid = (grid >= 0.0) & (grid < dt_fix)
+    return float(np.sqrt(np.mean(np.sum(resp[mid] ** 2, axis=1))))
 
 
-def signal_noise(
-    sigma_h_m: float, fix_rate_hz: float, n_fixes: int, columns: Iterable[str]
-) -> dict[str, dict[str, Any]]:
+def signal_noise(sigma_h_m: float, gain_per_s: float, columns: Iterable[str]) -> dict[str, dict[str, Any]]:
     """Noise standard deviation of each position-derived signal (the module's rule).
 
     Args:
         sigma_h_m: horizontal standard deviation per axis [m] (NaN: unknown).
-        fix_rate_hz: fix rate [Hz].
-        n_fixes: fixes within the derivative window (:func:`window_fixes`).
+        gain_per_s: :func:`derivative_noise_gain` of the preprocessing [1/s].
         columns: measured columns that come from the GNSS positions; those of :data:`POSITION_SIGNALS`,
             :data:`VELOCITY_SIGNALS` and :data:`ACCELERATION_SIGNALS` get an entry.
 
     Returns:
         ``{column: {"sigma": noise [unit of the column] or None, "how": formula}}``.
     """
-    dt_fix = 1.0 / fix_rate_hz
-    gain = slope_noise_gain(n_fixes) / dt_fix
     known = math.isfinite(sigma_h_m)
     out: dict[str, dict[str, Any]] = {}
     for c in columns:
         if c in POSITION_SIGNALS:
             value, how = sigma_h_m, "sigma_h"
         elif c in VELOCITY_SIGNALS:
-            value = sigma_h_m * gain
-            how = f"sigma_h sqrt(12 / (n (n^2 - 1))) / dt_fix, n = {n_fixes} fixes, dt_fix = {dt_fix:.4g} s"
+            value, how = sigma_h_m * gain_per_s, f"sigma_h g, g = {gain_per_s:.4g} 1/s (derivative gain)"
         elif c in ACCELERATION_SIGNALS:
-            value = sigma_h_m * gain**2
-            how = f"sigma_h (sqrt(12 / (n (n^2 - 1))) / dt_fix)^2 (approximate), n = {n_fixes}"
+            value, how = sigma_h_m * gain_per_s**2, f"sigma_h g^2 (approximate), g = {gain_per_s:.4g} 1/s"
         else:
             continue
         out[c] = {"sigma": float(value) if known else None, "how": how}
@@ -294,34 +315,33 @@ def signal_noise(
 
 
 RULE = (
-    "noise of x, y = sigma_h (median per-axis sigma of the fixes); of vx, vy, speed, v_forward = sigma_h "
-    "sqrt(12 / (n (n^2 - 1))) / dt_fix over the n fixes of the derivative window (white errors); "
-    "scoring: bunker.metrics.accuracy.tic_floor"
+    "noise of x, y = sigma_h (median per-axis sigma of the fixes); of vx, vy, speed, v_forward = sigma_h g, "
+    "g = white-noise gain of interpolation + derivative (~ sqrt(12 / (n (n^2 - 1))) / dt_fix over the n "
+    "fixes of the window); scoring: bunker.metrics.accuracy.tic_floor"
 )
 """The rule of the module docstring in one line (``preprocess.json``, score warnings)."""
 
 
 def stream_accuracy(
-    table: pd.DataFrame, fix_rate_hz: float | None, columns: Iterable[str], window_s: float | None
+    table: pd.DataFrame, fix_rate_hz: float | None, columns: Iterable[str], gain_per_s: float | None
 ) -> dict[str, Any]:
     """``gnss_accuracy`` of ``preprocess.json``: :func:`accuracy_summary` of the stream, the measured
     columns that come from its positions and their noise (:func:`signal_noise`).
 
     Args:
         table: the GNSS recording's table (with the per-fix quality columns).
-        fix_rate_hz: its nominal fix rate [Hz] (None: a single fix, no derivatives).
+        fix_rate_hz: its nominal fix rate [Hz] (None: a single fix).
         columns: measured columns derived from its positions (empty when a pose stream gives them).
-        window_s: derivative window [s] (None: central differences).
+        gain_per_s: :func:`derivative_noise_gain` of the preprocessing [1/s] (None: no derivatives).
     """
     out = accuracy_summary(table)
     cols = list(columns)
     median = out["sigma_h_m"]["median"]
     sigma = float(median) if median is not None else math.nan
-    n = window_fixes(window_s, fix_rate_hz) if fix_rate_hz else 2
     out["used_for"] = cols
     out["fix_rate_hz"] = fix_rate_hz
-    out["window_fixes"] = n
-    out["signal_noise"] = signal_noise(sigma, fix_rate_hz, n, cols) if fix_rate_hz and cols else {}
+    out["derivative_gain_per_s"] = gain_per_s
+    out["signal_noise"] = signal_noise(sigma, gain_per_s, cols) if gain_per_s and cols else {}
     out["rule"] = RULE
     return out
 
@@ -359,6 +379,7 @@ __all__ = [
     "NAVSAT_STATUS",
     "accuracy_class",
     "accuracy_summary",
+    "derivative_noise_gain",
     "describe_accuracy",
     "fix_sigma",
     "gga_fix_type",
@@ -369,5 +390,4 @@ __all__ = [
     "signal_noise",
     "slope_noise_gain",
     "stream_accuracy",
-    "window_fixes",
 ]

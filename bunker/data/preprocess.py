@@ -51,7 +51,7 @@ from scipy.spatial.transform import Rotation
 from bunker.atomic import atomic_dir
 from bunker.columns import COLUMNS
 from bunker.data.detect import detect_source
-from bunker.data.gnss_quality import accuracy_summary, stream_accuracy
+from bunker.data.gnss_quality import accuracy_summary, derivative_noise_gain, stream_accuracy
 from bunker.data.imu_csv import FRAMES, read_imu_csv
 from bunker.data.nmea import read_nmea
 from bunker.data.recording import Recording
@@ -638,12 +638,16 @@ def _gnss_accuracy(
         used = [c for c in ("x", "y", "vx", "vy", "speed", "v_forward") if c in keep]
         if "long_accel" in keep and "v_forward" in derivations.get("long_accel", ""):
             used.append("long_accel")
-    rate = rec.info.rate_hz
-    window_s = None
-    if opt.derivative == "savgol" and rate:
-        w = max(opt.savgol_window_s, MIN_SOURCE_SAMPLES_PER_WINDOW / rate)
-        window_s = savgol_samples(w, 1.0 / opt.rate_hz, opt.savgol_polyorder) / opt.rate_hz
-    out = stream_accuracy(rec.table, rate, used, window_s)
+    rate, dt = rec.info.rate_hz, 1.0 / opt.rate_hz
+    gain = None
+    if rate:  # the window of _derive for a column from this stream
+        w = savgol_samples(
+            max(opt.savgol_window_s, MIN_SOURCE_SAMPLES_PER_WINDOW / rate), dt, opt.savgol_polyorder
+        )
+        gain = derivative_noise_gain(
+            rate, dt, method=opt.derivative, window=w, polyorder=opt.savgol_polyorder
+        )
+    out = stream_accuracy(rec.table, rate, used, gain)
     return {"stream": f"{rec.info.path}:{rec.info.stream}", **out}
 
 

@@ -199,7 +199,7 @@ def summarise(
     from bunker.viz.figures import plot_metrics_table
 
     scores = pd.concat([pd.read_csv(p) for p in score_csvs], ignore_index=True)
-    scores["variant"] = scores["variant"].fillna("").astype(str)
+    scores["variant"] = scores["variant"].astype(object).fillna("").astype(str)
     parts = []
     with_paper = paper_experiments()
     for variant, group in scores.groupby("variant", sort=False):

@@ -11,6 +11,7 @@ from synth_recordings import GEOID_SEP, GNSS_ORIGIN, T0_EPOCH, gga_sentence
 
 from bunker.data import gnss_quality as gq
 from bunker.data.nmea import nmea_checksum, read_nmea
+from bunker.data.signals import derivative
 from bunker.metrics import tic
 from bunker.metrics.accuracy import (
     ACCURACY_OK,
@@ -84,19 +85,32 @@ def test_slope_noise_gain_is_that_of_a_least_squares_slope():
         assert slopes.std() == pytest.approx(gq.slope_noise_gain(n), rel=0.03), n
     with pytest.raises(ValueError, match="at least 2 samples"):
         gq.slope_noise_gain(1)
-    assert gq.window_fixes(2.0, 2.5) == 5 and gq.window_fixes(None, 2.5) == 2
-    assert gq.window_fixes(0.2, 2.5) == 2
+
+
+@pytest.mark.parametrize(
+    ("rate", "window", "method"), [(2.5, 101, "savgol"), (10.0, 25, "savgol"), (5.0, 11, "central")]
+)
+def test_derivative_noise_gain_is_that_of_the_preprocessing(rate, window, method):
+    """Fixes of unit white noise, interpolated to 50 Hz and differentiated as preprocess does: the
+    derivative's standard deviation is the gain; near the slope over the window's fixes."""
+    rng = np.random.default_rng(2)
+    tf = np.arange(0.0, 4000.0 / rate, 1.0 / rate)
+    t = np.arange(0.0, tf[-1], 0.02)
+    x = np.interp(t, tf, rng.normal(size=tf.size))
+    d = derivative(x, 0.02, method=method, window=window, polyorder=2)[300:-300]
+    g = gq.derivative_noise_gain(rate, 0.02, method=method, window=window, polyorder=2)
+    assert d.std() == pytest.approx(g, rel=0.04)
+    n = max(2, round(window * 0.02 * rate)) if method == "savgol" else 2
+    assert g == pytest.approx(gq.slope_noise_gain(n) * rate, rel=0.25)
 
 
 def test_signal_noise_of_positions_velocities_and_accelerations():
-    noise = gq.signal_noise(0.9, 2.5, 5, ["x", "vx", "speed", "long_accel", "yaw_rate"])
+    noise = gq.signal_noise(0.9, 0.65, ["x", "vx", "speed", "long_accel", "yaw_rate"])
     assert set(noise) == {"x", "vx", "speed", "long_accel"}  # yaw_rate does not come from positions
     assert noise["x"]["sigma"] == 0.9
-    v = 0.9 * math.sqrt(12 / (5 * 24)) * 2.5
-    assert noise["vx"]["sigma"] == pytest.approx(v) and noise["speed"]["sigma"] == pytest.approx(v)
-    assert noise["long_accel"]["sigma"] == pytest.approx(v * math.sqrt(12 / (5 * 24)) * 2.5)
-    assert "n = 5" in noise["vx"]["how"]
-    assert gq.signal_noise(math.nan, 2.5, 5, ["vx"]) == {"vx": {"sigma": None, "how": noise["vx"]["how"]}}
+    assert noise["vx"]["sigma"] == pytest.approx(0.585) and noise["speed"]["sigma"] == pytest.approx(0.585)
+    assert noise["long_accel"]["sigma"] == pytest.approx(0.9 * 0.65**2)
+    assert gq.signal_noise(math.nan, 0.65, ["vx"]) == {"vx": {"sigma": None, "how": noise["vx"]["how"]}}
     pre = {"gnss_accuracy": {"signal_noise": {"vx": {"sigma": 0.5}, "x": {"sigma": None}}}}
     got = gq.noise_from_summary(pre)
     assert got["vx"] == 0.5 and math.isnan(got["x"])
