@@ -51,7 +51,12 @@ from scipy.spatial.transform import Rotation
 from bunker.atomic import atomic_dir
 from bunker.columns import COLUMNS
 from bunker.data.detect import detect_source
-from bunker.data.gnss_quality import accuracy_summary, derivative_noise_gain, stream_accuracy
+from bunker.data.gnss_quality import (
+    accuracy_summary,
+    derivative_noise_gain,
+    describe_accuracy,
+    stream_accuracy,
+)
 from bunker.data.imu_csv import FRAMES, read_imu_csv
 from bunker.data.nmea import read_nmea
 from bunker.data.recording import Recording
@@ -878,6 +883,8 @@ def preprocess_cli(args: argparse.Namespace) -> int:
     summary = preprocess([Path(s) for s in args.source], Path(args.out), options)
     cols = ", ".join(c["name"] for c in summary["columns"])
     print(f"wrote {Path(args.out) / 'measured.csv'} ({summary['time_base']['n']} rows: t, {cols})")
+    if summary.get("gnss_accuracy"):
+        print(f"GNSS accuracy: {describe_accuracy(summary)} (preprocess.json gnss_accuracy)")
     return 0
 
 

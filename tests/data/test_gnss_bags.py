@@ -263,3 +263,11 @@ def test_odometry_named_as_pose_source_is_the_truth(tmp_path):
     measured = pd.read_csv(tmp_path / "gt" / "measured.csv")
     tr = _truth(measured["t"].to_numpy())
     np.testing.assert_allclose(measured["x"], ODOM_SCALE * tr["x"], atol=1e-3)
+
+
+def test_cli_prints_the_accuracy_class(sbas_bag, tmp_path, capsys):
+    from bunker import cli
+
+    assert cli.main(["preprocess", "--source", str(sbas_bag), "--out", str(tmp_path / "pre")]) == 0
+    out = capsys.readouterr().out
+    assert "GNSS accuracy: metre: sbas (100% of fixes)" in out and "odom_v_forward" in out
