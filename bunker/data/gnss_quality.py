@@ -111,8 +111,11 @@ SIGMA_SOURCES = ("covariance", "gst", "hdop", "fix_type")
 """Where a fix's sigma came from, most direct first."""
 
 POSITION_SIGNALS = ("x", "y")
+"""Measured columns that are the GNSS positions (noise sigma) [m]."""
 VELOCITY_SIGNALS = ("vx", "vy", "speed", "v_forward")
+"""Measured columns differentiated once from the positions (noise g sigma) [m/s]."""
 ACCELERATION_SIGNALS = ("long_accel",)
+"""Measured columns differentiated twice when no IMU gives them (noise g^2 sigma, approximate) [m/s^2]."""
 
 
 def navsat_sigma_h(cov_ee: float, cov_nn: float, cov_type: int) -> float:
