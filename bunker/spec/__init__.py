@@ -19,12 +19,13 @@ Overrides are ``"section.dotted.key=value"`` strings with section one of ``vehic
 from __future__ import annotations
 
 import copy
+import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from bunker.spec._reader import SpecError, apply_override, deep_merge, load_yaml, parse_scalar
+from bunker.spec._reader import SpecError, apply_override, deep_merge, get_value, load_yaml
 from bunker.spec.layers import (
     ENV_VAR,
     Layers,
@@ -40,6 +41,17 @@ from bunker.spec.layers import (
     params_layers,
     source_of,
 )
+from bunker.spec.paths import (
+    FILE_PREFIX,
+    SECTIONS,
+    OverrideFile,
+    expand_overrides,
+    format_override,
+    numeric_leaves,
+    parse_override,
+    read_override_file,
+    split_sections,
+)
 from bunker.spec.sensors import BUILDERS as SENSOR_BUILDERS
 from bunker.spec.sensors import SENSOR_FILES, SensorsSpec
 from bunker.spec.vehicle import SIDES, VehicleSpec, build_vehicle
@@ -52,6 +64,7 @@ from bunker.spec.world import (
     TerrainSpec,
     build_experiment,
     build_reduced,
+    build_soil,
     build_solver,
     build_terrain,
 )
@@ -59,9 +72,13 @@ from bunker.spec.world import (
 __all__ = [
     "ENV_VAR",
     "SIDES",
+    "SECTIONS",
     "SENSOR_FILES",
     "SOIL_KEYS",
     "ExperimentSpec",
+    "FILE_PREFIX",
+    "OverrideFile",
+    "Parameter",
     "ParamFile",
     "ParamsLayer",
     "ReducedSpec",
@@ -76,7 +93,9 @@ __all__ = [
     "default_params_dir",
     "experiment_files",
     "experiment_sources",
+    "expand_overrides",
     "find_param_file",
+    "format_override",
     "init_params_dir",
     "list_experiments",
     "list_variants",
@@ -87,10 +106,12 @@ __all__ = [
     "load_terrain",
     "load_vehicle",
     "packaged_params_dir",
+    "parameter_paths",
+    "parameter_value",
     "params_layers",
+    "parse_override",
+    "read_override_file",
 ]
-
-SECTIONS = ("vehicle", "terrain", "solver", "experiment", "reduced", "sensors")
 
 
 def default_params_dir() -> Path:
@@ -102,26 +123,32 @@ def default_params_dir() -> Path:
     return packaged_params_dir()
 
 
-def _split_overrides(overrides: list[str] | tuple[str, ...]) -> dict[str, list[tuple[str, object]]]:
-    out: dict[str, list[tuple[str, object]]] = {s: [] for s in SECTIONS}
-    for item in overrides:
-        if "=" not in item:
-            raise SpecError(f"override {item!r} must have the form section.key=value")
-        key, value = item.split("=", 1)
-        section, _, rest = key.strip().partition(".")
-        if section not in SECTIONS or not rest:
-            raise SpecError(
-                f"override {item!r}: the key must start with one of {', '.join(SECTIONS)} and a dot"
-            )
-        out[section].append((rest, parse_scalar(value.strip())))
-    return out
+def _split_overrides(overrides: Sequence[str]) -> dict[str, list[tuple[str, object]]]:
+    """``"section.key=value"`` strings grouped by section (:func:`bunker.spec.paths.split_sections`)."""
+    return split_sections(overrides)
 
 
-def _apply(data: dict, items: list[tuple[str, object]], source: str) -> dict:
+def _apply(data: dict, items: list[tuple[str, object]], source: str, prefix: str = "") -> dict:
     data = copy.deepcopy(data)
     for key, value in items:
-        apply_override(data, key, value, source)
+        apply_override(data, key, value, source, prefix)
     return data
+
+
+def _partition(items: Sequence[tuple[str, Any]], sub: str) -> tuple[list, list]:
+    """(items of the sub-file ``sub`` with ``sub.`` removed, the others), each in order."""
+    inner, rest = [], []
+    for key, value in items:
+        head, _, tail = key.partition(".")
+        if head != sub:
+            rest.append((key, value))
+        elif not tail:
+            raise SpecError(
+                f"override {key!r} names a whole parameter file; set one of its keys ({sub}.<key>)"
+            )
+        else:
+            inner.append((tail, value))
+    return inner, rest
 
 
 def _vehicle_chain(layers: Layers, variant: str) -> list[tuple[ParamFile, dict]]:
@@ -152,6 +179,26 @@ def _layout_file(layers: Layers, data: dict, source: Path) -> ParamFile:
         raise SpecError(f"{source}: track.layout_file {layout_name!r}: {exc}") from None
 
 
+def _vehicle_data(
+    layers: Layers, variant: str, items: Sequence[tuple[str, Any]]
+) -> tuple[dict, Path, dict, ParamFile, list[tuple[ParamFile, dict]]]:
+    """The vehicle's merged data and its layout file's data, each with its overrides applied.
+
+    Returns:
+        (vehicle data, top file, layout data, layout file, the chain).
+    """
+    chain = _vehicle_chain(layers, variant)
+    data: dict = {}
+    for _, d in reversed(chain):
+        data = deep_merge(data, d)
+    layout_items, items = _partition(items, "track_layout")
+    top = chain[0][0].path
+    data = _apply(data, list(items), f"{top} (override)", "vehicle.")
+    layout = _layout_file(layers, data, top)
+    ldata = _apply(load_yaml(layout.path), layout_items, f"{layout.path} (override)", "vehicle.track_layout.")
+    return data, top, ldata, layout, chain
+
+
 def load_vehicle(
     variant: str = "as_published",
     params_dir: ParamsDirArg = None,
@@ -162,20 +209,15 @@ def load_vehicle(
     Args:
         variant: the variant's name.
         params_dir: user parameter directories over the packaged defaults (:func:`params_layers`).
-        overrides: ``"vehicle.key=value"`` strings or (dotted key, value) pairs.
+        overrides: ``"vehicle.key=value"`` strings or (dotted key, value) pairs; ``track_layout.<key>``
+            addresses the vehicle's track layout file (``track.layout_file``).
     """
     layers = params_layers(params_dir)
-    chain = _vehicle_chain(layers, variant)
-    data: dict = {}
-    for _, d in reversed(chain):
-        data = deep_merge(data, d)
     items = (
         _split_overrides(overrides)["vehicle"] if overrides and isinstance(overrides[0], str) else overrides
     )
-    top = chain[0][0].path
-    data = _apply(data, list(items), f"{top} (override)")
-    layout = _layout_file(layers, data, top)
-    return build_vehicle(data, str(top), load_yaml(layout.path), str(layout.path))
+    data, top, ldata, layout, _ = _vehicle_data(layers, variant, list(items))
+    return build_vehicle(data, str(top), ldata, str(layout.path))
 
 
 def list_variants(params_dir: ParamsDirArg = None) -> list[str]:
@@ -183,15 +225,43 @@ def list_variants(params_dir: ParamsDirArg = None) -> list[str]:
     return list(names_by_layer("vehicle", params_dir))
 
 
+def _terrain_data(
+    layers: Layers, name: str, items: Sequence[tuple[str, Any]]
+) -> tuple[dict, Path, dict, Path, list[str]]:
+    """A terrain file's data and the soil table, each with its overrides applied.
+
+    Returns:
+        (terrain data, its file, soils data, the soils file, the names of the soils overridden).
+    """
+    path = find_named("terrain", name, layers).path
+    soils_path = find_param_file("terrain/soils.yaml", layers).path
+    soil_items, items = _partition(items, "soils")
+    data = _apply(load_yaml(path), list(items), f"{path} (override)", "terrain.")
+    soils = _apply(load_yaml(soils_path), soil_items, f"{soils_path} (override)", "terrain.soils.")
+    changed = list(dict.fromkeys(k.split(".", 1)[0] for k, _ in soil_items))
+    return data, path, soils, soils_path, changed
+
+
 def load_terrain(
     name: str, params_dir: ParamsDirArg = None, overrides: Sequence[tuple[str, Any]] = ()
 ) -> TerrainSpec:
-    """Load ``terrain/<name>.yaml`` (soils from ``terrain/soils.yaml``, each from its topmost layer)."""
+    """Load ``terrain/<name>.yaml`` (soils from ``terrain/soils.yaml``, each from its topmost layer).
+
+    Args:
+        name: the terrain.
+        params_dir: user parameter directories over the packaged defaults (:func:`params_layers`).
+        overrides: (dotted key, value) pairs of the terrain file; ``soils.<soil>.<key>`` sets a constant
+            of ``terrain/soils.yaml``'s soil ``<soil>`` wherever the terrain uses it. Every soil
+            overridden is validated (ranges of docs/model.md §9.2), used by this terrain or not.
+
+    Raises:
+        SpecError: unknown terrain, key or soil (naming the valid ones), a value out of range.
+    """
     layers = params_layers(params_dir)
-    path = find_named("terrain", name, layers).path
-    soils_path = find_param_file("terrain/soils.yaml", layers).path
-    data = _apply(load_yaml(path), list(overrides), f"{path} (override)")
-    return build_terrain(name, data, str(path), load_yaml(soils_path), str(soils_path))
+    data, path, soils, soils_path, changed = _terrain_data(layers, name, overrides)
+    for soil in changed:
+        build_soil(soil, soils[soil], f"{soils_path} (override)")
+    return build_terrain(name, data, str(path), soils, str(soils_path))
 
 
 def load_solver(
@@ -199,7 +269,7 @@ def load_solver(
 ) -> SolverSpec:
     """Load ``solver/<name>.yaml``."""
     path = find_named("solver", name, params_dir).path
-    return build_solver(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
+    return build_solver(_apply(load_yaml(path), list(overrides), f"{path} (override)", "solver."), str(path))
 
 
 def load_reduced(
@@ -207,7 +277,9 @@ def load_reduced(
 ) -> ReducedSpec:
     """Load ``reduced/<name>.yaml`` (settings of the reduced mode, :mod:`bunker.reduced`)."""
     path = find_named("reduced", name, params_dir).path
-    return build_reduced(_apply(load_yaml(path), list(overrides), f"{path} (override)"), str(path))
+    return build_reduced(
+        _apply(load_yaml(path), list(overrides), f"{path} (override)", "reduced."), str(path)
+    )
 
 
 def load_sensors(
@@ -227,23 +299,29 @@ def load_sensors(
             the key and the value.
     """
     layers = params_layers(params_dir)
+    data = _sensor_data(layers, overrides)
+    specs = {name: SENSOR_BUILDERS[name](d, str(f.path)) for name, (d, f) in data.items()}
+    return SensorsSpec(**specs), tuple(f for _, f in data.values())
+
+
+def _sensor_data(layers: Layers, overrides: Sequence[tuple[str, Any]]) -> dict[str, tuple[dict, ParamFile]]:
+    """Each sensor file's data with its overrides applied, and the file, in :data:`SENSOR_FILES` order."""
     by_file: dict[str, list[tuple[str, Any]]] = {name: [] for name in SENSOR_FILES}
     for key, value in overrides:
         name, _, rest = key.partition(".")
         if name not in by_file or not rest:
+            close = difflib.get_close_matches(name, SENSOR_FILES, n=2)
+            hint = f" (close matches: {', '.join(close)})" if close else ""
             raise SpecError(
                 f"override sensors.{key}: unknown sensor {name!r}; valid: {', '.join(SENSOR_FILES)} "
-                "(sensors.<sensor>.<key>=value)"
+                f"(sensors.<sensor>.<key>=value; files params/sensors/<sensor>.yaml){hint}"
             )
         by_file[name].append((rest, value))
-    files = tuple(find_param_file(f"sensors/{name}.yaml", layers) for name in SENSOR_FILES)
-    specs = {
-        name: SENSOR_BUILDERS[name](
-            _apply(load_yaml(f.path), by_file[name], f"{f.path} (override)"), str(f.path)
-        )
-        for name, f in zip(SENSOR_FILES, files, strict=True)
-    }
-    return SensorsSpec(**specs), files
+    out = {}
+    for name in SENSOR_FILES:
+        f = find_param_file(f"sensors/{name}.yaml", layers)
+        out[name] = (_apply(load_yaml(f.path), by_file[name], f"{f.path} (override)", f"sensors.{name}."), f)
+    return out
 
 
 def list_experiments(params_dir: ParamsDirArg = None) -> list[str]:
@@ -260,7 +338,9 @@ class Setup:
         reduced: settings of the reduced mode (``reduced/default.yaml``); not part of ``files``,
             which lists what the full model reads.
         files: every parameter file read (sorted), for provenance and workflow dependencies.
-        overrides: the override strings applied.
+        overrides: the ``"path=value"`` strings applied, in order (an override file's entries expanded
+            in its place, :func:`bunker.spec.paths.expand_overrides`); loading them again gives the
+            same setup.
         sources: ``files`` with the layer each came from (same order), see :class:`ParamFile`.
         reduced_source: the reduced-mode settings file and its layer (None without ``reduced``).
         layers: the parameter layers the setup was loaded from, topmost first; pass them as
@@ -268,6 +348,8 @@ class Setup:
         sensors: the sensor models (``sensors/*.yaml``, :mod:`bunker.sensors`); like ``reduced`` not part
             of ``files`` (the signals do not depend on them, the sensor readings do).
         sensor_sources: the sensor files and their layers.
+        override_files: the override files read (``@<file>`` entries of the overrides), with their
+            SHA-256 and values, in order.
     """
 
     experiment: ExperimentSpec
@@ -282,6 +364,7 @@ class Setup:
     layers: tuple[ParamsLayer, ...] = ()
     sensors: SensorsSpec | None = None
     sensor_sources: tuple[ParamFile, ...] = ()
+    override_files: tuple[OverrideFile, ...] = ()
 
     def params_info(self, model: str = "full") -> dict:
         """Which parameter files a run of this setup reads and where each came from (JSON-ready).
@@ -340,6 +423,17 @@ def experiment_files(name: str, variant: str | None = None, params_dir: ParamsDi
     return [f.path for f in experiment_sources(name, variant, params_dir)]
 
 
+def _experiment_data(
+    layers: Layers, name: str, ov: dict[str, list[tuple[str, Any]]]
+) -> tuple[dict, Path, dict, Path]:
+    """The experiment file's and the firmware file's data with their overrides applied, and the files."""
+    epath = find_named("experiments", name, layers).path
+    edata = _apply(load_yaml(epath), ov["experiment"], f"{epath} (override)", "experiment.")
+    fw_path = find_param_file("firmware.yaml", layers).path
+    fw = _apply(load_yaml(fw_path), ov["firmware"], f"{fw_path} (override)", "firmware.")
+    return edata, epath, fw, fw_path
+
+
 def load_setup(
     name: str,
     variant: str | None = None,
@@ -351,21 +445,24 @@ def load_setup(
     Args:
         name: the experiment (``experiments/<name>.yaml`` of any layer).
         variant: vehicle variant (default: the experiment's).
-        overrides: ``"section.key=value"`` strings.
+        overrides: ``"path=value"`` strings with a parameter path of :mod:`bunker.spec.paths`
+            (``"terrain.soils.sandy_loam.phi_deg=25"``) and ``"@<file>"`` entries, each an override file
+            (:func:`read_override_file`) standing for its overrides in its place. Applied in order: a
+            later override of the same path wins.
         params_dir: user parameter directories over the packaged defaults (:func:`params_layers`;
             None: ``$BUNKER_PARAMS_DIR``).
 
     Raises:
         SpecError: unknown experiment/variant/terrain/solver (listing the valid names of every layer),
-            a missing or invalid user directory, malformed files, unknown keys or out-of-range values;
-            the message names the file, key and value.
+            a missing or invalid user directory, malformed files, unknown paths (naming the file they
+            would address, the valid keys and close matches), values that are not numbers where the
+            file has one, or out-of-range values; the message names the file, key and value.
     """
     layers = params_layers(params_dir)
-    epath = find_named("experiments", name, layers).path
-    ov = _split_overrides(list(overrides))
-    edata = _apply(load_yaml(epath), ov["experiment"], f"{epath} (override)")
-    fw_path = find_param_file("firmware.yaml", layers).path
-    exp = build_experiment(edata, str(epath), load_yaml(fw_path), str(fw_path))
+    expanded, files = expand_overrides(list(overrides))
+    ov = _split_overrides(expanded)
+    edata, epath, fw, fw_path = _experiment_data(layers, name, ov)
+    exp = build_experiment(edata, str(epath), fw, str(fw_path))
     veh = load_vehicle(variant or exp.vehicle, layers, ov["vehicle"])
     ter = load_terrain(exp.terrain, layers, ov["terrain"])
     sol = load_solver(exp.solver, layers, ov["solver"])
@@ -379,11 +476,165 @@ def load_setup(
         ter,
         sol,
         tuple(f.path for f in sources),
-        tuple(overrides),
+        expanded,
         red,
         sources=sources,
         reduced_source=red_file,
         layers=layers,
         sensors=sensors,
         sensor_sources=sensor_files,
+        override_files=files,
     )
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One number of the parameter files that a path addresses (:func:`parameter_paths`).
+
+    Attributes:
+        path: the parameter path (``terrain.soils.sandy_loam.phi_deg``, :mod:`bunker.spec.paths`).
+        value: its value as the file gives it, overrides applied (units in the key, as the file).
+        file: the file it is in, relative to its parameter layer (``terrain/soils.yaml``).
+        in_use: False for a soil the experiment's terrain does not use (setting it changes nothing).
+    """
+
+    path: str
+    value: int | float
+    file: str
+    in_use: bool = True
+
+
+def _raw_setup(
+    name: str, variant: str | None, overrides: Sequence[str], layers: Layers
+) -> tuple[dict[str, tuple[Any, ParamFile]], tuple[str, ...]]:
+    """Every file of an experiment's setup as data with the overrides applied, by path prefix.
+
+    Returns:
+        ({prefix: (data, file)} for the prefixes ``experiment``, ``firmware``, ``vehicle``,
+        ``vehicle.track_layout``, ``terrain``, ``terrain.soils``, ``solver``, ``reduced`` and
+        ``sensors.<sensor>``, the names of the soils the terrain uses).
+    """
+    expanded, _ = expand_overrides(list(overrides))
+    ov = _split_overrides(expanded)
+    edata, epath, fw, fw_path = _experiment_data(layers, name, ov)
+    veh = variant or str(edata.get("vehicle"))
+    vdata, vtop, ldata, layout, _ = _vehicle_data(layers, veh, ov["vehicle"])
+    tdata, tpath, soils, soils_path, _ = _terrain_data(layers, str(edata.get("terrain")), ov["terrain"])
+    spath = find_named("solver", str(edata.get("solver")), layers).path
+    rpath = find_named("reduced", "default", layers).path
+    out: dict[str, tuple[Any, ParamFile]] = {
+        "experiment": (edata, source_of(epath, layers)),
+        "firmware": (fw, source_of(fw_path, layers)),
+        "vehicle": (vdata, source_of(vtop, layers)),
+        "vehicle.track_layout": (ldata, layout),
+        "terrain": (tdata, source_of(tpath, layers)),
+        "terrain.soils": (soils, source_of(soils_path, layers)),
+        "solver": (
+            _apply(load_yaml(spath), ov["solver"], f"{spath} (override)", "solver."),
+            source_of(spath, layers),
+        ),
+        "reduced": (
+            _apply(load_yaml(rpath), ov["reduced"], f"{rpath} (override)", "reduced."),
+            source_of(rpath, layers),
+        ),
+    }
+    for sname, (d, f) in _sensor_data(layers, ov["sensors"]).items():
+        out[f"sensors.{sname}"] = (d, f)
+    used = load_terrain(str(edata.get("terrain")), layers, ov["terrain"]).soil_names
+    return out, used
+
+
+def _layers_of(setup_or_name: Setup | str, params_dir: ParamsDirArg) -> Layers:
+    if isinstance(setup_or_name, Setup) and params_dir is None and setup_or_name.layers:
+        return setup_or_name.layers
+    return params_layers(params_dir)
+
+
+def _setup_args(
+    setup_or_name: Setup | str, variant: str | None, overrides: Sequence[str]
+) -> tuple[str, str | None, list[str]]:
+    if isinstance(setup_or_name, Setup):
+        if variant is not None or overrides:
+            raise SpecError("parameter paths of a Setup: give its variant and overrides when loading it")
+        s = setup_or_name
+        return s.experiment.name, s.vehicle.variant, list(s.overrides)
+    if not isinstance(setup_or_name, str):
+        raise SpecError(f"expected an experiment name or a Setup, got {type(setup_or_name).__name__}")
+    return setup_or_name, variant, list(overrides)
+
+
+def parameter_paths(
+    experiment: Setup | str,
+    variant: str | None = None,
+    overrides: Sequence[str] = (),
+    params_dir: ParamsDirArg = None,
+) -> list[Parameter]:
+    """Every number an experiment's setup reads, with its path (the ``--set`` / ``--fit`` syntax).
+
+    Args:
+        experiment: an experiment name, or a loaded :class:`Setup` (then its variant, overrides and
+            layers are used).
+        variant: vehicle variant (default: the experiment's).
+        overrides: overrides applied first (as :func:`load_setup`'s), so the values are theirs.
+        params_dir: parameter layers (:func:`params_layers`).
+
+    Returns:
+        The numbers in file order, grouped by section (experiment, firmware, vehicle, its track layout,
+        terrain, soils, solver, reduced, sensors); list entries indexed (``com_m[1]``). Every soil of
+        ``terrain/soils.yaml`` is listed, those the terrain does not use with ``in_use`` False. Not
+        listed: rig files (``rig.<key>``, ``bunker rig`` only) and grid arrays in CSV/NPZ files.
+
+    Raises:
+        SpecError: as :func:`load_setup`.
+    """
+    name, variant, overrides = _setup_args(experiment, variant, overrides)
+    raw, used = _raw_setup(name, variant, overrides, _layers_of(experiment, params_dir))
+    out = []
+    for prefix, (data, f) in raw.items():
+        for path, value in numeric_leaves(data, prefix):
+            if prefix == "terrain.soils":
+                soil = path.split(".")[2].split("[")[0]
+                out.append(Parameter(path, value, f.name, soil in used))
+            else:
+                out.append(Parameter(path, value, f.name))
+    return out
+
+
+def parameter_value(
+    experiment: Setup | str,
+    path: str,
+    variant: str | None = None,
+    overrides: Sequence[str] = (),
+    params_dir: ParamsDirArg = None,
+) -> Any:
+    """The current value of a parameter path for an experiment (overrides applied).
+
+    Args:
+        experiment: an experiment name, or a loaded :class:`Setup` (its variant, overrides, layers).
+        path: a parameter path (``terrain.soils.sandy_loam.phi_deg``, ``vehicle.chassis.com_m[1]``).
+        variant, overrides, params_dir: as :func:`parameter_paths`.
+
+    Returns:
+        The value as the file gives it (a number for the paths of :func:`parameter_paths`; a list or a
+        string for paths that address one).
+
+    Raises:
+        SpecError: an unknown path (naming the file it would address, the valid keys and close
+            matches), or the errors of :func:`load_setup`.
+    """
+    name, variant, overrides = _setup_args(experiment, variant, overrides)
+    parse_override(f"{path}=0")
+    section = str(path).split(".", 1)[0]
+    if section not in SECTIONS:
+        split_sections([f"{path}=0"])  # the error naming the valid sections
+    raw, _ = _raw_setup(name, variant, overrides, _layers_of(experiment, params_dir))
+    prefixes = sorted((p for p in raw if path.startswith(p + ".")), key=len, reverse=True)
+    if not prefixes:
+        sensors = [p for p in raw if p.startswith("sensors.")]
+        raise SpecError(
+            f"parameter {path!r}: sensors.<sensor>.<key> with <sensor> one of "
+            f"{', '.join(p.split('.', 1)[1] for p in sensors)}"
+        )
+    prefix = prefixes[0]
+    data, f = raw[prefix]
+    return copy.deepcopy(get_value(data, path[len(prefix) + 1 :], str(f.path), prefix + "."))

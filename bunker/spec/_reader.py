@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import difflib
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,25 +55,90 @@ def parse_scalar(text: str) -> Any:
     return value
 
 
-def apply_override(data: dict, dotted: str, value: Any, source: str) -> None:
-    """Set ``data[a][b][c] = value`` for ``dotted = 'a.b.c'``; the key must already exist.
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _part_text(parts: Sequence[str | int]) -> str:
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
+    return out
+
+
+def _walk(data: Any, dotted: str, source: str, prefix: str) -> tuple[Any, str | int, str]:
+    """The container and key of the value at ``dotted`` (which must exist), and the path's name."""
+    from bunker.spec.paths import parse_path
+
+    parts = parse_path(dotted, source)
+    full = f"{prefix}{dotted}"
+    named = f"{dotted!r} ({full})" if prefix else repr(dotted)
+    node: Any = data
+    for i, p in enumerate(parts):
+        where = _part_text(parts[:i]) or "the file's top level"
+        if isinstance(p, int):
+            if not isinstance(node, list):
+                raise SpecError(
+                    f"{source}: unknown parameter {named}: {where} is not a list, it cannot take "
+                    f"the index [{p}]"
+                )
+            if not 0 <= p < len(node):
+                raise SpecError(
+                    f"{source}: parameter {named}: index [{p}] out of range ({where} has "
+                    f"{len(node)} entries, indices 0..{len(node) - 1})"
+                )
+        elif not isinstance(node, dict) or p not in node:
+            if isinstance(node, dict):
+                valid = ", ".join(sorted(map(str, node)))
+                close = difflib.get_close_matches(p, [str(k) for k in node], n=3, cutoff=0.6)
+                hint = f"; close matches: {', '.join(close)}" if close else ""
+            else:
+                valid, hint = "(not a mapping)", ""
+            raise SpecError(
+                f"{source}: unknown parameter {named}: no key {p!r} under {where}{hint}; valid: {valid}"
+            )
+        if i < len(parts) - 1:
+            node = node[p]
+    return node, parts[-1], named
+
+
+def get_value(data: dict, dotted: str, source: str, prefix: str = "") -> Any:
+    """The value at ``dotted`` (syntax of :func:`apply_override`).
 
     Raises:
-        SpecError: naming the unknown key and the keys that exist at that level.
+        SpecError: as :func:`apply_override` for a path that does not exist.
     """
-    parts = dotted.split(".")
-    node = data
-    for i, p in enumerate(parts):
-        if not isinstance(node, dict) or p not in node:
-            where = ".".join(parts[:i]) or "<top>"
-            valid = ", ".join(sorted(node)) if isinstance(node, dict) else "(not a mapping)"
-            raise SpecError(
-                f"{source}: unknown parameter {dotted!r} (no key {p!r} under {where}; valid: {valid})"
-            )
-        if i == len(parts) - 1:
-            node[p] = value
-        else:
-            node = node[p]
+    node, key, _ = _walk(data, dotted, source, prefix)
+    return node[key]
+
+
+def apply_override(data: dict, dotted: str, value: Any, source: str, prefix: str = "") -> None:
+    """Set ``data[a][b][c] = value`` for ``dotted = 'a.b.c'``; the key must already exist.
+
+    List entries are addressed by index: ``com_m[1]``, ``V_m_s[2][1]`` (0-based). A number in the file
+    may only be replaced by a number, and a group of keys (a mapping) only by a mapping.
+
+    Args:
+        data: the file's data (changed in place).
+        dotted: the key path inside the file (:func:`bunker.spec.paths.parse_path`).
+        value: the new value.
+        source: the file, for messages.
+        prefix: put before ``dotted`` in messages (``"terrain.soils."``: the path as the user gave it).
+
+    Raises:
+        SpecError: naming the unknown key, the keys that exist at that level and the close matches; an
+            index out of range; a value of the wrong kind (naming the value and the file's one).
+    """
+    node, key, named = _walk(data, dotted, source, prefix)
+    old = node[key]
+    if _is_number(old) and not _is_number(value):
+        raise SpecError(f"{source}: parameter {named} must be a number (the file has {old!r}), got {value!r}")
+    if isinstance(old, dict) and not isinstance(value, dict):
+        raise SpecError(
+            f"{source}: parameter {named} is a group of keys ({', '.join(map(str, old))}), not "
+            f"one value; set one of them ({prefix}{dotted}.<key>=...), got {value!r}"
+        )
+    node[key] = value
 
 
 class Section:

@@ -187,8 +187,9 @@ def test_element_count_resamples_the_published_layout():
             r"roller_contact\.types\.sprocket\.tangential_damping_Ns_m must be > 0 for viscous",
         ),
         (
-            ("roller_contact.friction.mu_s", "high"),
-            r"roller_contact\.friction\.mu_s must be a number, got 'high'",
+            ("roller_contact.friction.mu_s", "high"),  # caught by the override: the file has a number
+            r"parameter 'roller_contact\.friction\.mu_s' \(vehicle\.roller_contact\.friction\.mu_s\) "
+            r"must be a number \(the file has 0\.\d+\), got 'high'",
         ),
         (("terrain_contact.n_lateral", 1), r"terrain_contact\.n_lateral = 1: only 2 lateral patches"),
         (("terrain_contact.shear_scheme", "euler"), r"terrain_contact\.shear_scheme = 'euler' is not one of"),
@@ -196,7 +197,7 @@ def test_element_count_resamples_the_published_layout():
 )
 def test_every_vehicle_section_names_file_and_key(override, message):
     """Each section's parser (bunker.spec.vehicle.parse_*) names the variant's file and the dotted key."""
-    with pytest.raises(SpecError, match=r"params/vehicle/as_published\.yaml: " + message):
+    with pytest.raises(SpecError, match=r"params/vehicle/as_published\.yaml(?: \(override\))?: " + message):
         load_vehicle(overrides=[override])
 
 
