@@ -6,15 +6,36 @@ import argparse
 
 
 def add_overrides(p: argparse.ArgumentParser, sections: str) -> None:
-    """``--set SECTION.KEY=VALUE`` (repeatable), into ``args.overrides``."""
+    """``--set PATH=VALUE`` and ``--set-file FILE`` (repeatable; ``args.overrides``, ``args.override_files``).
+
+    The paths are those of :mod:`bunker.spec.paths`; :func:`overrides_of` puts them in the order they
+    apply: every ``--set-file`` first (in the order given), then every ``--set``, so ``--set`` wins.
+    """
     p.add_argument(
         "--set",
         dest="overrides",
         action="append",
         default=[],
         metavar="SECTION.KEY=VALUE",
-        help=f"override a parameter; {sections} (repeatable)",
+        help=f"override a parameter (any number of params/, docs/parameters.md); {sections} (repeatable; "
+        "applied after --set-file, so it wins)",
     )
+    p.add_argument(
+        "--set-file",
+        dest="override_files",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="YAML file of overrides {path: value, ...} (flat dotted paths or nested mappings, e.g. a "
+        "calibration's fitted.yaml); repeatable, later files win, --set wins over all",
+    )
+
+
+def overrides_of(args: argparse.Namespace) -> list[str]:
+    """The override list of ``args``: ``@FILE`` for each ``--set-file`` (in order), then the ``--set``."""
+    from bunker.spec import FILE_PREFIX
+
+    return [f"{FILE_PREFIX}{f}" for f in getattr(args, "override_files", [])] + list(args.overrides)
 
 
 def add_data_dir(p: argparse.ArgumentParser, what: str) -> None:

@@ -5,9 +5,11 @@ Outputs are written as one set (:func:`bunker.sim.output.write_rig_result`: a te
 be written are rejected before anything runs and nothing is written. The figures are
 :mod:`bunker.viz.rig_plots`.
 
-``--set`` takes ``section.key=value`` with section ``vehicle``, ``terrain``, ``solver``, ``experiment``
-(passed to :func:`bunker.spec.load_setup` after the rig's own overrides) or ``rig`` (a key of
-``params/rigs/<rig>.yaml``, e.g. ``rig.settle_s=0.8``).
+``--set`` takes ``path=value`` with a parameter path of docs/parameters.md (``vehicle.``, ``terrain.``
+with ``terrain.soils.<soil>.<key>``, ``solver.``, ``experiment.``, ``firmware.``, passed to
+:func:`bunker.spec.load_setup` after the rig's own overrides) or ``rig.<key>`` (a key of
+``params/rigs/<rig>.yaml``, e.g. ``rig.settle_s=0.8``). ``--set-file FILE`` reads such paths from a YAML
+file (applied before every ``--set``, which wins).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from pathlib import Path
 
 from bunker.cli._args import add_data_dir, add_output, add_overrides
 
-SECTIONS = ("vehicle", "terrain", "solver", "experiment", "rig")
+SECTIONS = ("vehicle", "terrain", "solver", "experiment", "firmware", "rig")
+"""Sections ``--set`` takes here (the rig's own file, ``rig.``, and those of the base experiment's setup)."""
 
 
 def _floats(text: str, what: str, n: int | None = None) -> list[float]:
@@ -74,7 +77,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         q.add_argument(
             "--terrain", default=None, help="terrain name (params/terrain/<name>.yaml; default: the rig's)"
         )
-        add_overrides(q, "sections vehicle, terrain, solver, experiment, rig")
+        add_overrides(q, "sections vehicle, terrain, solver, experiment, firmware, rig")
         add_data_dir(q, "passed through; the rigs use commanded inputs")
         add_output(q)
 
@@ -107,11 +110,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def _split(overrides: list[str]) -> tuple[list[str], list[str]]:
-    from bunker.spec import SpecError
+def _split(overrides: list[str], files: list[str] = ()) -> tuple[list[str], list[str]]:
+    """(the setup's overrides, the rig file's ``key=value``): each ``--set-file`` first, then ``--set``."""
+    from bunker.spec import SpecError, read_override_file
 
+    items = [o for f in files for o in read_override_file(f).overrides()] + list(overrides)
     setup, rig = [], []
-    for item in overrides:
+    for item in items:
         key = item.split("=", 1)[0].strip()
         section = key.partition(".")[0]
         if "=" not in item or section not in SECTIONS or "." not in key:
@@ -197,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     from bunker.spec import load_setup, load_terrain
     from bunker.viz.rig_plots import PLOTS
 
-    setup_over, rig_over = _split(args.overrides)
+    setup_over, rig_over = _split(args.overrides, args.override_files)
     rig = rigs.load_rig(args.rig, rig_over)
     if args.terrain is not None:
         load_terrain(args.terrain)  # named error listing the valid terrains before anything runs

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bunker.cli._args import add_data_dir, add_output, add_overrides
+from bunker.cli._args import add_data_dir, add_output, add_overrides, overrides_of
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -18,7 +18,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--stop-time", type=float, default=None, help="simulated time [s] (default: the experiment's)"
     )
-    add_overrides(p, "e.g. solver.step_size_s=5e-4")
+    add_overrides(p, "e.g. solver.step_size_s=5e-4, terrain.soils.sandy_loam.phi_deg=25")
     p.add_argument(
         "--input",
         default="auto",
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         require_data=bool(args.data_dir),
         input_source=args.input,
         stop_time=args.stop_time,
-        overrides=args.overrides,
+        overrides=overrides_of(args),
         scene=args.scene,
         allow_short_input=args.allow_short_input,
         log=None if args.quiet else sys.stderr,

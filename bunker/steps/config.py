@@ -21,6 +21,7 @@ __all__ = [
     "SWEEP_STATS",
     "InputPlan",
     "check_config",
+    "config_overrides",
     "input_notice",
     "input_plans",
     "measured_spec",
@@ -80,8 +81,22 @@ def sweep_table(sweep: Mapping[str, Any]) -> pd.DataFrame:
     return df
 
 
+def config_overrides(config: Mapping[str, Any]) -> list[str]:
+    """The overrides of every run of the workflow, in the order they apply.
+
+    An ``@<file>`` entry for each of the config's ``override_files`` (override files,
+    :func:`bunker.spec.read_override_file`, read when a run loads its setup), then the config's
+    ``overrides`` strings: a string overrides a file's value of the same path.
+    """
+    from bunker.spec import FILE_PREFIX
+
+    files = [f"{FILE_PREFIX}{f}" for f in config.get("override_files", []) or []]
+    return files + list(config.get("overrides", []) or [])
+
+
 def sweep_overrides(table: pd.DataFrame, run: str) -> list[str]:
-    """The ``section.key=value`` overrides of one run of :func:`sweep_table`."""
+    """The ``path=value`` overrides of one run of :func:`sweep_table` (any parameter path,
+    ``terrain.soils.sandy_loam.phi_deg`` included); a sweep run applies them after the config's."""
     row = table.loc[run]
     return [f"{k}={_scalar_text(v)}" for k, v in row.items()]
 
@@ -146,7 +161,14 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
     for s in sig or []:
         if s not in COLUMNS:
             problems.append(f"metrics.signals: unknown column {s!r}; valid: {', '.join(COLUMNS)}")
-    overrides = list(config.get("overrides", []))
+    from bunker.spec import read_override_file
+
+    for f in config.get("override_files", []) or []:
+        try:
+            read_override_file(f)
+        except SpecError as exc:
+            problems.append(f"override_files: {exc}")
+    overrides = config_overrides(config)
     stop = config.get("stop_time")
     _bound_stop_time(stop, "stop_time", problems)
     if not problems:

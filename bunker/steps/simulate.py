@@ -41,7 +41,9 @@ def simulate_experiment(
         data_dir: directory of the published recordings (None: commanded inputs only).
         input_source: ``auto``, ``recorded`` or ``commanded``.
         stop_time: simulated time [s]; None = the experiment's.
-        overrides: ``section.key=value`` strings.
+        overrides: ``path=value`` strings (:mod:`bunker.spec.paths`) and ``@<file>`` override files, in
+            the order they apply (:func:`bunker.spec.load_setup`); ``run.json`` records the applied
+            strings (``overrides``) and each file's path, SHA-256 and values (``override_files``).
         scene: also record the body poses (``scene.npz``, for the Rerun recording).
         belt_file: reduced model: its belt path (:func:`reduced_belt_path`; None: the user cache).
         allow_short_input: hold a recorded input that ends early at its last value (else an error).
@@ -107,7 +109,12 @@ def simulate_experiment(
         from bunker.manifest import sha256_of
 
         inputs.append({"role": "belt path", "path": str(belt), "sha256": sha256_of(belt), "checked": "-"})
-    res.info.update(data_dir=None if data is None else str(data), warnings=warnings, input_files=inputs)
+    res.info.update(
+        data_dir=None if data is None else str(data),
+        warnings=warnings,
+        input_files=inputs,
+        override_files=[f.as_dict() for f in setup.override_files],  # path, SHA-256, values applied
+    )
     write_result(res, Path(out_dir))
     if bag is not None:
         from bunker.data.bag_out import write_run_bag

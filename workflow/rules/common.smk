@@ -31,7 +31,9 @@ PUBLISHED = "results/published/inputs.json"
 REDUCED = config["reduced"]
 REDUCED_EXPERIMENTS = list(REDUCED["experiments"])
 REDUCED_VARIANT = REDUCED["variant"]
-REDUCED_OVERRIDES = list(config["overrides"]) + list(REDUCED["overrides"])
+OVERRIDES = steps.config_overrides(config)  # @<file> for each override_files entry, then overrides
+OVERRIDE_FILES = list(config["override_files"])
+REDUCED_OVERRIDES = OVERRIDES + list(REDUCED["overrides"])
 REDUCED_PARAMS = str(find_param_file("reduced/default.yaml").path)
 SETTLE_EXPERIMENT = load_reduced().settle_experiment
 REDUCED_DIR = "reduced"  # results/reduced/{experiment}: the reduced model's runs
@@ -46,8 +48,8 @@ wildcard_constraints:
 
 
 def param_files(experiment, variant):
-    """Every params/ file the run reads (its inputs: editing one reruns it)."""
-    return [str(p) for p in experiment_files(experiment, variant)]
+    """Every params/ file the run reads and the config's override files (its inputs: editing one reruns it)."""
+    return [str(p) for p in experiment_files(experiment, variant)] + OVERRIDE_FILES
 
 
 def run_model(wildcards):
@@ -61,8 +63,9 @@ def run_variant(wildcards):
 
 
 def run_overrides(wildcards):
-    """The overrides of results/{run_dir}/...: the config's, plus the reduced mode's for reduced runs."""
-    return REDUCED_OVERRIDES if wildcards.run_dir == REDUCED_DIR else list(config["overrides"])
+    """The overrides of results/{run_dir}/...: the config's (files, then strings), plus the reduced mode's
+    for reduced runs."""
+    return REDUCED_OVERRIDES if wildcards.run_dir == REDUCED_DIR else OVERRIDES
 
 
 def run_params(wildcards):

@@ -26,7 +26,7 @@ rule sweep_run:
         data_dir=lambda wildcards, input: os.path.dirname(input.published),
         input_source=config["input"],
         stop_time=lambda wildcards: SWEEPS[wildcards.sweep]["stop_time"],
-        overrides=lambda wildcards: config["overrides"]
+        overrides=lambda wildcards: OVERRIDES
         + steps.sweep_overrides(SWEEP_TABLES[wildcards.sweep], wildcards.run),
         scene=False,
     script:

@@ -41,9 +41,20 @@ properties:
     enum: [auto, recorded, commanded]
     default: auto
   overrides:
-    description: Parameter overrides "section.key=value" applied to every run (e.g. solver.step_size_s=5e-4).
+    description: >-
+      Parameter overrides "path=value" applied to every run (e.g. solver.step_size_s=5e-4,
+      terrain.soils.sandy_loam.phi_deg=25; every number of params/ has a path, docs/parameters.md).
     type: array
     items: {type: string, pattern: "^[a-z_]+\\..+=.+$"}
+    default: []
+  override_files:
+    description: >-
+      Override files applied to every run before the overrides strings (which win): YAML mappings of
+      parameter paths to values, flat ("terrain.soils.sandy_loam.phi_deg: 25") or nested, e.g. a
+      calibration's fitted.yaml (docs/parameters.md). Each run's run.json records the file's path,
+      SHA-256 and the values applied; editing a file reruns the runs.
+    type: array
+    items: {type: string, minLength: 1}
     default: []
   data:
     description: Where the inputs come from.
