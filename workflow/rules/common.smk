@@ -3,7 +3,7 @@ import sys
 
 from bunker import steps
 from bunker.spec import experiment_files, find_param_file, load_reduced
-from bunker.steps.config import input_notice, input_plans
+from bunker.steps.config import config_overrides, input_notice, input_plans
 
 steps.check_config(config)
 
@@ -31,7 +31,7 @@ PUBLISHED = "results/published/inputs.json"
 REDUCED = config["reduced"]
 REDUCED_EXPERIMENTS = list(REDUCED["experiments"])
 REDUCED_VARIANT = REDUCED["variant"]
-OVERRIDES = steps.config_overrides(config)  # @<file> for each override_files entry, then overrides
+OVERRIDES = config_overrides(config)  # @<file> for each override_files entry, then overrides
 OVERRIDE_FILES = list(config["override_files"])
 REDUCED_OVERRIDES = OVERRIDES + list(REDUCED["overrides"])
 REDUCED_PARAMS = str(find_param_file("reduced/default.yaml").path)
