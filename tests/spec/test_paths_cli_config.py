@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import jsonschema
@@ -176,3 +179,37 @@ def test_schema_takes_override_files_with_a_default():
     jsonschema.validate(_config(override_files=["results/calibration/fitted.yaml"]), schema)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(_config(override_files="fitted.yaml"), schema)
+
+
+def test_workflow_dry_run_takes_override_files_and_soil_sweeps(tmp_path):
+    """Snakemake parses a config with override_files and a soil sweep; the file is an input of every
+    run (editing it reruns them)."""
+    repo = Path(__file__).resolve().parents[2]
+    shutil.copytree(repo / "config", tmp_path / "config")
+    (tmp_path / "fitted.yaml").write_text("terrain.soils.sandy_loam.phi_deg: 22\n")
+    sweep = {
+        "name": "phi",
+        "experiment": "fig18",
+        "variant": "as_published",
+        "stop_time": 1.0,
+        "rows": [{"terrain.soils.sandy_loam.phi_deg": 15}, {"terrain.soils.sandy_loam.phi_deg": 25}],
+        "outputs": ["final_yaw"],
+    }
+    cfg = _config(reduced={"experiments": []}, override_files=["fitted.yaml"], sweeps=[sweep])
+    (tmp_path / "cfg.yaml").write_text(json.dumps(cfg))
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(repo / "Snakefile"), "--directory"]
+    res = subprocess.run(
+        [*cmd, str(tmp_path), "-n", "--configfile", str(tmp_path / "cfg.yaml")],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=repo,
+    )
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out
+    blocks = out.split("\nrule ")
+    runs = [b for b in blocks if b.startswith(("simulate:", "sweep_run:"))]
+    assert len(runs) == 3  # fig18 and the two sweep runs
+    for b in runs:
+        assert "fitted.yaml" in b.split("output:")[0]
+    assert not (tmp_path / "results").exists()
