@@ -10,10 +10,14 @@ did when it replaced them; one that holds a single file adds or replaces just th
 :func:`params_layers`, :func:`init_params_dir` and :func:`catalog` are the entry points for the CLI's
 ``--params-dir``, ``init`` and ``describe``; :attr:`Setup.sources` and :meth:`Setup.params_info` say which
 files a setup read and which layer each came from.
-Overrides are ``"section.dotted.key=value"`` strings with section one of ``vehicle``, ``terrain``,
-``solver``, ``experiment``, ``reduced`` (the reduced mode's settings), ``sensors``
-(``sensors.<file>.<key>`` with ``<file>`` one of ``params/sensors/``'s ``imu``, ``gnss``, ``mocap``,
-``encoders``: ``sensors.imu.rate_hz=200``); an unknown key is an error naming the key and the valid ones.
+Overrides are ``"<path>=value"`` strings with a parameter path of :mod:`bunker.spec.paths`: a section
+(``experiment``, ``firmware``, ``vehicle`` with ``vehicle.track_layout``, ``terrain`` with
+``terrain.soils.<soil>``, ``solver``, ``reduced``, ``sensors.<sensor>``) and the dotted key in its file,
+list entries as ``key[i]`` (``terrain.soils.sandy_loam.phi_deg=25``, ``vehicle.chassis.com_m[1]=0.13``).
+An unknown path is an error naming the file it would address, the valid keys and the close matches. An
+``"@<file>"`` entry is an override file (:func:`read_override_file`), expanded in its place.
+:func:`parameter_paths` lists every number of an experiment's setup with its path, :func:`parameter_value`
+reads one (docs/parameters.md).
 """
 
 from __future__ import annotations
@@ -506,19 +510,20 @@ class Parameter:
 
 def _raw_setup(
     name: str, variant: str | None, overrides: Sequence[str], layers: Layers
-) -> tuple[dict[str, tuple[Any, ParamFile]], tuple[str, ...]]:
+) -> tuple[dict[str, tuple[Any, ParamFile]], tuple[str, ...], list[tuple[ParamFile, dict]]]:
     """Every file of an experiment's setup as data with the overrides applied, by path prefix.
 
     Returns:
         ({prefix: (data, file)} for the prefixes ``experiment``, ``firmware``, ``vehicle``,
         ``vehicle.track_layout``, ``terrain``, ``terrain.soils``, ``solver``, ``reduced`` and
-        ``sensors.<sensor>``, the names of the soils the terrain uses).
+        ``sensors.<sensor>``; the names of the soils the terrain uses; the vehicle's ``base`` chain as
+        (file, its own data), the variant's file first).
     """
     expanded, _ = expand_overrides(list(overrides))
     ov = _split_overrides(expanded)
     edata, epath, fw, fw_path = _experiment_data(layers, name, ov)
     veh = variant or str(edata.get("vehicle"))
-    vdata, vtop, ldata, layout, _ = _vehicle_data(layers, veh, ov["vehicle"])
+    vdata, vtop, ldata, layout, chain = _vehicle_data(layers, veh, ov["vehicle"])
     tdata, tpath, soils, soils_path, _ = _terrain_data(layers, str(edata.get("terrain")), ov["terrain"])
     spath = find_named("solver", str(edata.get("solver")), layers).path
     rpath = find_named("reduced", "default", layers).path
@@ -541,7 +546,18 @@ def _raw_setup(
     for sname, (d, f) in _sensor_data(layers, ov["sensors"]).items():
         out[f"sensors.{sname}"] = (d, f)
     used = load_terrain(str(edata.get("terrain")), layers, ov["terrain"]).soil_names
-    return out, used
+    return out, used, [(source_of(f.path, layers), d) for f, d in chain]
+
+
+def _defining_file(chain: list[tuple[ParamFile, dict]], key: str) -> ParamFile:
+    """The first file of a vehicle's ``base`` chain (the variant's own first) that gives ``key``."""
+    for f, d in chain:
+        try:
+            get_value(d, key, str(f.path))
+        except SpecError:
+            continue
+        return f
+    return chain[0][0]
 
 
 def _layers_of(setup_or_name: Setup | str, params_dir: ParamsDirArg) -> Layers:
@@ -588,13 +604,15 @@ def parameter_paths(
         SpecError: as :func:`load_setup`.
     """
     name, variant, overrides = _setup_args(experiment, variant, overrides)
-    raw, used = _raw_setup(name, variant, overrides, _layers_of(experiment, params_dir))
+    raw, used, chain = _raw_setup(name, variant, overrides, _layers_of(experiment, params_dir))
     out = []
     for prefix, (data, f) in raw.items():
         for path, value in numeric_leaves(data, prefix):
             if prefix == "terrain.soils":
                 soil = path.split(".")[2].split("[")[0]
                 out.append(Parameter(path, value, f.name, soil in used))
+            elif prefix == "vehicle":
+                out.append(Parameter(path, value, _defining_file(chain, path.split(".", 1)[1]).name))
             else:
                 out.append(Parameter(path, value, f.name))
     return out
@@ -627,7 +645,7 @@ def parameter_value(
     section = str(path).split(".", 1)[0]
     if section not in SECTIONS:
         split_sections([f"{path}=0"])  # the error naming the valid sections
-    raw, _ = _raw_setup(name, variant, overrides, _layers_of(experiment, params_dir))
+    raw, _, _ = _raw_setup(name, variant, overrides, _layers_of(experiment, params_dir))
     prefixes = sorted((p for p in raw if path.startswith(p + ".")), key=len, reverse=True)
     if not prefixes:
         sensors = [p for p in raw if p.startswith("sensors.")]
