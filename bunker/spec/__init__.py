@@ -55,6 +55,7 @@ from bunker.spec.paths import (
     parse_override,
     read_override_file,
     split_sections,
+    write_override_file,
 )
 from bunker.spec.sensors import BUILDERS as SENSOR_BUILDERS
 from bunker.spec.sensors import SENSOR_FILES, SensorsSpec
@@ -115,6 +116,7 @@ __all__ = [
     "params_layers",
     "parse_override",
     "read_override_file",
+    "write_override_file",
 ]
 
 

@@ -56,6 +56,7 @@ __all__ = [
     "parse_path",
     "read_override_file",
     "split_sections",
+    "write_override_file",
 ]
 
 SECTIONS = ("experiment", "firmware", "vehicle", "terrain", "solver", "reduced", "sensors")
@@ -226,6 +227,35 @@ def read_override_file(path: str | Path) -> OverrideFile:
         except SpecError as exc:
             raise SpecError(f"{src}: {exc}") from None
     return OverrideFile(str(path), hashlib.sha256(raw).hexdigest(), values)
+
+
+def write_override_file(path: str | Path, values: Mapping[str, Any], header: str = "") -> OverrideFile:
+    """Write an override file: one flat ``path: value`` line per entry, in order (atomically).
+
+    Args:
+        path: the file to write (its parent directories are created).
+        values: parameter path -> value (numbers, strings, lists; e.g. a calibration's fitted values).
+        header: text written first as ``#`` comment lines (provenance: what fitted the values, when).
+
+    Returns:
+        The file as :func:`read_override_file` reads it back (the same values, its SHA-256).
+
+    Raises:
+        SpecError: no values, a key that is not a parameter path, or a value without a YAML text.
+    """
+    from bunker.atomic import atomic_write_text
+
+    if not values:
+        raise SpecError(f"override file {path}: no values to write")
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+    for key, value in values.items():
+        parse_path(key, f"override file {path}")
+        lines.append(f"{key}: {format_override(key, value).split('=', 1)[1]}")
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    out = read_override_file(path)
+    if list(out.values) != list(values):
+        raise SpecError(f"override file {path}: wrote {list(values)}, read back {list(out.values)}")
+    return out
 
 
 def expand_overrides(overrides: Sequence[str]) -> tuple[tuple[str, ...], tuple[OverrideFile, ...]]:

@@ -276,3 +276,26 @@ def test_override_file_values_are_checked_against_the_params(tmp_path):
         load_setup("fig18", overrides=[f"@{f}"])
     with pytest.raises(SpecError, match=r"override file .*nope\.yaml: not found"):
         load_setup("fig18", overrides=[f"@{tmp_path / 'nope.yaml'}"])
+
+
+def test_write_override_file_round_trips_and_loads(tmp_path):
+    from bunker.spec import write_override_file
+
+    values = {
+        "terrain.soils.sandy_loam.phi_deg": 23.25,
+        "terrain.soils.sandy_loam.K": 0.0312,
+        "vehicle.chassis.com_m": [0.035, 0.126, 0.287],
+        "experiment.initial_state": "layout",
+    }
+    out = tmp_path / "calib" / "fitted.yaml"
+    f = write_override_file(out, values, header="fitted to fig18\nsecond line")
+    assert f.values == values and out.read_text().startswith("# fitted to fig18\n# second line\n")
+    assert read_override_file(out) == f
+    s = load_setup("fig18", overrides=[f"@{out}"])
+    assert parameter_value(s, "terrain.soils.sandy_loam.phi_deg") == 23.25
+    assert s.experiment.initial_state == "layout"
+    with pytest.raises(SpecError, match="no values to write"):
+        write_override_file(tmp_path / "empty.yaml", {})
+    with pytest.raises(SpecError, match="is not a key"):
+        write_override_file(tmp_path / "bad.yaml", {"terrain soils": 1})
+    assert not (tmp_path / "bad.yaml").exists()
