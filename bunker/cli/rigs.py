@@ -6,7 +6,7 @@ be written are rejected before anything runs and nothing is written. The figures
 :mod:`bunker.viz.rig_plots`.
 
 ``--set`` takes ``path=value`` with a parameter path of docs/parameters.md (``vehicle.``, ``terrain.``
-with ``terrain.soils.<soil>.<key>``, ``solver.``, ``experiment.``, ``firmware.``, passed to
+with ``terrain.soils.<soil>.<key>``, ``solver.``, ``experiment.``, passed to
 :func:`bunker.spec.load_setup` after the rig's own overrides) or ``rig.<key>`` (a key of
 ``params/rigs/<rig>.yaml``, e.g. ``rig.settle_s=0.8``). ``--set-file FILE`` reads such paths from a YAML
 file (applied before every ``--set``, which wins).
@@ -21,8 +21,10 @@ from pathlib import Path
 
 from bunker.cli._args import add_data_dir, add_output, add_overrides
 
-SECTIONS = ("vehicle", "terrain", "solver", "experiment", "firmware", "rig")
-"""Sections ``--set`` takes here (the rig's own file, ``rig.``, and those of the base experiment's setup)."""
+SECTIONS = ("vehicle", "terrain", "solver", "experiment", "rig")
+"""Sections ``--set`` takes here: the rig's own file (``rig.``) and the parts of the base experiment's setup
+that a rig run depends on (the rigs command the sprockets: no ``firmware.``; full model: no ``reduced.``;
+no sensors)."""
 
 
 def _floats(text: str, what: str, n: int | None = None) -> list[float]:
@@ -77,7 +79,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         q.add_argument(
             "--terrain", default=None, help="terrain name (params/terrain/<name>.yaml; default: the rig's)"
         )
-        add_overrides(q, "sections vehicle, terrain, solver, experiment, firmware, rig")
+        add_overrides(q, "sections vehicle, terrain, solver, experiment, rig")
         add_data_dir(q, "passed through; the rigs use commanded inputs")
         add_output(q)
 
