@@ -400,27 +400,38 @@ def experiment_sources(
     """Every parameter file an experiment reads, with the layer each comes from (sorted by path).
 
     Its own file, the vehicle chain and layout, terrain (and its grid files), soils, solver and
-    firmware files.
+    firmware files, as the experiment's file names them (a loaded :class:`Setup`'s ``sources`` follow
+    its overrides: ``experiment.terrain=...`` lists that terrain's file).
     """
     layers = params_layers(params_dir)
     epath = find_named("experiments", name, layers)
     data = load_yaml(epath.path)
     veh = variant or data.get("vehicle", "as_published")
-    chain = _vehicle_chain(layers, str(veh))
-    vdata: dict = {}
-    for _, d in reversed(chain):
-        vdata = deep_merge(vdata, d)
-    terrain_name = str(data.get("terrain"))
+    _, _, _, layout, chain = _vehicle_data(layers, str(veh), ())
+    terrain = load_terrain(str(data.get("terrain")), layers)
+    return _sources(layers, epath, chain, layout, terrain, str(data.get("solver")))
+
+
+def _sources(
+    layers: Layers,
+    experiment: ParamFile,
+    chain: list[tuple[ParamFile, dict]],
+    layout: ParamFile,
+    terrain: TerrainSpec,
+    solver: str,
+) -> list[ParamFile]:
+    """The files of a setup (sorted by path): experiment, vehicle chain, layout, terrain and its grid files,
+    soils, solver, firmware."""
     files = {
-        epath,
+        experiment,
         *(f for f, _ in chain),
-        _layout_file(layers, vdata, chain[0][0].path),
-        find_named("terrain", terrain_name, layers),
+        layout,
+        find_named("terrain", terrain.name, layers),
         find_param_file("terrain/soils.yaml", layers),
-        find_named("solver", str(data.get("solver")), layers),
+        find_named("solver", solver, layers),
         find_param_file("firmware.yaml", layers),
     }
-    files |= {source_of(f, layers) for f in load_terrain(terrain_name, layers).files}  # grid array files
+    files |= {source_of(f, layers) for f in terrain.files}  # grid array files
     return sorted(files, key=lambda f: f.path)
 
 
@@ -469,10 +480,12 @@ def load_setup(
     ov = _split_overrides(expanded)
     edata, epath, fw, fw_path = _experiment_data(layers, name, ov)
     exp = build_experiment(edata, str(epath), fw, str(fw_path))
-    veh = load_vehicle(variant or exp.vehicle, layers, ov["vehicle"])
+    vdata, vtop, ldata, layout, chain = _vehicle_data(layers, variant or exp.vehicle, ov["vehicle"])
+    veh = build_vehicle(vdata, str(vtop), ldata, str(layout.path))
     ter = load_terrain(exp.terrain, layers, ov["terrain"])
     sol = load_solver(exp.solver, layers, ov["solver"])
-    sources = tuple(experiment_sources(name, variant, layers))
+    # the files as the overrides name them (experiment.terrain, vehicle.track.layout_file, ...)
+    sources = tuple(_sources(layers, source_of(epath, layers), chain, layout, ter, exp.solver))
     red_file = find_named("reduced", "default", layers)
     red = load_reduced("default", layers, ov["reduced"])
     sensors, sensor_files = load_sensors(layers, ov["sensors"])

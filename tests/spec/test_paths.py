@@ -299,3 +299,19 @@ def test_write_override_file_round_trips_and_loads(tmp_path):
     with pytest.raises(SpecError, match="is not a key"):
         write_override_file(tmp_path / "bad.yaml", {"terrain soils": 1})
     assert not (tmp_path / "bad.yaml").exists()
+
+
+def test_setup_files_follow_the_overrides_that_name_files():
+    """experiment.terrain=... reads another terrain file: the setup's files (run.json parameter_files,
+    workflow inputs, the settled-start cache key) name that file, not the experiment file's terrain."""
+    from bunker.sim.settle import cache_key
+
+    base = load_setup("fig18")
+    other = load_setup("fig18", overrides=["experiment.terrain=linoleum"])
+    names = {f.name for f in other.sources}
+    assert "terrain/linoleum.yaml" in names and "terrain/sandy_loam.yaml" not in names
+    assert "terrain/sandy_loam.yaml" in {f.name for f in base.sources}
+    # the settled start at rest on linoleum is not the one on sandy loam (same start pose)
+    assert cache_key(other, "full") != cache_key(base, "full")
+    hill = load_setup("fig18", overrides=["experiment.terrain=hill"])
+    assert {"terrain/hill.yaml", "terrain/hill.csv"} <= {f.name for f in hill.sources}
