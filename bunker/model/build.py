@@ -34,6 +34,14 @@ from exudyn.utilities import RigidBodyInertia
 
 from bunker.conventions import GRAVITY_W, M_AUTHORS, rot_y, rot_z
 from bunker.model.adapter import ContactKernel
+from bunker.model.connectors import (
+    LAW_CHAIN,
+    LAW_STOP,
+    Bushings,
+    ConnectorKernel,
+    ConnectorModel,
+    Torsions,
+)
 from bunker.spec import SIDES, TerrainSpec, VehicleSpec
 
 LINK_PARENT = {
@@ -54,6 +62,10 @@ ROLLER_PARENT = {
     "road_wheel_3": "rear_cart",
     "road_wheel_4": "rear_cart",
 }
+
+
+CONNECTORS = ("exudyn", "kernel")
+"""How :func:`build_model` evaluates the bushings, chains and cart stops (``solver.connectors``)."""
 
 
 @dataclass
@@ -90,6 +102,8 @@ class BuiltModel:
         contact_object: the GenericODE2 index.
         R0: initial chassis rotation (3x3); origin0: initial chassis frame origin (world) [m].
         n_joints: revolute joints; n_bushings: bushing connectors.
+        connectors: the connector kernel when the bushings, chains and stops are one compiled object
+            (``build_model(..., connectors="kernel")``), else None (Exudyn connectors).
         start: how the model starts (run.json ``settled_start``): ``{"initial_state": "layout"}``, or the
             settled start's summary when :func:`bunker.sim.settle.apply_full` set its state.
     """
@@ -108,6 +122,7 @@ class BuiltModel:
     n_bushings: int = 0
     bodies: list[int] = field(default_factory=list)
     start: dict = field(default_factory=lambda: {"initial_state": "layout"})
+    connectors: ConnectorKernel | None = None
 
 
 def _inertia(mass: float, inertia_com: np.ndarray, com: np.ndarray) -> RigidBodyInertia:
@@ -155,6 +170,7 @@ def build_model(
     drive: DriveFunctions,
     sides: tuple[str, ...] = SIDES,
     contacts: bool = True,
+    connectors: str = "exudyn",
 ) -> BuiltModel:
     """Create the Exudyn system (not yet assembled) for the vehicle at its initial pose.
 
@@ -166,7 +182,18 @@ def build_model(
         drive: filtered motor angle/speed functions of time per side.
         sides: which tracks to build (both for the vehicle).
         contacts: add the roller-track / track-terrain contact object (False only for topology tests).
+        connectors: how the bushings, chains and cart stops are evaluated (the same laws):
+            ``"exudyn"``, one Exudyn connector each; ``"kernel"``, all of them in one ``ObjectGenericODE2``
+            driven by :class:`bunker.model.connectors.ConnectorKernel` (compiled, exact Jacobian).
+
+    Raises:
+        ValueError: ``connectors`` is neither.
     """
+    if connectors not in CONNECTORS:
+        raise ValueError(f"build_model: connectors {connectors!r} unknown; valid: {', '.join(CONNECTORS)}")
+    in_kernel = connectors == "kernel"
+    bushing_rows: list[tuple[int, int, np.ndarray]] = []  # (element body i, body j, lever) per bushing
+    torsion_rows: list[tuple[int, int, int, tuple[float, float, float]]] = []  # bodies a, b, law, params
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     origin, R0 = initial_chassis_pose(vehicle, start_rp, yaw)
@@ -271,6 +298,10 @@ def build_model(
         stop_uf = _stop_torque(susp.stop_limit, susp.stop_stiffness, susp.stop_damping)
 
         for arm, cart in (("front_arm", "front_cart"), ("rear_arm", "rear_cart")):
+            if in_kernel:
+                law = (susp.stop_limit, susp.stop_stiffness, susp.stop_damping)
+                torsion_rows.append((body_of[arm], body_of[cart], LAW_STOP, law))
+                continue
             pivot = world(pc(susp.points[LINK_PARENT[cart][1]]))
             m0 = mbs.AddMarker(
                 MarkerBodyRigid(
@@ -302,33 +333,37 @@ def build_model(
         # chain (docs/model.md §4.6): torque k (phi - phi_d(t)) + d (w - w_d(t)) between chassis and sprocket
         sprocket = h.rollers[0]
         spos = world(pc(vehicle.rollers[0].center))
-        chain_uf = _chain_torque(
-            vehicle.drive.chain_stiffness, vehicle.drive.chain_damping, drive.angle[side], drive.speed[side]
-        )
-
-        m0 = mbs.AddMarker(
-            MarkerBodyRigid(
-                bodyNumber=chassis,
-                localHT=exu.HT(axis_rot, R0.T @ (spos - origin)),
-                visualization={"show": False},
+        if in_kernel:
+            side_index = float(sides.index(side))
+            law = (vehicle.drive.chain_stiffness, vehicle.drive.chain_damping, side_index)
+            torsion_rows.append((chassis, sprocket, LAW_CHAIN, law))
+        else:
+            dr = vehicle.drive
+            phi_d, w_d = drive.angle[side], drive.speed[side]
+            chain_uf = _chain_torque(dr.chain_stiffness, dr.chain_damping, phi_d, w_d)
+            m0 = mbs.AddMarker(
+                MarkerBodyRigid(
+                    bodyNumber=chassis,
+                    localHT=exu.HT(axis_rot, R0.T @ (spos - origin)),
+                    visualization={"show": False},
+                )
             )
-        )
-        m1 = mbs.AddMarker(
-            MarkerBodyRigid(
-                bodyNumber=sprocket, localHT=exu.HT(axis_rot, np.zeros(3)), visualization={"show": False}
+            m1 = mbs.AddMarker(
+                MarkerBodyRigid(
+                    bodyNumber=sprocket, localHT=exu.HT(axis_rot, np.zeros(3)), visualization={"show": False}
+                )
             )
-        )
-        nd = mbs.AddNode(
-            exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0])
-        )
-        h.chain = mbs.AddObject(
-            exu.itemInterface.ObjectConnectorTorsionalSpringDamper(
-                name=f"{side}_chain",
-                markerNumbers=[m0, m1],
-                nodeNumber=nd,
-                springTorqueUserFunction=chain_uf,
+            nd = mbs.AddNode(
+                exu.itemInterface.NodeGenericData(numberOfDataCoordinates=1, initialCoordinates=[0.0])
             )
-        )
+            h.chain = mbs.AddObject(
+                exu.itemInterface.ObjectConnectorTorsionalSpringDamper(
+                    name=f"{side}_chain",
+                    markerNumbers=[m0, m1],
+                    nodeNumber=nd,
+                    springTorqueUserFunction=chain_uf,
+                )
+            )
         # track elements (docs/model.md §6)
         for i in range(tr.n):
             p = world(pc(tr.layout_xz[i]))
@@ -349,6 +384,10 @@ def build_model(
         D = np.diag(tr.bushing_damping)
         for i in range(tr.n):
             j = (i + 1) % tr.n
+            n_bushings += 1
+            if in_kernel:
+                bushing_rows.append((h.elements[i], h.elements[j], np.array([tr.element_length, 0.0, 0.0])))
+                continue
             ma = mbs.AddMarker(
                 MarkerBodyRigid(
                     bodyNumber=h.elements[i],
@@ -372,7 +411,6 @@ def build_model(
                     useIntrinsicFormulation=False,
                 )
             )
-            n_bushings += 1
         handles[side] = h
 
     # one GenericODE2 over every element and roller node (local order: per side elements then rollers)
@@ -391,6 +429,12 @@ def build_model(
                 jacobianUserFunction=kernel.jacobian,
             )
         )
+    connector_kernel = None
+    if in_kernel:
+        connector_kernel = _add_connector_object(
+            mbs, vehicle, bushing_rows, torsion_rows, axis_rot, [drive.angle[s] for s in sides],
+            [drive.speed[s] for s in sides],
+        )  # fmt: skip
     chassis_node = mbs.GetObject(chassis)["nodeNumber"]
     return BuiltModel(
         sc=sc,
@@ -406,7 +450,57 @@ def build_model(
         n_joints=n_joints,
         n_bushings=n_bushings,
         bodies=bodies,
+        connectors=connector_kernel,
     )
+
+
+def _add_connector_object(mbs, vehicle, bushing_rows, torsion_rows, torsion_axes, drive_angle, drive_speed):
+    """One ``ObjectGenericODE2`` over the connectors' nodes with :class:`ConnectorKernel` as its user
+    functions; returns the kernel.
+
+    Args:
+        bushing_rows: (element body i, element body j, lever of marker A in i's frame [m]) per bushing.
+        torsion_rows: (body a, body b, law, params) per torsional connector (:data:`Torsions`).
+        torsion_axes: (3, 3) rotation of the torsional connectors' markers in their node frames.
+        drive_angle, drive_speed: per side, phi_d(t) [rad] and w_d(t) [rad/s].
+    """
+    tr = vehicle.track
+    nodes: list[int] = []
+    local: dict[int, int] = {}
+
+    def node_of(body: int) -> int:
+        n = mbs.GetObject(body)["nodeNumber"]
+        if n not in local:
+            local[n] = len(nodes)
+            nodes.append(n)
+        return local[n]
+
+    nb = len(bushing_rows)
+    bushings = Bushings(
+        nodes=np.array([(node_of(i), node_of(j)) for i, j, _ in bushing_rows], np.int64).reshape(nb, 2),
+        lever=np.array([lev for _, _, lev in bushing_rows], float).reshape(nb, 3),
+        axes=np.ascontiguousarray(M_AUTHORS, dtype=float),
+        stiffness=np.tile(np.asarray(tr.bushing_stiffness, float), (nb, 1)),
+        damping=np.tile(np.asarray(tr.bushing_damping, float), (nb, 1)),
+    )
+    nt = len(torsion_rows)
+    torsions = Torsions(
+        nodes=np.array([(node_of(a), node_of(b)) for a, b, _, _ in torsion_rows], np.int64).reshape(nt, 2),
+        axes=np.tile(np.asarray(torsion_axes, float), (nt, 1, 1)),
+        law=np.array([law for _, _, law, _ in torsion_rows], np.int64),
+        params=np.array([p for _, _, _, p in torsion_rows], float).reshape(nt, 3),
+    )
+    ref = np.concatenate([np.asarray(mbs.GetNode(n)["referenceCoordinates"], float) for n in nodes])
+    kernel = ConnectorKernel(ConnectorModel(ref, bushings, torsions), drive_angle, drive_speed)
+    mbs.AddObject(
+        ObjectGenericODE2(
+            name="connectors",
+            nodeNumbers=nodes,
+            forceUserFunction=kernel.force,
+            jacobianUserFunction=kernel.jacobian,
+        )
+    )
+    return kernel
 
 
 def mass_properties(model: BuiltModel) -> tuple[float, np.ndarray]:

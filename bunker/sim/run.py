@@ -131,7 +131,9 @@ def prepare(
         angle={s: drives[s].angle_at for s in SIDES},
         speed={s: drives[s].speed_at for s in SIDES},
     )
-    model = build_model(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns)
+    model = build_model(
+        setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns, connectors=setup.solver.connectors
+    )
     if assemble:
         model.mbs.Assemble()
         if exp.initial_state == "settled":
@@ -382,7 +384,7 @@ class Integration:
             ti.generalizedAlpha.useIndex2Constraints = True
             ti.generalizedAlpha.spectralRadius = 1.0
         self.wall_solve = 0.0
-        self._k0 = kernel_clock(model.kernel)
+        self._k0 = kernel_clock(model.kernel, model.connectors)
         self._started = False
 
     def sample(self, t: float, output: bool = True) -> None:
@@ -542,7 +544,7 @@ class Integration:
         kernel = model.kernel
         solver = self.solver
         t_end = self.t_end if t_end is None else t_end
-        k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel).items()}
+        k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel, model.connectors).items()}
         wall_solve = self.wall_solve
         t_out, data = self.samples()
         if not np.all(np.isfinite(data)):
@@ -630,15 +632,22 @@ TIME_SPLIT_KEYS = (
 """Categories of ``info["time_split_s"]`` (see :func:`time_split`); they add up to the solve wall time."""
 
 
-def kernel_clock(kernel) -> dict:
-    """The contact kernel's call-time accumulators (:class:`bunker.model.adapter.ContactKernel`) [s]."""
-    return {k: getattr(kernel, k) for k in ("t_force", "t_force_call", "t_jac", "t_jac_call", "t_matrix")}
+def kernel_clock(kernel, connectors=None) -> dict:
+    """The call-time accumulators of the contact kernel (:class:`bunker.model.adapter.ContactKernel`)
+    plus those of the connector kernel (:class:`bunker.model.connectors.ConnectorKernel`, when the
+    model has one: ``solver.connectors: kernel``) [s]."""
+    names = ("t_force", "t_force_call", "t_jac", "t_jac_call", "t_matrix")
+    out = {k: getattr(kernel, k) for k in names}
+    if connectors is not None:
+        out = {k: v + getattr(connectors, k) for k, v in out.items()}
+    return out
 
 
 def time_split(timer, kernel: dict, t_post: float, wall_solve: float) -> dict:
     """Where the solver's wall time went [s] (the issue 5 categories).
 
-    * ``force_laws``: the numba contact kernels (residual and Jacobian; numba's dispatch included);
+    * ``force_laws``: the numba contact kernels (residual and Jacobian; numba's dispatch included) and,
+      with ``solver.connectors: kernel``, the connector kernels;
     * ``exudyn_residual``: Exudyn's residual (ODE2/ODE1 right-hand sides, constraints, reaction forces;
       the pybind11 conversion of the contact callback's arguments included) without the contact callback;
     * ``jacobian``: Exudyn's system Jacobian (``totalJacobian``: bodies, joints, connectors, mass matrix,

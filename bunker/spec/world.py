@@ -149,6 +149,8 @@ class SolverSpec:
         threads: Exudyn threads; exudyn_fast: use the AVX2 module without range checks.
         reuse_pattern: let the sparse LU reuse the analysed pattern of the previous factorisation.
         jacobian_update_per_step: modified Newton starts every step with a fresh Jacobian.
+        connectors: "exudyn" (one Exudyn connector per bushing, chain and cart stop) or "kernel" (all
+            in one compiled object with an exact Jacobian, :mod:`bunker.model.connectors`).
         settle_time: pre-roll of the settled start: simulated time at zero input before t = 0 [s]
             (docs/model.md §11.1).
     """
@@ -170,6 +172,7 @@ class SolverSpec:
     reuse_pattern: bool
     jacobian_update_per_step: bool
     settle_time: float
+    connectors: str = "exudyn"
 
 
 @dataclass(frozen=True)
@@ -559,6 +562,7 @@ def build_solver(data: dict, source: str) -> SolverSpec:
         reuse_pattern=s.bool("reuse_pattern"),
         jacobian_update_per_step=nw.bool("jacobian_update_per_step"),
         settle_time=s.float("settle_time_s", positive=True, max=10.0),
+        connectors=s.str("connectors", "exudyn", choices=("exudyn", "kernel")),
     )
     nw.done()
     s.done()
