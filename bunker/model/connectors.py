@@ -76,20 +76,21 @@ BushingWork = namedtuple(
     "BushingWork",
     "Ai Aj A0 A1 R Gi Gj wi wj ai rA vA gap vgap wrel delta vdelta theta wrel_a f tau F T "
     "dAi dAj dA0 dA1 dR dGi dGj dwi dwj dai drA dvA dgap dvgap dwrel ddelta dvdelta dtheta dwrel_a df "
-    "dtau dF dT s1 s2 s3 Q dQ",
+    "dtau dF dT s1 s2 s3 S Q dQ",
 )
 """Scratch of one bushing's evaluation: the primal quantities of the module docstring (world: rotations
 Ai, Aj of the nodes, A0 = Ai M, A1 = Aj M, R = A0^T A1, Euler-parameter matrices Gi, Gj, angular
 velocities wi, wj, lever ai = Ai lever, marker A position rA and velocity vA, gap = x_j - rA, its rate
 vgap, wrel = wj - wi; in A: delta, vdelta, theta, wrel_a, f, tau; world F = A0 f, T = A0 tau), their
-tangents (prefix d), three 3-vectors of scratch, the generalized forces Q (14,) and their tangent dQ."""
+tangents (prefix d), three 3-vectors of scratch, the translational block S (3, 3) of the Jacobian,
+the generalized forces Q (14,) and their tangent dQ."""
 
 TorsionWork = namedtuple(
     "TorsionWork", "Aa Ab A0 A1 R Ga Gb wa wb n dAa dAb dA0 dA1 dR dGa dGb dwa dwb dn Q dQ"
 )
 """Scratch of one torsional connector's evaluation (as :data:`BushingWork`; n = A0 e_z, the world axis)."""
 
-_MATRICES = {"Ai", "Aj", "A0", "A1", "R", "Aa", "Ab"}
+_MATRICES = {"Ai", "Aj", "A0", "A1", "R", "Aa", "Ab", "S"}
 _G = {"Gi", "Gj", "Ga", "Gb"}
 
 
@@ -357,6 +358,38 @@ def _bushing_tangent(x, xt, dx, dxt, lever, axes, K, D, w):
         )  # fmt: skip
 
 
+@njit(cache=True, _nrt=False)
+def _bushing_translation_stiffness(fq, fqt, K, D, w):
+    """w.S = A0 diag(fq K + fqt D) A0^T (the translational block, primal in ``w``): moving node j
+    by e_k (and its rate by the same, scaled by fq, fqt) changes F by S e_k, moving node i by -S e_k;
+    nothing else changes (no rotation, no lever)."""
+    S = w.S
+    for a in range(3):
+        for b in range(3):
+            v = 0.0
+            for k in range(3):
+                v += w.A0[a, k] * (fq * K[k] + fqt * D[k]) * w.A0[b, k]
+            S[a, b] = v
+
+
+@njit(cache=True, _nrt=False)
+def _bushing_translation_column(c, w):
+    """w.dQ along the position column c (0-2: node i, NC to NC+2: node j) from w.S (see
+    :func:`_bushing_translation_stiffness`): dQ_i = (dF, Gi^T (a_i x dF)), dQ_j = (-dF, 0)."""
+    sign = -1.0 if c < 3 else 1.0
+    k = c if c < 3 else c - NC
+    for a in range(3):
+        w.dF[a] = sign * w.S[a, k]
+    _cross(w.ai, w.dF, w.s1)
+    dQ = w.dQ
+    for a in range(3):
+        dQ[a] = w.dF[a]
+        dQ[NC + a] = -w.dF[a]
+    for j in range(4):
+        dQ[3 + j] = w.Gi[0, j] * w.s1[0] + w.Gi[1, j] * w.s1[1] + w.Gi[2, j] * w.s1[2]
+        dQ[NC + 3 + j] = 0.0
+
+
 # ---- torsional connector (chain, cart stop) ------------------------------------------------------------
 
 
@@ -558,13 +591,17 @@ def connector_jacobian(q, qt, fq, fqt, model, drive, wk, rows, cols, vals):
         _gather(q, qt, ref, bu.nodes[b, 0], bu.nodes[b, 1], wk)
         lever, K, D = bu.lever[b], bu.stiffness[b], bu.damping[b]
         _bushing_primal(wk.x, wk.xt, lever, bu.axes, K, D, bw)
+        _bushing_translation_stiffness(fq, fqt, K, D, bw)
         for c in range(2 * NC):
-            for r in range(2 * NC):
-                wk.dx[r] = 0.0
-                wk.dxt[r] = 0.0
-            wk.dx[c] = fq
-            wk.dxt[c] = fqt
-            _bushing_tangent(wk.x, wk.xt, wk.dx, wk.dxt, lever, bu.axes, K, D, bw)
+            if c < 3 or NC <= c < NC + 3:  # a position column: closed form through S
+                _bushing_translation_column(c, bw)
+            else:
+                for r in range(2 * NC):
+                    wk.dx[r] = 0.0
+                    wk.dxt[r] = 0.0
+                wk.dx[c] = fq
+                wk.dxt[c] = fqt
+                _bushing_tangent(wk.x, wk.xt, wk.dx, wk.dxt, lever, bu.axes, K, D, bw)
             for r in range(2 * NC):
                 v = -bw.dQ[r]
                 if v != 0.0:

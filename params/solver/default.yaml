@@ -23,6 +23,9 @@ newton:
 threads: 1
 exudyn_fast: true
 reuse_pattern: true
+# bushings, chains and cart stops: exudyn (one Exudyn connector each, numerical Jacobians, Python user
+# functions for the chains and stops) or kernel (one compiled object, exact Jacobian; bunker/model/connectors.py)
+connectors: exudyn
 # Settled start (experiment initial_state: settled, docs/model.md §11.1): simulated time at zero input from
 # the layout before t = 0. Measured at rest from the layout (fig15 linoleum, fig20 sandy loam, default
 # solver): the release transient (0.13 m/s at 0.1-0.2 s) is below 1 mm/s from 1.0 s and the vertical rate

@@ -15,6 +15,7 @@ newton:
 threads: 1
 exudyn_fast: true
 reuse_pattern: false
+connectors: exudyn
 # Settled start (experiment initial_state: settled, docs/model.md §11.1): simulated time at zero input from
 # the layout before t = 0. Measured at rest from the layout (fig15 linoleum, fig20 sandy loam, default
 # solver): the release transient (0.13 m/s at 0.1-0.2 s) is below 1 mm/s from 1.0 s and the vertical rate
