@@ -68,6 +68,8 @@ def _child(args) -> int:
         "wall_s": round(wall, 2),
         "solve_wall_s": round(info["wall_time_solve_s"], 2),
         "real_time_factor": round(info["real_time_factor"], 3),
+        "solve_cpu_s": round(info["cpu_time_solve_s"], 2),
+        "cpu_real_time_factor": round(info["cpu_time_solve_s"] / window, 3),
         "steps": info["steps"],
         "newton_iterations": info["newton_iterations"],
         "jacobians": info["jacobians"],
@@ -154,7 +156,8 @@ def main() -> int:
             print(f"{head}: FAILED (exit {r['error']})")
             continue
         print(
-            f"{head}: RTF {r['real_time_factor']:.2f}, {r['steps']} steps, "
+            f"{head}: RTF {r['real_time_factor']:.2f} (by CPU time {r['cpu_real_time_factor']:.2f}), "
+            f"{r['steps']} steps, "
             f"{r['newton_per_step']:.2f} Newton it/step, {r['jacobians_per_step']:.2f} Jacobians/step, "
             f"peak memory {r['peak_rss_MB']:.0f} MB\n    {_fmt_split(r)}"
         )

@@ -47,6 +47,12 @@ LEVERS: dict[str, list[str]] = {
     # K_n = pi/4 E* L_c with 1/E* = (1-nu_r^2)/E_r + (1-nu_a^2)/E_a: halving E_r halves every roller
     # contact stiffness (normal, lateral, alignment) to 0.5001 and, at the fixed ratio, the dampings
     "roller_K/2": ["vehicle.roller_contact.E_rubber_Pa=5e6"],
+    # issue 15: the bushings, chains and cart stops in the compiled connector kernel, then the levers it
+    # opens (no Python user function left inside Exudyn's loops but the two GenericODE2 callbacks)
+    "connectors=kernel": ["solver.connectors=kernel"],
+    "connectors=kernel+threads=2": ["solver.connectors=kernel", "solver.threads=2"],
+    "connectors=kernel+h=3ms": ["solver.connectors=kernel", "solver.step_size_s=3e-3"],
+    "connectors=kernel+h=4ms": ["solver.connectors=kernel", "solver.step_size_s=4e-3"],
 }
 
 
@@ -105,6 +111,7 @@ def _row(name: str, overrides: list[str], exp: str, window: float, info: dict, r
     return {
         **row,
         "rtf": round(info["real_time_factor"], 3),
+        "rtf_cpu": round(info.get("cpu_time_solve_s", float("nan")) / window, 3),
         "steps": info["steps"],
         "newton_per_step": round(info["newton_iterations"] / steps, 3),
         "jacobians_per_step": round(info["jacobians"] / steps, 3),

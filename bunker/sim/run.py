@@ -384,6 +384,7 @@ class Integration:
             ti.generalizedAlpha.useIndex2Constraints = True
             ti.generalizedAlpha.spectralRadius = 1.0
         self.wall_solve = 0.0
+        self.cpu_solve = 0.0
         self._k0 = kernel_clock(model.kernel, model.connectors)
         self._started = False
 
@@ -459,12 +460,13 @@ class Integration:
         Raises:
             SimulationError: the solver failed or stopped early; the message gives the time reached.
         """
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             ok = self.solver.SolveSystem(self.model.mbs, self.ss)
         except Exception as exc:  # Exudyn raises its own error family
             raise self._fail(exc) from None
         self.wall_solve += time.perf_counter() - t0
+        self.cpu_solve += time.process_time() - c0
         self._check_reached(ok, self.t_end)
 
     def start(self) -> None:
@@ -486,13 +488,14 @@ class Integration:
         if not self._started:
             raise ArgumentError("Integration.advance: call start() first")
         self.solver.it.endTime = t_target
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             ok = self.solver.SolveSteps(self.model.mbs, self.ss)
         except Exception as exc:
             raise self._fail(exc) from None
         finally:
             self.wall_solve += time.perf_counter() - t0
+            self.cpu_solve += time.process_time() - c0
         self._check_reached(ok, t_target)
 
     @property
@@ -564,6 +567,7 @@ class Integration:
             "sample_interval_s": self.dt_sample,
             "wall_time_s": time.perf_counter() - self.wall0,
             "wall_time_solve_s": wall_solve,
+            "cpu_time_solve_s": self.cpu_solve,
             "wall_time_build_s": self.t_build,
             "real_time_factor": wall_solve / t_end,
             "steps": int(solver.it.currentStepIndex),
