@@ -359,6 +359,37 @@ def _bushing_tangent(x, xt, dx, dxt, lever, axes, K, D, w):
 
 
 @njit(cache=True, _nrt=False)
+def _bushing_tangent_node_j(x, xt, dx, dxt, axes, K, D, w):
+    """:func:`_bushing_tangent` for a tangent that moves node j's Euler parameters and their rates only
+    (dx, dxt zero elsewhere): A0, the lever, marker A and the translational law do not change, so
+    dF = 0, dT = A0 (K_theta dtheta + D_theta A0^T dw_j), dQ_i = (0, Gi^T dT),
+    dQ_j = (0, -(dGj^T T + Gj^T dT))."""
+    _ep_rotation_tangent(x[10:14], dx[10:14], w.dAj)
+    ep_G(dx[10:14], w.dGj)
+    _g_times(w.dGj, xt[10:14], w.dwj)
+    _g_times(w.Gj, dxt[10:14], w.s2)
+    for k in range(3):
+        w.dwj[k] += w.s2[k]
+    _mat_mul(w.dAj, axes, w.dA1)
+    _mat_tmul(w.A0, w.dA1, w.dR)
+    _rot_xyz_tangent(w.R, w.dR, w.dtheta)
+    _mtv(w.A0, w.dwj, w.dwrel_a)
+    for k in range(3):
+        w.dtau[k] = K[3 + k] * w.dtheta[k] + D[3 + k] * w.dwrel_a[k]
+    _mv(w.A0, w.dtau, w.dT)
+    dQ = w.dQ
+    for k in range(3):
+        dQ[k] = 0.0
+        dQ[NC + k] = 0.0
+    for c in range(4):
+        dQ[3 + c] = w.Gi[0, c] * w.dT[0] + w.Gi[1, c] * w.dT[1] + w.Gi[2, c] * w.dT[2]
+        dQ[NC + 3 + c] = -(
+            w.dGj[0, c] * w.T[0] + w.dGj[1, c] * w.T[1] + w.dGj[2, c] * w.T[2]
+            + w.Gj[0, c] * w.dT[0] + w.Gj[1, c] * w.dT[1] + w.Gj[2, c] * w.dT[2]
+        )  # fmt: skip
+
+
+@njit(cache=True, _nrt=False)
 def _bushing_translation_stiffness(fq, fqt, K, D, w):
     """w.S = A0 diag(fq K + fqt D) A0^T (the translational block, primal in ``w``): moving node j
     by e_k (and its rate by the same, scaled by fq, fqt) changes F by S e_k, moving node i by -S e_k;
@@ -601,7 +632,10 @@ def connector_jacobian(q, qt, fq, fqt, model, drive, wk, rows, cols, vals):
                     wk.dxt[r] = 0.0
                 wk.dx[c] = fq
                 wk.dxt[c] = fqt
-                _bushing_tangent(wk.x, wk.xt, wk.dx, wk.dxt, lever, bu.axes, K, D, bw)
+                if c < NC:
+                    _bushing_tangent(wk.x, wk.xt, wk.dx, wk.dxt, lever, bu.axes, K, D, bw)
+                else:
+                    _bushing_tangent_node_j(wk.x, wk.xt, wk.dx, wk.dxt, bu.axes, K, D, bw)
             for r in range(2 * NC):
                 v = -bw.dQ[r]
                 if v != 0.0:
