@@ -612,7 +612,8 @@ def connector_jacobian(q, qt, fq, fqt, model, drive, wk, rows, cols, vals):
     triplets; exact (forward-mode chain rule), one tangent per coordinate of each connector.
 
     Returns:
-        the number of triplets written into rows, cols (int64) and vals.
+        the number of triplets written into rows, cols (integer or float arrays: the kernel object
+        passes the columns of one (n, 3) float array) and vals.
     """
     ref = model.reference
     bu = model.bushings
@@ -689,9 +690,8 @@ class ConnectorKernel:
         self._f = np.zeros(self.ncoord)
         self._work = connector_work()
         n_entries = (model.bushings.nodes.shape[0] + model.torsions.nodes.shape[0]) * (2 * NC) ** 2
-        self._rows = np.zeros(max(n_entries, 1), np.int64)
-        self._cols = np.zeros(max(n_entries, 1), np.int64)
-        self._vals = np.zeros(max(n_entries, 1))
+        # the kernel writes (row, column, value) straight into the rows Exudyn's MatrixContainer reads
+        self._triplets = np.zeros((max(n_entries, 1), 3))
         self.n_force = 0
         self.n_jac = 0
         self.t_force = 0.0
@@ -727,19 +727,15 @@ class ConnectorKernel:
         q = np.asarray(q)
         q_t = np.asarray(q_t)
         t_k = time.perf_counter()
+        tr = self._triplets
         n = connector_jacobian(
-            q, q_t, fODE2, fODE2_t, self.model, self.drive, self._work, self._rows, self._cols, self._vals
+            q, q_t, fODE2, fODE2_t, self.model, self.drive, self._work, tr[:, 0], tr[:, 1], tr[:, 2]
         )
         t_m = time.perf_counter()
-        trip = np.empty((max(n, 1), 3))
-        if n:
-            trip[:, 0] = self._rows[:n]
-            trip[:, 1] = self._cols[:n]
-            trip[:, 2] = self._vals[:n]
-        else:
-            trip[0] = (0.0, 0.0, 0.0)
+        if n == 0:
+            tr[0] = (0.0, 0.0, 0.0)
         mc = exu.MatrixContainer()
-        mc.SetWithSparseMatrix(trip, self.ncoord, self.ncoord, False)
+        mc.SetWithSparseMatrix(tr[: max(n, 1)], self.ncoord, self.ncoord, False)
         t_out = time.perf_counter()
         self.t_jac += t_m - t_k
         self.t_matrix += t_out - t_m
