@@ -70,7 +70,11 @@ CONNECTORS = ("exudyn", "kernel")
 
 @dataclass
 class SideHandles:
-    """Exudyn indices of one track side."""
+    """Exudyn indices of one track side.
+
+    ``chain`` and ``stops`` are the Exudyn connectors of the chain and the cart stops: -1 and empty when
+    they are evaluated by the connector kernel (``build_model(..., connectors="kernel")``).
+    """
 
     links: dict[str, int] = field(default_factory=dict)
     rollers: list[int] = field(default_factory=list)
