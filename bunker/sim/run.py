@@ -131,7 +131,9 @@ def prepare(
         angle={s: drives[s].angle_at for s in SIDES},
         speed={s: drives[s].speed_at for s in SIDES},
     )
-    model = build_model(setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns)
+    model = build_model(
+        setup.vehicle, setup.terrain, exp.start_rp, exp.yaw, fns, connectors=setup.solver.connectors
+    )
     if assemble:
         model.mbs.Assemble()
         if exp.initial_state == "settled":
@@ -382,7 +384,8 @@ class Integration:
             ti.generalizedAlpha.useIndex2Constraints = True
             ti.generalizedAlpha.spectralRadius = 1.0
         self.wall_solve = 0.0
-        self._k0 = kernel_clock(model.kernel)
+        self.cpu_solve = 0.0
+        self._k0 = kernel_clock(model.kernel, model.connectors)
         self._started = False
 
     def sample(self, t: float, output: bool = True) -> None:
@@ -457,12 +460,13 @@ class Integration:
         Raises:
             SimulationError: the solver failed or stopped early; the message gives the time reached.
         """
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             ok = self.solver.SolveSystem(self.model.mbs, self.ss)
         except Exception as exc:  # Exudyn raises its own error family
             raise self._fail(exc) from None
         self.wall_solve += time.perf_counter() - t0
+        self.cpu_solve += time.process_time() - c0
         self._check_reached(ok, self.t_end)
 
     def start(self) -> None:
@@ -484,13 +488,14 @@ class Integration:
         if not self._started:
             raise ArgumentError("Integration.advance: call start() first")
         self.solver.it.endTime = t_target
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             ok = self.solver.SolveSteps(self.model.mbs, self.ss)
         except Exception as exc:
             raise self._fail(exc) from None
         finally:
             self.wall_solve += time.perf_counter() - t0
+            self.cpu_solve += time.process_time() - c0
         self._check_reached(ok, t_target)
 
     @property
@@ -542,7 +547,7 @@ class Integration:
         kernel = model.kernel
         solver = self.solver
         t_end = self.t_end if t_end is None else t_end
-        k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel).items()}
+        k_solve = {key: v - self._k0[key] for key, v in kernel_clock(kernel, model.connectors).items()}
         wall_solve = self.wall_solve
         t_out, data = self.samples()
         if not np.all(np.isfinite(data)):
@@ -562,6 +567,7 @@ class Integration:
             "sample_interval_s": self.dt_sample,
             "wall_time_s": time.perf_counter() - self.wall0,
             "wall_time_solve_s": wall_solve,
+            "cpu_time_solve_s": self.cpu_solve,
             "wall_time_build_s": self.t_build,
             "real_time_factor": wall_solve / t_end,
             "steps": int(solver.it.currentStepIndex),
@@ -630,15 +636,22 @@ TIME_SPLIT_KEYS = (
 """Categories of ``info["time_split_s"]`` (see :func:`time_split`); they add up to the solve wall time."""
 
 
-def kernel_clock(kernel) -> dict:
-    """The contact kernel's call-time accumulators (:class:`bunker.model.adapter.ContactKernel`) [s]."""
-    return {k: getattr(kernel, k) for k in ("t_force", "t_force_call", "t_jac", "t_jac_call", "t_matrix")}
+def kernel_clock(kernel, connectors=None) -> dict:
+    """The call-time accumulators of the contact kernel (:class:`bunker.model.adapter.ContactKernel`)
+    plus those of the connector kernel (:class:`bunker.model.connectors.ConnectorKernel`, when the
+    model has one: ``solver.connectors: kernel``) [s]."""
+    names = ("t_force", "t_force_call", "t_jac", "t_jac_call", "t_matrix")
+    out = {k: getattr(kernel, k) for k in names}
+    if connectors is not None:
+        out = {k: v + getattr(connectors, k) for k, v in out.items()}
+    return out
 
 
 def time_split(timer, kernel: dict, t_post: float, wall_solve: float) -> dict:
     """Where the solver's wall time went [s] (the issue 5 categories).
 
-    * ``force_laws``: the numba contact kernels (residual and Jacobian; numba's dispatch included);
+    * ``force_laws``: the numba contact kernels (residual and Jacobian; numba's dispatch included) and,
+      with ``solver.connectors: kernel``, the connector kernels;
     * ``exudyn_residual``: Exudyn's residual (ODE2/ODE1 right-hand sides, constraints, reaction forces;
       the pybind11 conversion of the contact callback's arguments included) without the contact callback;
     * ``jacobian``: Exudyn's system Jacobian (``totalJacobian``: bodies, joints, connectors, mass matrix,
