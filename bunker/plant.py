@@ -72,6 +72,7 @@ __all__ = [
     "GNSS_CHANNELS",
     "IMU_CHANNELS",
     "MOCAP_CHANNELS",
+    "LazyTruth",
     "Observation",
     "Plant",
     "PlantError",
@@ -98,6 +99,49 @@ class Observation:
     gnss: Readings = field(default_factory=lambda: Readings.empty(GNSS_CHANNELS))
     mocap: Readings = field(default_factory=lambda: Readings.empty(MOCAP_CHANNELS))
     encoders: Readings = field(default_factory=lambda: Readings.empty(ENCODER_CHANNELS))
+
+
+class LazyTruth(Mapping):
+    """The reduced plant's ``obs.truth``: a read-only mapping of the signals row at one instant.
+
+    The pose columns (``t``, ``x``, ``y``, ``z``, ``yaw``) are the last truth sample's values, kept as
+    they are; the whole row (:func:`bunker.sim.run.signals_row_at_sample`: angles, IMU means, slip,
+    ICRs, ...) is computed when any other column is first read, and then kept. The values are those of
+    the row computed at once (the pose columns are the row's own numbers), so a controller that reads
+    the pose only does not pay for the rest. ``dict(obs.truth)`` gives a plain dict of every column.
+    """
+
+    __slots__ = ("_pose", "_make", "_row")
+
+    def __init__(self, pose: dict[str, float], make):
+        self._pose = pose
+        self._make = make
+        self._row: dict[str, float] | None = None
+
+    def _full(self) -> dict[str, float]:
+        if self._row is None:
+            self._row = {**self._make(), **self._pose}
+            self._make = None
+        return self._row
+
+    def __getitem__(self, key: str) -> float:
+        v = self._pose.get(key)
+        return v if v is not None else self._full()[key]
+
+    def __iter__(self):
+        return iter(SIGNAL_COLUMNS)
+
+    def __len__(self) -> int:
+        return len(SIGNAL_COLUMNS)
+
+    def __contains__(self, key) -> bool:
+        return key in _SIGNAL_SET
+
+    def __repr__(self) -> str:
+        return f"LazyTruth({self._full()!r})"
+
+
+_SIGNAL_SET = frozenset(SIGNAL_COLUMNS)
 
 
 class _Filter:
@@ -222,7 +266,8 @@ class Plant:
         else:
             self._reset_reduced()
         self._ready = True
-        return Observation(t=0.0, truth=self._truth_rows[-1], **self.sensors.empty())
+        self._no_readings = self.sensors.empty()  # zero-length arrays: shared by the steps without readings
+        return Observation(t=0.0, truth=self._truth_rows[-1], **self._no_readings)
 
     def sprocket_input(self) -> SprocketInput:
         """The commands so far as sprocket speed references (right, left) [rad/s] (replayable by ``run``)."""
@@ -265,26 +310,28 @@ class Plant:
         k0, k1 = self._k, self._k + n_ticks
         t0 = k0 * FILTER_DT
         # the reference ramps from the held command to the new one over one filter sample
-        tp = self._tp + [t0, (k0 + 1) * FILTER_DT]
-        rr = self._right + [self._cmd[0], r_cmd]
-        ll = self._left + [self._cmd[1], l_cmd]
+        new_t, new_r, new_l = [t0, (k0 + 1) * FILTER_DT], [self._cmd[0], r_cmd], [self._cmd[1], l_cmd]
         try:
             if self.model == "full":
-                self._step_full(k0, k1, tp, rr, ll)
+                self._step_full(k0, k1, self._tp + new_t, self._right + new_r, self._left + new_l)
             else:
                 self._step_reduced(k0, k1, (r_cmd, l_cmd))
         except SimulationError as exc:
             self.failed = str(exc)
             raise
-        self._tp, self._right, self._left = tp, rr, ll
+        # the history grows in place (a copy per step would cost in proportion to the steps so far)
+        self._tp.extend(new_t)
+        self._right.extend(new_r)
+        self._left.extend(new_l)
         self._cmd = (r_cmd, l_cmd)
         self._k = k1
         self._steps += 1
         t1 = self.t
         # no sensor: no truth window to gather
-        readings = (
-            self.sensors.read(self._truth_samples(t0), t1) if self.sensors.active else self.sensors.empty()
-        )
+        if self.sensors.active:
+            readings = self.sensors.read(self._truth_samples(t0), t1)
+        else:
+            readings = self._no_readings
         return Observation(t=t1, truth=self._truth_rows[-1], **readings)
 
     def _truth_samples(self, t0: float) -> TruthSamples:
@@ -417,6 +464,7 @@ class Plant:
         self._grid_t: list[np.ndarray] = [t]
         self._grid_rows: list[np.ndarray] = [rows]
         self._tail = (t, rows)  # the last two of them (the ends of the truth's IMU window)
+        self._yaw = self._stepper.start_yaw  # the last truth's unwrapped yaw [rad] (None: not yet)
         self._truth_rows = [self._reduced_truth(t, rows, (0.0, 0.0))]
 
     def _step_reduced(self, k0, k1, cmd) -> None:
@@ -434,15 +482,26 @@ class Plant:
         self._grid_rows.append(rows[on_grid])
         self._truth_rows[-1:] = [self._reduced_truth(gt, grows, cmd)]
 
-    def _reduced_truth(self, t: np.ndarray, rows: np.ndarray, cmd) -> dict:
+    def _reduced_truth(self, t: np.ndarray, rows: np.ndarray, cmd) -> LazyTruth:
         """The signals row at the last of the output-grid samples (t, rows), with the reference ``cmd``
-        (right, left) [rad/s] held; its yaw goes on from the last truth's (or the start's)."""
-        row = signals_row_at_sample(t, rows, cmd, self.dt_out, geometry=self._stepper.geometry)
-        truth = dict(zip(SIGNAL_COLUMNS, row.tolist(), strict=True))
-        last = self._truth_rows[-1]["yaw"] if self._k > 0 else self._stepper.start_yaw
-        if last is not None:  # the window's yaw is unwrapped on its own: go on from the last one
-            truth["yaw"] += 2 * np.pi * np.round((last - truth["yaw"]) / (2 * np.pi))
-        return truth
+        (right, left) [rad/s] held; its yaw goes on from the last truth's (or the start's).
+
+        The pose columns now (the expressions :func:`signals_row_at_sample` uses, on the same arrays),
+        the rest of the row when first read (:class:`LazyTruth`)."""
+        R = rows[-1:, 12:21].reshape(-1, 3, 3)
+        yaw = float(np.arctan2(R[:, 1, 0], R[:, 0, 0])[0])
+        if self._yaw is not None:  # the window's yaw is unwrapped on its own: go on from the last one
+            yaw += 2 * np.pi * np.round((self._yaw - yaw) / (2 * np.pi))
+        self._yaw = yaw
+        p = rows[-1, 0:3].tolist()
+        pose = {"t": float(np.round(t[-1:], 10)[0]), "x": p[0], "y": p[1], "z": p[2], "yaw": yaw}
+        geometry, dt_out = self._stepper.geometry, self.dt_out
+
+        def row() -> dict[str, float]:
+            values = signals_row_at_sample(t, rows, cmd, dt_out, geometry=geometry)
+            return dict(zip(SIGNAL_COLUMNS, values.tolist(), strict=True))
+
+        return LazyTruth(pose, row)
 
     def _reduced_signals(self) -> pd.DataFrame:
         """The reduced plant's signals: one table of the output-grid samples so far."""

@@ -70,10 +70,21 @@ class Loader(yaml.SafeLoader):
                     f"key {key!r} given twice (first at line {first.start_mark.line + 1})",
                     key_node.start_mark,
                 )
-        return super().construct_mapping(node, deep=deep)
+        return yaml.constructor.SafeConstructor.construct_mapping(self, node, deep=deep)
 
 
 Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+.0123456789"))
+
+
+class _CLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """:class:`Loader`'s constructors and resolvers on libyaml's parser (about 5x faster; PyYAML's own
+    parser when PyYAML was built without libyaml). A text it rejects is parsed again with
+    :class:`Loader`, whose messages name the offending character."""
+
+    construct_mapping = Loader.construct_mapping
+
+
+_CLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+.0123456789"))
 
 
 def parse_yaml(text: str, source: str = "<string>") -> Any:
@@ -90,6 +101,10 @@ def parse_yaml(text: str, source: str = "<string>") -> Any:
         YamlError: the text is not valid YAML or repeats a key in a mapping (naming ``source``, the line
             and the column).
     """
+    try:
+        return yaml.load(text, Loader=_CLoader)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError:
+        pass  # the pure-Python parser again, for its message
     try:
         return yaml.load(text, Loader=Loader)  # noqa: S506 (Loader is a SafeLoader)
     except yaml.MarkedYAMLError as exc:

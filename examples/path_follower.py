@@ -1,6 +1,6 @@
 """A path follower closed around the plant: pure pursuit on a 2 m circle on sandy loam (issue 12).
 
-    python examples/path_follower.py --model reduced --duration 30 --out DIR
+    python examples/path_follower.py --model reduced --out DIR                # two laps, 50.3 s
     python examples/path_follower.py --model full --duration 6 --out DIR      # ~7x slower than real time
 
 The terrain is fig20's outdoor field of sandy loam (``params/terrain/sandy_loam.yaml``, 14.8 x 7.2 m
@@ -14,13 +14,18 @@ controller reads the ground truth (``obs.truth``: RP's x, y and yaw) and command
 convergence). ``plant.step(dt, v=, omega=)`` maps (v, omega) to sprocket speeds through the firmware map
 (``params/firmware.yaml``), and holds them over the period.
 
+The horizon is ``--laps`` (2) laps of the circle at the cruise speed, 2 x 2 pi 2 m / 0.5 m/s = 50.3 s
+with the defaults (the approach takes the first 10 s; ``--duration`` sets it in seconds instead).
+
 Printed and written to ``DIR``: the cross-track error (RP's distance to the circle) RMS and max over the
 whole run and over its second half (after the approach), the final error, and the speed: the loop
 alone and end to end from the script's start (imports, reset, loop, outputs), as multiples of real
 time. Files: ``signals.csv`` (the plant's ground truth at the output interval), ``commands.csv`` (per
-control step: t, v, omega and the signed error the controller saw), ``summary.json`` and the figure
-``path_follower_<model>.png`` (``--figure`` puts it elsewhere): the path and the trajectory from
-above, the signed error against time, the commanded and achieved yaw rate.
+control step: t, v, omega and the signed error the controller saw) and ``summary.json``; with
+``--figure`` also the figure ``path_follower_<model>.png`` (``--figure FILE`` puts it elsewhere): the
+path and the trajectory from above, the signed error against time, the commanded and achieved yaw
+rate. The figure is not drawn by default: matplotlib's import and drawing cost about 1 s, more than
+the two laps' loop.
 
 The first run after an install settles the reduced model's belt path from the full model (about a
 minute, then cached in ``~/.cache/bunker``) and compiles the numba kernels (cached beside the package).
@@ -189,9 +194,16 @@ def plot(path: Path, run: Run, e: np.ndarray, errors: dict, title: str, file: Fi
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", choices=("reduced", "full"), default="reduced")
-    ap.add_argument("--duration", type=float, default=30.0, help="simulated time [s]")
+    ap.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: --laps)")
+    ap.add_argument("--laps", type=float, default=2.0, help="horizon in laps of the circle at --speed")
     ap.add_argument("--out", required=True, help="output directory")
-    ap.add_argument("--figure", default=None, help="figure file (default OUT/path_follower_<model>.png)")
+    ap.add_argument(
+        "--figure",
+        nargs="?",
+        const="",
+        default=None,
+        help="draw the figure (to FIGURE; bare: OUT/path_follower_<model>.png)",
+    )
     ap.add_argument("--experiment", default="fig20", help="vehicle, terrain, solver of this experiment")
     ap.add_argument("--radius", type=float, default=2.0, help="circle radius [m]")
     ap.add_argument("--offset", type=float, default=0.25, help="start outside the circle [m]")
@@ -200,8 +212,11 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--dt", type=float, default=0.1, help="control period [s]")
     a = ap.parse_args(argv)
     out = FilePath(a.out)
-    figure = FilePath(a.figure) if a.figure else out / f"path_follower_{a.model}.png"
-
+    figure = None if a.figure is None else FilePath(a.figure or out / f"path_follower_{a.model}.png")
+    if a.duration is None:
+        if not (a.laps > 0 and math.isfinite(a.laps) and a.speed > 0 and a.radius > 0):
+            ap.error(f"--laps {a.laps} needs a positive number of laps, --speed and --radius")
+        a.duration = round(a.laps * 2 * math.pi * a.radius / a.speed, 6)
     if not (a.duration > 0 and math.isfinite(a.duration)):
         ap.error(f"--duration {a.duration} must be a positive number of seconds")
     try:
@@ -219,7 +234,9 @@ def main(argv: list[str] | None = None) -> dict:
         f"{a.model} model, {setup.terrain.name}: pure pursuit (L = {a.lookahead} m, v = {a.speed} m/s, "
         f"dt = {a.dt} s) on a {a.radius} m circle"
     )
-    plot(path, run, e, errors, title, figure)
+    t_plot = time.perf_counter()
+    if figure is not None:
+        plot(path, run, e, errors, title, figure)
     summary = {
         "model": a.model,
         "experiment": a.experiment,
@@ -236,12 +253,14 @@ def main(argv: list[str] | None = None) -> dict:
         "loop_wall_s": run.loop_wall,
         "loop_x_real_time": a.duration / run.loop_wall,
         "loop_cpu_s": run.loop_cpu,
+        "figure_wall_s": time.perf_counter() - t_plot,
     }
     with atomic_dir(out) as tmp:
         run.signals.to_csv(tmp / "signals.csv", index=False)
         run.commands.to_csv(tmp / "commands.csv", index=False)
         summary["end_to_end_wall_s"] = time.perf_counter() - T_START
         summary["end_to_end_x_real_time"] = a.duration / summary["end_to_end_wall_s"]
+        summary["end_to_end_cpu_s"] = time.process_time()  # this process's CPU time since it started
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(title)
     print(
@@ -254,9 +273,11 @@ def main(argv: list[str] | None = None) -> dict:
         f"({summary['loop_x_real_time']:.1f}x real time; CPU {run.loop_cpu:.2f} s, "
         f"{a.duration / max(run.loop_cpu, 1e-9):.1f}x); end to end {summary['end_to_end_wall_s']:.2f} s "
         f"({summary['end_to_end_x_real_time']:.1f}x: imports {summary['imports_wall_s']:.2f} s, "
-        f"reset {run.reset_wall:.2f} s)"
+        f"reset {run.reset_wall:.2f} s; CPU {summary['end_to_end_cpu_s']:.2f} s, "
+        f"{a.duration / summary['end_to_end_cpu_s']:.1f}x)"
     )
-    print(f"wrote {out}/signals.csv, commands.csv, summary.json and {figure}")
+    drawn = f" and {figure}" if figure is not None else " (no figure: --figure draws it)"
+    print(f"wrote {out}/signals.csv, commands.csv, summary.json{drawn}")
     return summary
 
 

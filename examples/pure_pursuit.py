@@ -38,6 +38,8 @@ class Path:
     points: np.ndarray
     closed: bool = False
     _s: np.ndarray = field(init=False, repr=False, compare=False)
+    _d: np.ndarray = field(init=False, repr=False, compare=False)
+    _dd: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         p = np.asarray(self.points, float)
@@ -50,6 +52,9 @@ class Path:
             raise ValueError(f"Path: repeated vertex at index {int(np.argmin(seg))}")
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "_s", np.concatenate([[0.0], np.cumsum(seg)]))
+        d = np.diff(p, axis=0)
+        object.__setattr__(self, "_d", d)  # segment vectors (n - 1, 2) [m]
+        object.__setattr__(self, "_dd", d[:, 0] ** 2 + d[:, 1] ** 2)  # their squared lengths [m^2]
 
     @staticmethod
     def circle(center: tuple[float, float], radius: float, start_angle: float, n: int = 720) -> Path:
@@ -71,13 +76,14 @@ class Path:
 
     def _nearest(self, p: np.ndarray) -> tuple[int, float, float]:
         """Segment index, position on it (0-1) and signed distance of the path point nearest ``p``."""
-        a, d = self.points[:-1], np.diff(self.points, axis=0)
-        u = np.clip(np.einsum("ij,ij->i", p - a, d) / np.einsum("ij,ij->i", d, d), 0.0, 1.0)
-        q = a + u[:, None] * d
-        dist = np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])
-        i = int(np.argmin(dist))
-        cross = d[i, 0] * (p[1] - a[i, 1]) - d[i, 1] * (p[0] - a[i, 0])
-        return i, float(u[i]), math.copysign(float(dist[i]), cross)
+        a, d, dd = self.points[:-1], self._d, self._dd
+        fx, fy = p[0] - a[:, 0], p[1] - a[:, 1]
+        u = np.clip((fx * d[:, 0] + fy * d[:, 1]) / dd, 0.0, 1.0)
+        rx, ry = fx - u * d[:, 0], fy - u * d[:, 1]
+        dist2 = rx * rx + ry * ry
+        i = int(np.argmin(dist2))
+        cross = d[i, 0] * fy[i] - d[i, 1] * fx[i]
+        return i, float(u[i]), math.copysign(math.sqrt(float(dist2[i])), cross)
 
     def project(self, p: np.ndarray) -> tuple[float, float]:
         """The nearest point of the path to ``p`` (over the whole path: a path that comes back near
@@ -119,7 +125,9 @@ class Path:
 
         Each segment from the nearest one on (once round a closed path) is intersected with the circle
         of radius ``lookahead`` about ``p``; the goal is the first exit point. On an open path whose
-        end is nearer than ``lookahead``, the end.
+        end is nearer than ``lookahead``, the end. The segments within ``2 lookahead + |e|`` of arc
+        length are searched first (where the goal of a path that does not fold back on itself is), the
+        rest only when none of them has it: the same point as searching all at once.
 
         Args:
             p: (2,) world point [m]; lookahead: [m].
@@ -131,21 +139,34 @@ class Path:
         i0, u0, e = self._nearest(p)
         n = self.points.shape[0] - 1
         idx = (np.arange(n) + i0) % n if self.closed else np.arange(i0, n)
+        ahead = (self._s[idx] - self._s[i0]) % self.length if self.closed else self._s[idx] - self._s[i0]
+        m = int(np.searchsorted(ahead, 2.0 * lookahead + abs(e), side="right"))
+        for part, u_first in ((idx[:m], u0), (idx[m:], 0.0)):
+            hit = self._first_exit(p, part, lookahead, u_first)
+            if hit is not None:
+                return hit, e
+        return self.points[-1].copy(), e
+
+    def _first_exit(self, p: np.ndarray, idx: np.ndarray, lookahead: float, u_first: float):
+        """The first point where the segments ``idx`` (in order) leave the circle of radius ``lookahead``
+        about ``p``, the first segment from its fraction ``u_first`` on; None if none does."""
+        if idx.size == 0:
+            return None
         a = self.points[idx]
         d = self.points[idx + 1] - a
         f = a - p
-        A = np.einsum("ij,ij->i", d, d)
-        B = 2.0 * np.einsum("ij,ij->i", f, d)
-        C = np.einsum("ij,ij->i", f, f) - lookahead**2
+        A = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
+        B = 2.0 * (f[:, 0] * d[:, 0] + f[:, 1] * d[:, 1])
+        C = f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1] - lookahead**2
         disc = B * B - 4 * A * C
         u = (-B + np.sqrt(np.maximum(disc, 0.0))) / (2 * A)  # the larger root: leaving the circle
         lo = np.zeros(idx.shape[0])
-        lo[0] = u0
+        lo[0] = u_first
         ok = np.flatnonzero((disc >= 0) & (u >= lo) & (u <= 1.0))
         if ok.size == 0:
-            return self.points[-1].copy(), e
+            return None
         k = int(ok[0])
-        return a[k] + u[k] * d[k], e
+        return a[k] + u[k] * d[k]
 
 
 @dataclass(frozen=True)

@@ -413,11 +413,11 @@ def belt_drive(setup: Setup, rv, sin: SprocketInput, tk: np.ndarray, t_filter: f
 
 def _start_arrays(setup: Setup, path, rv, st0: ReducedState | None) -> tuple:
     """(r0, R0, nu0, contact states, integrator memory, t_start) of a start (None: the layout pose)."""
-    from bunker.model.build import initial_chassis_pose
-
     ne = setup.vehicle.track.n
     mem = np.zeros(rm.N_MEM)
     if st0 is None:
+        from bunker.model.build import initial_chassis_pose  # imports Exudyn: only for the layout pose
+
         exp = setup.experiment
         origin, R0 = initial_chassis_pose(setup.vehicle, exp.start_rp, exp.yaw)
         # start from the pose in which the belt path is loaded (the full model's rest pose for "settled")

@@ -26,10 +26,11 @@ from pure_pursuit import PurePursuit  # noqa: E402
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-def _follower(tmp_path: Path, model: str, duration: float, *extra: str) -> tuple[dict, str, Path]:
+def _follower(tmp_path: Path, model: str, duration: float | None, *extra: str) -> tuple[dict, str, Path]:
     out = tmp_path / model
+    horizon = [] if duration is None else ["--duration", str(duration)]
     proc = subprocess.run(
-        [sys.executable, str(EXAMPLES / "path_follower.py"), "--model", model, "--duration", str(duration)]
+        [sys.executable, str(EXAMPLES / "path_follower.py"), "--model", model, *horizon]
         + ["--out", str(out), *extra],
         capture_output=True,
         text=True,
@@ -89,8 +90,9 @@ def test_pure_pursuit_lane_change_on_an_open_path_and_bad_paths_are_named():
 def test_path_follower_reduced_converges_on_sandy_loam(tmp_path):
     """6 s on the reduced model: the follower starts 25 cm outside the 2 m circle and is within 3 cm at
     the end (it measured 1.4 cm); it never gets further than it started; the second half stays within
-    5 cm. The figure is a PNG; the outputs have the plant's signals at 50 Hz and one command per 0.1 s."""
-    summary, stdout, out = _follower(tmp_path, "reduced", 6.0)
+    5 cm. The figure (--figure) is a PNG; the outputs have the plant's signals at 50 Hz and one command
+    per 0.1 s."""
+    summary, stdout, out = _follower(tmp_path, "reduced", 6.0, "--figure")
     ct = summary["cross_track"]
     assert summary["terrain"] == "sandy_loam"
     assert ct["max_m"] <= 0.25 + 1e-3
@@ -104,6 +106,20 @@ def test_path_follower_reduced_converges_on_sandy_loam(tmp_path):
     assert len(sig) == 301 and len(cmd) == 60
     assert sig.t.iloc[-1] == pytest.approx(6.0)
     assert float(sig.v_forward.iloc[-1]) == pytest.approx(0.5, abs=0.05)  # it drives at the cruise speed
+
+
+def test_path_follower_default_is_two_laps_without_a_figure(tmp_path):
+    """No --duration: two laps of the 2 m circle at 0.5 m/s (50.27 s, 503 control steps); it stays on the
+    circle (second half within 1 cm: it measured 0.6 cm); no figure unless asked; the summary has the
+    end-to-end times the benchmark reads."""
+    summary, stdout, out = _follower(tmp_path, "reduced", None)
+    assert summary["duration_s"] == pytest.approx(4 * math.pi * 2.0 / 0.5, abs=1e-5)
+    assert summary["cross_track"]["max_second_half_m"] < 0.01
+    assert len(pd.read_csv(out / "commands.csv")) == 503
+    assert not list(out.glob("*.png")) and "no figure" in stdout
+    for key in ("imports_wall_s", "reset_wall_s", "loop_wall_s", "end_to_end_wall_s", "end_to_end_cpu_s"):
+        assert 0 < summary[key] < 600, key
+    assert summary["end_to_end_cpu_s"] > summary["loop_cpu_s"]
 
 
 def test_path_follower_full_model_turns_towards_the_path(tmp_path):
