@@ -12,7 +12,10 @@
    ``clock_offsets[file name]`` when given, otherwise by the cross-correlation of the IMU yaw rate
    (``imu_gz``) with the pose yaw rate (:func:`bunker.data.sync.estimate_clock_offset`); a domain that
    can be related neither way is an error. Streams of the ``epoch`` domain are assumed synchronised.
-3. **sets the time origin**: ``t = 0`` at the first sample of the reference stream, or, with
+3. **sets the time origin**: ``t = 0`` at the earliest first sample of the selected streams on the
+   reference stream's clock, where the time base then starts (the reference's own first sample unless
+   another stream starts before it: a bag of :mod:`bunker.data.bag_out` has its command on ``cmd`` at
+   the run's t = 0, its first motion-capture frame at 1/120 s; the pose is NaN before it), or, with
    ``sim_onset_time`` set, so that the measured motion onset (:func:`bunker.data.sync.find_onset` on
    the sprocket speeds, command, speed or yaw rate, see ``onset_signal``) falls at ``sim_onset_time``
    (the onset of the simulation input); rows before ``t = 0`` are dropped (``trim_before_zero``).
@@ -114,8 +117,8 @@ class PreprocessOptions:
         clock_offsets: seconds added to the clock of a source, by file name (or path as given) [s].
         sync_imu: estimate offsets of IMU clock domains by yaw-rate cross-correlation.
         min_sync_correlation: lowest acceptable peak correlation of that estimate [-].
-        sim_onset_time: time of the motion onset in the simulation [s]; None puts t = 0 at the first
-            reference sample.
+        sim_onset_time: time of the motion onset in the simulation [s]; None puts t = 0 at the
+            selected streams' first sample on the reference clock (module docstring, step 3).
         onset_signal: ``auto``, ``sprocket``, ``cmd``, ``speed`` or ``yaw_rate``.
         onset_threshold: threshold in the unit of the onset signal; None: :data:`DEFAULT_ONSET_THRESHOLDS`.
         onset_min_duration_s: how long the onset signal must stay above the threshold [s].
@@ -738,8 +741,9 @@ def preprocess(
     check_time_base(t_hi - t_lo, opt.rate_hz, f"preprocess {[str(s) for s in sources]}")
 
     onset = None
-    if opt.sim_onset_time is None:
-        t0_ref = t_lo  # t = t_ref - t0_ref
+    if opt.sim_onset_time is None:  # t = t_ref - t0_ref: the selected streams' start on the reference clock
+        same = [r for r in roles.values() if r.info.clock_domain == ref.info.clock_domain and len(r.table)]
+        t0_ref = t_lo = min([t_lo, *(float(_shifted(r, shifts)[0]) for r in same)])
     else:
         pre_base, _, pre_rates = _base_table(roles, shifts, t_lo + time_grid(0.0, t_hi - t_lo, dt), opt)
         pre, _ = _derive(pre_base, opt, pre_rates)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pandas as pd
@@ -287,6 +288,14 @@ def test_plant_recorder_readings_are_the_plants_and_its_bag_round_trips(tmp_path
     rec.plant.signals().to_csv(tmp_path / "signals.csv", index=False)
     tic = _tic(tmp_path / "signals.csv", tmp_path / "pre" / "measured.csv", tmp_path)
     assert max(tic.values()) < 0.01, tic
+    # the run's time origin is kept: t = 0 at the first command (the run's t = 0), not at the first
+    # motion-capture frame 1/120 s later (2.5e-3 rad of yaw at 0.3 rad/s); the pose is NaN before it
+    clock = json.loads((tmp_path / "pre" / "preprocess.json").read_text())["clock"]
+    assert clock["t0_reference_clock"] == pytest.approx(T0_EPOCH, abs=1e-6)
+    measured, sig = pd.read_csv(tmp_path / "pre" / "measured.csv"), rec.plant.signals()
+    assert measured.t.iloc[0] == 0.0 and np.isnan(measured.x.iloc[0]) and measured.x.iloc[1:].notna().all()
+    dyaw = measured.yaw.iloc[1:] - np.interp(measured.t.iloc[1:], sig.t, sig.yaw)
+    assert np.max(np.abs(dyaw)) < 2e-4  # measured 6.9e-5 rad (the 50 Hz box mean of the 120 Hz frames)
     cmd = _messages(bag, "/cmd_vel")
     last = cmd[-1][1].twist
     assert last.linear.x == pytest.approx(0.4) and last.angular.z == pytest.approx(0.3)
