@@ -1,7 +1,8 @@
 """What stepping costs: a plant stepped at a control period against the same run in one call (issue 12).
 
     python benchmarks/bench_plant.py [--model full|reduced|both] [--stop 1.0] [--dt 0.02] [--repeats 2]
-        [--follower-duration 30] [--follower-dt 0.1] [--no-follower] [--profile-step] [--json OUT]
+        [--follower-duration S] [--follower-dt 0.1] [--no-follower] [--fixed-costs] [--profile-step]
+        [--json OUT]
 
 Per model and repeat (interleaved: stepped, then one call, then the next repeat), on fig15's recorded
 sprocket speeds sampled at the control times: the CPU time (``time.process_time``, this process: less
@@ -11,16 +12,19 @@ build included) to the last ``step`` returning, against ``run()`` of the same co
 (goal for the full model: at most 1.10) and the per-call overhead (stepped minus one call, per step)
 in ms, and each repeat's pair.
 
-Then the path follower (``examples/path_follower.py``, pure pursuit on sandy loam, reduced model),
-run as a user runs it, ``--repeats`` times in a fresh process each: the wall time from the process's
-start to its end (interpreter, imports, reset, loop, outputs) and its CPU time (the child's user +
-system, ``resource.getrusage``), the script's own split (imports, reset, loop) and the multiples of
-real time of the loop alone and end to end (goal: 50x end to end). "End to end" is the whole process
-(interpreter, imports, numba loading the compiled core, reset, loop, figure, files), so its fixed
-costs of about 3 s CPU count against the horizon: ``--follower-duration 300`` shows the end to end
-figure where they matter less. ``--profile-step`` adds where a reduced plant step's time goes
-(cProfile, cumulative time per step of the main callees, and the CPU time per step of each measured
-alone). ``--json OUT`` writes the medians (``benchmarks/figures.py measure plant_follower``).
+Then the path follower (``examples/path_follower.py``, pure pursuit on sandy loam, reduced model; its
+default horizon, two laps of the 2 m circle, 50.3 s, unless ``--follower-duration``), run as a user
+runs it, ``--repeats`` times in a fresh process each: the wall time from the process's start to its end
+(interpreter, imports, reset, loop, outputs) and its CPU time (the child's user + system,
+``resource.getrusage``), the script's own split (imports, reset, loop) and the multiples of real time
+of the loop alone and end to end (goal: 50x end to end). "End to end" is the whole process
+(interpreter, imports, numba loading the compiled core, reset, loop, files; no figure, the example's
+default), so its fixed costs count against the horizon. ``--fixed-costs`` measures them one by one
+in a fresh process (CPU time of each stage, in the order the follower pays them). The machine's load
+average is printed at the start and the end (wall times on a shared machine follow it; CPU times
+much less). ``--profile-step`` adds where a reduced plant step's time goes (cProfile, cumulative time
+per step of the main callees, and the CPU time per step of each measured alone). ``--json OUT``
+writes the medians (``benchmarks/figures.py measure plant_follower``).
 """
 
 from __future__ import annotations
@@ -62,19 +66,21 @@ def _one_call(model: str, setup, plant, stop: float) -> float:
     return time.process_time() - t0
 
 
-def _follower(duration: float, dt: float) -> dict:
-    """One run of examples/path_follower.py (reduced model) in its own process: its summary and times."""
+def _follower(duration: float | None, dt: float) -> dict:
+    """One run of examples/path_follower.py (reduced model) in its own process: its summary and times
+    (``duration`` None: the example's default horizon)."""
     import json
     import resource
     import subprocess
     import tempfile
 
+    horizon = [] if duration is None else ["--duration", str(duration)]
     with tempfile.TemporaryDirectory(prefix="bench_follower_") as tmp:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(
-            [sys.executable, str(REPO / "examples" / "path_follower.py"), "--model", "reduced"]
-            + ["--duration", str(duration), "--dt", str(dt), "--out", tmp],
+            [sys.executable, str(REPO / "examples" / "path_follower.py"), "--model", "reduced", *horizon]
+            + ["--dt", str(dt), "--out", tmp],
             check=True,
             capture_output=True,
         )
@@ -156,12 +162,14 @@ def _profile_step(dt: float, n: int = 100) -> None:
         print(f"  {label:40s} {1e3 * v / n:7.2f} ms")
 
 
-def _report_follower(d: float, dt: float, repeats: int) -> dict:
+def _report_follower(duration: float | None, dt: float, repeats: int) -> dict:
     """Print the path follower's speed: medians of ``repeats`` runs, each in a fresh process; returns
     the medians (times [s] and multiples of real time)."""
-    cmd = f"examples/path_follower.py --model reduced --duration {d} --dt {dt}"
+    horizon = "" if duration is None else f" --duration {duration}"
+    cmd = f"examples/path_follower.py --model reduced{horizon} --dt {dt}"
     print(f"\npath follower ({cmd}), {repeats} runs, each in a fresh process; medians")
-    runs = [_follower(d, dt) for _ in range(repeats)]
+    runs = [_follower(duration, dt) for _ in range(repeats)]
+    d = runs[0]["duration_s"]
 
     def med(key):
         return statistics.median(r[key] for r in runs)
@@ -198,6 +206,59 @@ def _report_follower(d: float, dt: float, repeats: int) -> dict:
     }
 
 
+_FIXED_COSTS = r"""
+import json, sys, time
+stages = []
+def mark(name):
+    stages.append((name, time.process_time()))
+mark("interpreter start-up")
+import numpy
+mark("import numpy")
+import pandas
+mark("import pandas")
+import numba
+mark("import numba")
+sys.path.insert(0, sys.argv[1])
+import path_follower as pf
+mark("import bunker.plant, bunker.spec, pure_pursuit (the example's imports)")
+setup, path = pf.circle_setup("fig20", 2.0, 0.25)
+mark("the setup (load_setup twice: the area, then the start on the circle)")
+from bunker.sim.inputs import _filter_response
+_filter_response(numpy.zeros(2), 1.0, 1e-4, 0.9, 0.0)
+mark("numba's first call of a cached kernel (its target's set-up: typing, LLVM, scipy.linalg's BLAS)")
+plant = pf.Plant(setup, model="reduced", sensors=())
+plant.reset()
+mark("Plant(...).reset() (the core and 2 more kernels loaded, belt path, settled start: cached)")
+print(json.dumps(stages))
+"""
+
+
+def _fixed_costs() -> list[tuple[str, float]]:
+    """The CPU time of each fixed cost of the path follower in a fresh process, in the order it pays
+    them: [(stage, CPU time [s])]; the first is the interpreter's start-up (site, encodings)."""
+    import json
+    import subprocess
+
+    proc = subprocess.run(
+        [sys.executable, "-c", _FIXED_COSTS, str(REPO / "examples")],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    stages = json.loads(proc.stdout.strip().splitlines()[-1])
+    out = [tuple(stages[0])]  # the CPU time at the script's first line: the interpreter's start-up
+    for (_, c0), (name, c1) in zip(stages, stages[1:], strict=False):
+        out.append((name, c1 - c0))
+    return out
+
+
+def _load() -> str:
+    import os
+
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} ({os.cpu_count()} cores)"
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", choices=("full", "reduced", "both"), default="both")
@@ -206,10 +267,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--data-dir", default=None)
     ap.add_argument(
-        "--follower-duration", type=float, default=30.0, help="path follower's simulated time [s]"
+        "--follower-duration",
+        type=float,
+        default=None,
+        help="path follower's simulated time [s] (default: the example's, two laps, 50.3 s)",
     )
     ap.add_argument("--follower-dt", type=float, default=0.1, help="path follower's control period [s]")
     ap.add_argument("--no-follower", action="store_true", help="skip the path follower")
+    ap.add_argument("--fixed-costs", action="store_true", help="the follower's fixed costs one by one")
     ap.add_argument("--profile-step", action="store_true", help="where a reduced plant step's time goes")
     ap.add_argument("--json", default=None, help="write the medians to this file")
     a = ap.parse_args(argv)
@@ -219,6 +284,7 @@ def main(argv: list[str] | None = None) -> None:
 
     data_dir = _data_dir(a.data_dir)
     models = ("full", "reduced") if a.model == "both" else (a.model,)
+    print(f"start: {_load()}")
     print(f"fig15 recorded input, {a.stop} s simulated, control period {a.dt} s, {a.repeats} repeats")
     head = ("stepped CPU [s]", 16), ("one call CPU [s]", 17), ("ratio", 6), ("overhead/step [ms]", 19)
     print(f"{'model':8s} " + " ".join(f"{h:>{w}s}" for h, w in head))
@@ -240,6 +306,15 @@ def main(argv: list[str] | None = None) -> None:
         }
     if not a.no_follower:
         report["follower"] = _report_follower(a.follower_duration, a.follower_dt, a.repeats)
+    if a.fixed_costs:
+        costs = _fixed_costs()
+        print("\nthe path follower's fixed costs, one fresh process (CPU time of each stage):")
+        for name, cpu in costs:
+            print(f"  {cpu:6.3f} s  {name}")
+        print(f"  {sum(c for _, c in costs):6.3f} s  in all")
+        report["fixed_costs_cpu_s"] = dict(costs)
+    print(f"end: {_load()}")
+    report["load_average_end"] = _load()
     if a.profile_step:
         _profile_step(a.follower_dt)
     if a.json:

@@ -249,16 +249,17 @@ def test_noise_is_on_by_default_and_a_recorded_input_has_no_cmd_vel(tmp_path, da
     assert 1e-4 < np.std(noisy - ideal) < 0.01  # the gyro's white noise, 1.75e-4 rad/s/sqrt(Hz) at 100 Hz
 
 
-def _ramp_recorder(model, seed, noise, horizon, dt=0.1):
-    """A plant stepped through PlantRecorder: v and omega ramp to 0.4 m/s, 0.3 rad/s over 1 s."""
+def _ramp_recorder(model, seed, noise, horizon, dt=0.1, v=0.4, omega=0.3, ramp=1.0):
+    """A plant stepped through PlantRecorder: v and omega ramp to ``v`` [m/s], ``omega`` [rad/s] over
+    ``ramp`` [s] (0.4 m/s, 0.3 rad/s over 1 s)."""
     from bunker.data.bag_out import PlantRecorder
 
     setup = load_setup("fig15", overrides=["reduced.belt_path=layout"])
     rec = PlantRecorder(Plant(setup, model=model, seed=seed, noise=noise))
     obs = [rec.reset()]
     while rec.plant.t < horizon - 1e-9:
-        s = min(1.0, (rec.plant.t + dt) / 1.0)
-        obs.append(rec.step(dt, v=0.4 * s, omega=0.3 * s))
+        s = min(1.0, (rec.plant.t + dt) / ramp)
+        obs.append(rec.step(dt, v=v * s, omega=omega * s))
     return rec, obs
 
 
@@ -333,3 +334,37 @@ def test_full_plant_recorder_keeps_the_integrations_samples(tmp_path):
     odom = _messages(bag, "/ground_truth/odom")
     assert len(odom) == len(sig) == 16
     np.testing.assert_allclose([m.pose.pose.position.x for _, m in odom], sig.x, atol=1e-9)
+
+
+def test_full_plant_bag_round_trip_scores_below_0_01(tmp_path):
+    """The full model's round trip (issue 12 item 4, both models): 2 s of its plant (v, omega ramping
+    to 0.5 m/s, 1 rad/s over 0.5 s), noise off, through the recorder's bag and ``bunker preprocess``
+    with ``derivative: central``: TIC < 0.01 on yaw, yaw rate and speed (measured 0.0000, 0.0054,
+    0.0053; about 15 s CPU).
+
+    Why central differences and this turn: the full model's truth carries the tracks' element-passing
+    ripple (10 and 18 Hz strongest) in its instantaneous yaw rate and speed, which ``signals.csv``
+    samples at 50 Hz. The default Savitzky-Golay derivative (0.2 s, quadratic) smooths it away (0.0097
+    and 0.0119 here); central differences of the 50 Hz pose keep what its samples resolve. The TIC is
+    about the ripple's RMS over twice the signal's: at 0.3 rad/s (the reduced tests' ramp) even the
+    simulation's own 50 Hz yaw, differentiated, scores 0.019 against its own yaw rate, a floor for any
+    estimate from the pose; so the vehicle turns at 1 rad/s."""
+    from bunker.steps.metrics import score_experiment
+
+    rec, _ = _ramp_recorder("full", seed=3, noise=False, horizon=2.0, v=0.5, omega=1.0, ramp=0.5)
+    bag = rec.write(tmp_path / "bag")
+    (tmp_path / "central.yaml").write_text("derivative: central\n")
+    _cli("preprocess", "--source", bag, "--out", tmp_path / "pre", "--config", tmp_path / "central.yaml")
+    sig = rec.plant.signals()
+    sig.to_csv(tmp_path / "signals.csv", index=False)
+    table = score_experiment(
+        tmp_path / "signals.csv",
+        tmp_path / "scores.csv",
+        "fig15",
+        measured_csv=tmp_path / "pre" / "measured.csv",
+        signals=SCORED,
+    )
+    assert (table.status == "ok").all() and (table.n >= 99).all(), table
+    tic = dict(zip(table.signal, table.tic, strict=True))
+    assert max(tic.values()) < 0.01, tic
+    assert float(sig.yaw_rate.iloc[-25:].mean()) > 0.8 and float(sig.speed.iloc[-25:].mean()) > 0.4
