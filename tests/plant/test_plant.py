@@ -242,3 +242,35 @@ def test_a_plant_reads_only_the_sensors_asked_for():
     assert none_plant.signals().equals(some_plant.signals())
     with pytest.raises(PlantError, match=r"sensors \['lidar'\] unknown; valid: imu, gnss, mocap, encoders"):
         Plant(setup, model="reduced", sensors=("imu", "lidar"))
+
+
+def test_reduced_truth_computes_the_row_when_a_column_beyond_the_pose_is_read():
+    """obs.truth of the reduced plant is a Mapping of every signals column; a controller reading only
+    the pose (t, x, y, z, yaw) gets the numbers of the row computed at once, bit for bit, and the row
+    of a step read later is the same as one read at once; unknown columns raise KeyError."""
+    from collections.abc import Mapping
+
+    from bunker.plant import LazyTruth
+
+    setup = load_setup("fig15", overrides=LAYOUT)
+    pose_only, eager = Plant(setup, model="reduced", sensors=()), Plant(setup, model="reduced", sensors=())
+    a, b = pose_only.reset(), eager.reset()
+    rows, kept = [], []
+    for k in range(12):  # turning through yaw = pi and beyond on the left track's spin
+        b_row = dict(b.truth)
+        for c in ("t", "x", "y", "z", "yaw"):
+            assert a.truth[c] == b_row[c], (k, c)
+        rows.append(b_row)
+        kept.append(a.truth)
+        a = pose_only.step(0.1, right=-30.0, left=30.0)
+        b = eager.step(0.1, right=-30.0, left=30.0)
+    assert all(dict(t) == r for t, r in zip(kept, rows, strict=True))  # read after the run: the same
+    assert rows[-1]["yaw"] - rows[0]["yaw"] < -np.pi  # unwrapped across +-pi
+    truth = a.truth
+    assert isinstance(truth, LazyTruth) and isinstance(truth, Mapping)
+    assert list(truth) == list(SIGNAL_COLUMNS) and len(truth) == len(SIGNAL_COLUMNS)
+    assert "slip_left" in truth and "nope" not in truth and truth.get("nope") is None
+    with pytest.raises(KeyError, match="nope"):
+        truth["nope"]
+    last = pose_only.signals().iloc[-1]
+    assert {c: truth[c] for c in SIGNAL_COLUMNS} == pytest.approx(dict(last), rel=1e-9, abs=1e-9)
