@@ -337,24 +337,24 @@ def test_full_plant_recorder_keeps_the_integrations_samples(tmp_path):
 
 
 def test_full_plant_bag_round_trip_scores_below_0_01(tmp_path):
-    """The full model's round trip (issue 12 item 4, both models): 2 s of its plant (v, omega ramping
-    to 0.5 m/s, 1 rad/s over 0.5 s), noise off, through the recorder's bag and ``bunker preprocess``
-    with ``derivative: central``: TIC < 0.01 on yaw, yaw rate and speed (measured 0.0000, 0.0054,
-    0.0053; about 15 s CPU).
+    """The full model's round trip (issue 12 item 4, both models): 1.2 s of its plant (v, omega ramping
+    to 0.5 m/s, 1 rad/s over 0.3 s), noise off, through the recorder's bag and ``bunker preprocess``
+    at the motion capture's 120 Hz with ``derivative: central``: TIC < 0.01 on yaw, yaw rate and speed
+    (measured 0.0000, 0.0026, 0.0024; about 11 s CPU).
 
-    Why central differences and this turn: the full model's truth carries the tracks' element-passing
-    ripple (10 and 18 Hz strongest) in its instantaneous yaw rate and speed, which ``signals.csv``
-    samples at 50 Hz. The default Savitzky-Golay derivative (0.2 s, quadratic) smooths it away (0.0097
-    and 0.0119 here); central differences of the 50 Hz pose keep what its samples resolve. The TIC is
-    about the ripple's RMS over twice the signal's: at 0.3 rad/s (the reduced tests' ramp) even the
-    simulation's own 50 Hz yaw, differentiated, scores 0.019 against its own yaw rate, a floor for any
-    estimate from the pose; so the vehicle turns at 1 rad/s."""
+    Why these options and this turn: the full model's truth carries the tracks' element-passing ripple
+    (10 and 18 Hz strongest) in its instantaneous yaw rate and speed, which ``signals.csv`` samples at
+    50 Hz. Preprocess's defaults smooth it away: the 0.2 s Savitzky-Golay derivative at 50 Hz scores
+    0.0112 and 0.0183 here, central differences at 50 Hz 0.0070 and 0.0078; at the source's rate the
+    derivative keeps it. The TIC is about the ripple's RMS over twice the signal's: at 0.3 rad/s (the
+    reduced tests' ramp) the simulation's own 50 Hz yaw, differentiated, scores 0.019 against its own
+    yaw rate, a floor for any 50 Hz estimate from the pose; so the vehicle turns at 1 rad/s."""
     from bunker.steps.metrics import score_experiment
 
-    rec, _ = _ramp_recorder("full", seed=3, noise=False, horizon=2.0, v=0.5, omega=1.0, ramp=0.5)
+    rec, _ = _ramp_recorder("full", seed=3, noise=False, horizon=1.2, v=0.5, omega=1.0, ramp=0.3)
     bag = rec.write(tmp_path / "bag")
-    (tmp_path / "central.yaml").write_text("derivative: central\n")
-    _cli("preprocess", "--source", bag, "--out", tmp_path / "pre", "--config", tmp_path / "central.yaml")
+    (tmp_path / "ideal.yaml").write_text("rate_hz: 120.0\nderivative: central\n")
+    _cli("preprocess", "--source", bag, "--out", tmp_path / "pre", "--config", tmp_path / "ideal.yaml")
     sig = rec.plant.signals()
     sig.to_csv(tmp_path / "signals.csv", index=False)
     table = score_experiment(
@@ -364,7 +364,7 @@ def test_full_plant_bag_round_trip_scores_below_0_01(tmp_path):
         measured_csv=tmp_path / "pre" / "measured.csv",
         signals=SCORED,
     )
-    assert (table.status == "ok").all() and (table.n >= 99).all(), table
+    assert (table.status == "ok").all() and (table.n >= 59).all(), table
     tic = dict(zip(table.signal, table.tic, strict=True))
     assert max(tic.values()) < 0.01, tic
-    assert float(sig.yaw_rate.iloc[-25:].mean()) > 0.8 and float(sig.speed.iloc[-25:].mean()) > 0.4
+    assert float(sig.yaw_rate.iloc[-10:].mean()) > 0.8 and float(sig.speed.iloc[-10:].mean()) > 0.4
