@@ -181,7 +181,7 @@ def test_reduced_run_bag_round_trip_scores_below_0_01(tmp_path):
     _cli("preprocess", "--source", bag, "--out", pre)
     tic = _tic(out / "signals.csv", pre / "measured.csv", tmp_path)
     assert max(tic.values()) < 0.01, tic
-    assert tic["yaw"] < 1e-3, tic  # the pose itself (the 1/120 s of the first mocap frame aside)
+    assert tic["yaw"] < 1e-5, tic  # the pose itself, on the run's time origin (measured 1.5e-6)
 
     sig = pd.read_csv(out / "signals.csv")
     assert float(sig.yaw_rate.abs().max()) > 0.3 and float(sig.speed.max()) > 0.4  # it drove and turned
