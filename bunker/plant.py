@@ -108,7 +108,8 @@ class LazyTruth(Mapping):
     they are; the whole row (:func:`bunker.sim.run.signals_row_at_sample`: angles, IMU means, slip,
     ICRs, ...) is computed when any other column is first read, and then kept. The values are those of
     the row computed at once (the pose columns are the row's own numbers), so a controller that reads
-    the pose only does not pay for the rest. ``dict(obs.truth)`` gives a plain dict of every column.
+    the pose only does not pay for the rest. ``dict(obs.truth)`` gives a plain dict of every column (as
+    do pickling and ``copy.deepcopy``).
     """
 
     __slots__ = ("_pose", "_make", "_row")
@@ -139,6 +140,10 @@ class LazyTruth(Mapping):
 
     def __repr__(self) -> str:
         return f"LazyTruth({self._full()!r})"
+
+    def __reduce__(self):
+        """Pickled and deep-copied as the plain dict of the whole row."""
+        return (dict, (self._full(),))
 
 
 _SIGNAL_SET = frozenset(SIGNAL_COLUMNS)

@@ -248,6 +248,8 @@ def test_reduced_truth_computes_the_row_when_a_column_beyond_the_pose_is_read():
     """obs.truth of the reduced plant is a Mapping of every signals column; a controller reading only
     the pose (t, x, y, z, yaw) gets the numbers of the row computed at once, bit for bit, and the row
     of a step read later is the same as one read at once; unknown columns raise KeyError."""
+    import copy
+    import pickle
     from collections.abc import Mapping
 
     from bunker.plant import LazyTruth
@@ -272,5 +274,6 @@ def test_reduced_truth_computes_the_row_when_a_column_beyond_the_pose_is_read():
     assert "slip_left" in truth and "nope" not in truth and truth.get("nope") is None
     with pytest.raises(KeyError, match="nope"):
         truth["nope"]
+    assert pickle.loads(pickle.dumps(truth)) == dict(truth) == copy.deepcopy(truth)
     last = pose_only.signals().iloc[-1]
     assert {c: truth[c] for c in SIGNAL_COLUMNS} == pytest.approx(dict(last), rel=1e-9, abs=1e-9)
