@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pandas as pd
@@ -180,7 +181,7 @@ def test_reduced_run_bag_round_trip_scores_below_0_01(tmp_path):
     _cli("preprocess", "--source", bag, "--out", pre)
     tic = _tic(out / "signals.csv", pre / "measured.csv", tmp_path)
     assert max(tic.values()) < 0.01, tic
-    assert tic["yaw"] < 1e-3, tic  # the pose itself (the 1/120 s of the first mocap frame aside)
+    assert tic["yaw"] < 1e-5, tic  # the pose itself, on the run's time origin (measured 1.5e-6)
 
     sig = pd.read_csv(out / "signals.csv")
     assert float(sig.yaw_rate.abs().max()) > 0.3 and float(sig.speed.max()) > 0.4  # it drove and turned
@@ -248,16 +249,17 @@ def test_noise_is_on_by_default_and_a_recorded_input_has_no_cmd_vel(tmp_path, da
     assert 1e-4 < np.std(noisy - ideal) < 0.01  # the gyro's white noise, 1.75e-4 rad/s/sqrt(Hz) at 100 Hz
 
 
-def _ramp_recorder(model, seed, noise, horizon, dt=0.1):
-    """A plant stepped through PlantRecorder: v and omega ramp to 0.4 m/s, 0.3 rad/s over 1 s."""
+def _ramp_recorder(model, seed, noise, horizon, dt=0.1, v=0.4, omega=0.3, ramp=1.0):
+    """A plant stepped through PlantRecorder: v and omega ramp to ``v`` [m/s], ``omega`` [rad/s] over
+    ``ramp`` [s] (0.4 m/s, 0.3 rad/s over 1 s)."""
     from bunker.data.bag_out import PlantRecorder
 
     setup = load_setup("fig15", overrides=["reduced.belt_path=layout"])
     rec = PlantRecorder(Plant(setup, model=model, seed=seed, noise=noise))
     obs = [rec.reset()]
     while rec.plant.t < horizon - 1e-9:
-        s = min(1.0, (rec.plant.t + dt) / 1.0)
-        obs.append(rec.step(dt, v=0.4 * s, omega=0.3 * s))
+        s = min(1.0, (rec.plant.t + dt) / ramp)
+        obs.append(rec.step(dt, v=v * s, omega=omega * s))
     return rec, obs
 
 
@@ -287,6 +289,14 @@ def test_plant_recorder_readings_are_the_plants_and_its_bag_round_trips(tmp_path
     rec.plant.signals().to_csv(tmp_path / "signals.csv", index=False)
     tic = _tic(tmp_path / "signals.csv", tmp_path / "pre" / "measured.csv", tmp_path)
     assert max(tic.values()) < 0.01, tic
+    # the run's time origin is kept: t = 0 at the first command (the run's t = 0), not at the first
+    # motion-capture frame 1/120 s later (2.5e-3 rad of yaw at 0.3 rad/s); the pose is NaN before it
+    clock = json.loads((tmp_path / "pre" / "preprocess.json").read_text())["clock"]
+    assert clock["t0_reference_clock"] == pytest.approx(T0_EPOCH, abs=1e-6)
+    measured, sig = pd.read_csv(tmp_path / "pre" / "measured.csv"), rec.plant.signals()
+    assert measured.t.iloc[0] == 0.0 and np.isnan(measured.x.iloc[0]) and measured.x.iloc[1:].notna().all()
+    dyaw = measured.yaw.iloc[1:] - np.interp(measured.t.iloc[1:], sig.t, sig.yaw)
+    assert np.max(np.abs(dyaw)) < 2e-4  # measured 6.9e-5 rad (the 50 Hz box mean of the 120 Hz frames)
     cmd = _messages(bag, "/cmd_vel")
     last = cmd[-1][1].twist
     assert last.linear.x == pytest.approx(0.4) and last.angular.z == pytest.approx(0.3)
@@ -324,3 +334,37 @@ def test_full_plant_recorder_keeps_the_integrations_samples(tmp_path):
     odom = _messages(bag, "/ground_truth/odom")
     assert len(odom) == len(sig) == 16
     np.testing.assert_allclose([m.pose.pose.position.x for _, m in odom], sig.x, atol=1e-9)
+
+
+def test_full_plant_bag_round_trip_scores_below_0_01(tmp_path):
+    """The full model's round trip (issue 12 item 4, both models): 1.2 s of its plant (v, omega ramping
+    to 0.5 m/s, 1 rad/s over 0.3 s), noise off, through the recorder's bag and ``bunker preprocess``
+    at the motion capture's 120 Hz with ``derivative: central``: TIC < 0.01 on yaw, yaw rate and speed
+    (measured 0.0000, 0.0026, 0.0024; about 11 s CPU).
+
+    Why these options and this turn: the full model's truth carries the tracks' element-passing ripple
+    (10 and 18 Hz strongest) in its instantaneous yaw rate and speed, which ``signals.csv`` samples at
+    50 Hz. Preprocess's defaults smooth it away: the 0.2 s Savitzky-Golay derivative at 50 Hz scores
+    0.0112 and 0.0183 here, central differences at 50 Hz 0.0070 and 0.0078; at the source's rate the
+    derivative keeps it. The TIC is about the ripple's RMS over twice the signal's: at 0.3 rad/s (the
+    reduced tests' ramp) the simulation's own 50 Hz yaw, differentiated, scores 0.019 against its own
+    yaw rate, a floor for any 50 Hz estimate from the pose; so the vehicle turns at 1 rad/s."""
+    from bunker.steps.metrics import score_experiment
+
+    rec, _ = _ramp_recorder("full", seed=3, noise=False, horizon=1.2, v=0.5, omega=1.0, ramp=0.3)
+    bag = rec.write(tmp_path / "bag")
+    (tmp_path / "ideal.yaml").write_text("rate_hz: 120.0\nderivative: central\n")
+    _cli("preprocess", "--source", bag, "--out", tmp_path / "pre", "--config", tmp_path / "ideal.yaml")
+    sig = rec.plant.signals()
+    sig.to_csv(tmp_path / "signals.csv", index=False)
+    table = score_experiment(
+        tmp_path / "signals.csv",
+        tmp_path / "scores.csv",
+        "fig15",
+        measured_csv=tmp_path / "pre" / "measured.csv",
+        signals=SCORED,
+    )
+    assert (table.status == "ok").all() and (table.n >= 59).all(), table
+    tic = dict(zip(table.signal, table.tic, strict=True))
+    assert max(tic.values()) < 0.01, tic
+    assert float(sig.yaw_rate.iloc[-10:].mean()) > 0.8 and float(sig.speed.iloc[-10:].mean()) > 0.4
