@@ -1,0 +1,483 @@
+"""Fit model parameters to measurements: the objective of eq. 6, least squares, uncertainty.
+
+Objective (docs/calibration.md; TIC is eq. 6 of docs/model.md §14): for every experiment ``e`` and
+fitted signal ``k``, on the measurement's grid (the alignment of scoring), the residuals
+
+    r_ek,i = (s_ek,i - m_ek,i) / (||s_ek^ref|| + ||m_ek||)
+
+over the samples where the measurement is finite, with ``s`` the simulated and ``m`` the measured
+signal. The weights ``1 / (||s^ref|| + ||m||)`` are fixed during one least-squares run, with
+``s^ref`` the simulation at that run's start, so ``sum_i r_ek,i^2`` is ``TIC_ek^2`` there and close to
+it nearby; after a run the weights are recomputed at its optimum and the run repeated from there until
+they change by less than :data:`WEIGHT_TOLERANCE` (at most :data:`MAX_OUTER` runs). The figure of merit
+reported for every evaluation is the exact ``sum_ek TIC_ek^2`` (and ``rms TIC``), whatever the weights.
+A joint fit over several experiments sums over all of them: every signal of every experiment counts
+the same.
+
+The optimiser is :func:`scipy.optimize.least_squares` (``trf``, bounds) on the internal coordinates
+of :mod:`bunker.calibrate.parameters`; its Jacobian is a forward difference with step
+:data:`FD_STEP` in those coordinates, whose columns run in parallel (:class:`Evaluator`). An optional
+global start evaluates a Latin hypercube of points in the bounds (one batch) and starts from the best.
+
+A failed evaluation (the simulation fails) gets the residuals of :data:`PENALTY_TIC` for every signal
+(worse than any TIC, which is at most 1) and its reason in the history.
+
+Uncertainty at the optimum: with the Jacobian ``J_u`` in the internal coordinates and
+``s^2 = sum r^2 / (m - p)`` (``m`` residuals, ``p`` parameters), ``cov_u = s^2 (J_u^T J_u)^+`` and in
+parameter units ``cov = D cov_u D`` with ``D = diag(dp/du)`` (the delta method: ``p`` for a log-scale
+parameter); standard errors are the square roots of its diagonal, the correlation matrix
+``cov_ij / (se_i se_j)``. :func:`determination` says which
+parameters the data do not determine and by which rule.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from bunker.calibrate.evaluate import Evaluation, Evaluator
+from bunker.calibrate.measured import Measurement
+from bunker.calibrate.parameters import FitParameter, internal_bounds
+from bunker.errors import BunkerError
+
+__all__ = [
+    "FD_STEP",
+    "FIT_REDUCED_OVERRIDES",
+    "CalibrationError",
+    "Objective",
+    "Stage",
+    "determination",
+    "fit_stage",
+]
+
+FD_STEP = 1.0e-3
+"""Forward-difference step in the internal coordinates: 0.1 % of a log-scale parameter, 0.1 % of the
+bounds' range of a linear one. Measured on fig20 (20 s, sandy loam, reduced model with
+:data:`FIT_REDUCED_OVERRIDES`): relative changes of kphi from 1e-4 to 1e-2 give the same derivative of
+the signals within 10 %, 1e-6 does not (noise ~1e-5 of the signal norm); with the production settings
+the signals jump by ~1 % at any step (the variable step's sequence changes), see docs/calibration.md."""
+
+FIT_REDUCED_OVERRIDES = (
+    "reduced.step_size_s=1e-2",
+    "reduced.min_step_size_s=1e-2",
+    "reduced.newton.tolerance_velocity_m_s=1e-4",
+    "reduced.newton.tolerance_angular_rad_s=1e-4",
+)
+"""Reduced-model settings of a fit (applied before the user's overrides, which may change them): a
+fixed 10 ms step and Newton tolerances 1e-4 instead of 3e-2, so that the objective is smooth in the
+parameters (module docstring of :data:`FD_STEP`); about twice the cost of the production settings."""
+
+PENALTY_TIC = 2.0
+"""TIC given to every signal of a failed evaluation (a TIC is at most 1)."""
+
+WEIGHT_TOLERANCE = 0.02
+"""Largest relative change of the weights after which the least-squares run is not repeated."""
+
+MAX_OUTER = 3
+"""Least-squares runs with re-weighting, at most."""
+
+RELATIVE_SE_LIMIT = 0.5
+"""A parameter whose standard error exceeds this fraction of its value is poorly determined."""
+
+CORRELATION_LIMIT = 0.95
+"""Two parameters with |correlation| above this are not determined separately."""
+
+RANK_TOLERANCE = 1.0e-8
+"""Singular values of the column-scaled Jacobian below this times the largest mark a direction the data
+do not determine (and a column below it times the largest column a parameter without effect)."""
+
+
+class CalibrationError(BunkerError, RuntimeError):
+    """A fit cannot proceed (every start fails, the optimiser fails); the message says why."""
+
+
+class EvaluationLimit(Exception):
+    """Internal: the fit reached its evaluation limit."""
+
+
+@dataclass
+class Objective:
+    """Residuals and TICs of evaluations against the measurements (module docstring).
+
+    Args:
+        measurements: one per case (fit order).
+    """
+
+    measurements: Sequence[Measurement]
+    weights: list[dict[str, float]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.masks = [
+            {c: np.isfinite(m.table[c].to_numpy(float)) for c in m.signals} for m in self.measurements
+        ]
+        self.values = [{c: m.table[c].to_numpy(float) for c in m.signals} for m in self.measurements]
+        self.size = sum(int(k.sum()) for mk in self.masks for k in mk.values())
+        self.n_signals = sum(len(m.signals) for m in self.measurements)
+        if not self.weights:
+            self.set_weights(None)
+
+    def labels(self) -> list[tuple[str, str]]:
+        """(experiment, signal) in residual order."""
+        return [(m.experiment, c) for m in self.measurements for c in m.signals]
+
+    def set_weights(self, ev: Evaluation | None) -> float:
+        """Weights ``1 / (||s|| + ||m||)`` at the evaluation ``ev`` (None or failed: ``1 / (2 ||m||)``).
+
+        Returns:
+            The largest relative change of a weight (inf the first time).
+        """
+        new = []
+        for i, m in enumerate(self.measurements):
+            w = {}
+            for c in m.signals:
+                k = self.masks[i][c]
+                nm = float(np.linalg.norm(self.values[i][c][k]))
+                ns = float(np.linalg.norm(ev.sims[i][c][k])) if ev is not None and ev.ok else nm
+                den = nm + ns
+                w[c] = 1.0 / den if den > 0 else 1.0
+            new.append(w)
+        change = math.inf
+        if self.weights:
+            change = max(
+                abs(new[i][c] / self.weights[i][c] - 1.0)
+                for i, m in enumerate(self.measurements)
+                for c in m.signals
+            )
+        self.weights = new
+        return change
+
+    def residual(self, ev: Evaluation) -> np.ndarray:
+        """The residual vector of an evaluation (the penalty's for a failed one)."""
+        if not ev.ok:
+            return np.full(self.size, PENALTY_TIC * math.sqrt(self.n_signals / self.size))
+        parts = []
+        for i, m in enumerate(self.measurements):
+            for c in m.signals:
+                k = self.masks[i][c]
+                parts.append((ev.sims[i][c][k] - self.values[i][c][k]) * self.weights[i][c])
+        return np.concatenate(parts)
+
+    def tics(self, ev: Evaluation) -> dict[tuple[str, str], float]:
+        """TIC (eq. 6) per (experiment, signal) of an evaluation (:data:`PENALTY_TIC` when failed)."""
+        from bunker.metrics import tic
+
+        out = {}
+        for i, m in enumerate(self.measurements):
+            for c in m.signals:
+                if not ev.ok:
+                    out[(m.experiment, c)] = PENALTY_TIC
+                    continue
+                try:
+                    out[(m.experiment, c)] = tic(ev.sims[i][c], self.values[i][c])
+                except ValueError:  # both identically zero: no disagreement to measure
+                    out[(m.experiment, c)] = 0.0
+        return out
+
+    def merit(self, ev: Evaluation) -> float:
+        """The figure of merit ``sum TIC^2`` over every (experiment, signal)."""
+        return float(sum(v * v for v in self.tics(ev).values()))
+
+
+@dataclass
+class Stage:
+    """The result of fitting with one model (a stage of a fit).
+
+    Attributes:
+        model: ``"reduced"`` or ``"full"``.
+        start: the parameter values it started from; optimum: where it ended (parameter units).
+        status: ``"converged"``, ``"evaluation_limit"`` (the limit reached; ``optimum`` is the best
+            evaluation so far) or ``"failed"``.
+        message: the optimiser's message or the reason of the status.
+        start_eval, best_eval: the evaluations at ``start`` and ``optimum``.
+        jacobian: the residuals' Jacobian at the optimum in the internal coordinates (m, p), or None.
+        residual: the residual vector at the optimum (with the final weights).
+        evaluations: evaluations requested in the stage (cache hits included).
+        outer_runs: least-squares runs (re-weighting).
+        optimizer_nfev: evaluations of the objective counted by least_squares (all runs).
+    """
+
+    model: str
+    start: np.ndarray
+    optimum: np.ndarray
+    status: str
+    message: str
+    start_eval: Evaluation
+    best_eval: Evaluation
+    jacobian: np.ndarray | None
+    residual: np.ndarray
+    evaluations: int
+    outer_runs: int
+    optimizer_nfev: int
+
+
+class _Counter:
+    """The stage's evaluations through the evaluator, with the history and the limit."""
+
+    def __init__(self, evaluator: Evaluator, objective: Objective, model: str, limit: int | None,
+                 record: Callable[[Evaluation, str, Objective], None]):  # fmt: skip
+        self.evaluator = evaluator
+        self.objective = objective
+        self.model = model
+        self.limit = limit
+        self.record = record
+        self.n = 0
+        self.best: Evaluation | None = None
+        self.best_merit = math.inf
+
+    def __call__(self, xs: Sequence[np.ndarray], phase: str) -> list[Evaluation]:
+        if self.limit is not None and self.n + len(xs) > self.limit:
+            raise EvaluationLimit
+        evs = self.evaluator.evaluate(self.model, xs)
+        self.n += len(evs)
+        for ev in evs:
+            self.record(ev, phase, self.objective)
+            if ev.ok:
+                merit = self.objective.merit(ev)
+                if merit < self.best_merit:
+                    self.best, self.best_merit = ev, merit
+        return evs
+
+
+def _fd_points(u: np.ndarray, lo: np.ndarray, hi: np.ndarray, step: float) -> list[tuple[np.ndarray, float]]:
+    """Forward-difference points (backward at the upper bound) and their signed steps."""
+    pts = []
+    for j in range(u.size):
+        h = step if u[j] + step <= hi[j] else -step
+        v = u.copy()
+        v[j] += h
+        pts.append((v, h))
+    return pts
+
+
+def fit_stage(
+    model: str,
+    params: Sequence[FitParameter],
+    start: np.ndarray,
+    evaluator: Evaluator,
+    objective: Objective,
+    record: Callable[[Evaluation, str, Objective], None],
+    max_evaluations: int | None,
+    global_starts: int = 0,
+    rng: np.random.Generator | None = None,
+    fd_step: float = FD_STEP,
+    tolerance: float = 1.0e-6,
+) -> Stage:
+    """Fit with one model from ``start`` (parameter units); see the module docstring.
+
+    Args:
+        model: ``"reduced"`` or ``"full"``.
+        params: the fitted parameters; start: their start values.
+        evaluator: runs the simulations; objective: the measurements and weights.
+        record: called for every evaluation with its phase (``start``, ``global``, ``fit``,
+            ``jacobian``, ``uncertainty``) and the objective.
+        max_evaluations: the stage's limit (None: none); reaching it ends the stage with status
+            ``evaluation_limit`` at the best evaluation so far.
+        global_starts: Latin-hypercube points evaluated with the start (0: none).
+        rng: the generator of the Latin hypercube.
+        fd_step: forward-difference step in the internal coordinates.
+        tolerance: ``ftol`` and ``xtol`` of :func:`scipy.optimize.least_squares`.
+
+    Raises:
+        CalibrationError: the start and every global point fail (no weights, nothing to start
+            from), or the optimiser raises.
+    """
+    from scipy.optimize import least_squares
+
+    lo, hi = internal_bounds(params)
+
+    def to_x(u: np.ndarray) -> np.ndarray:
+        return np.array([p.from_internal(float(v)) for p, v in zip(params, u, strict=True)])
+
+    def to_int(x: np.ndarray) -> np.ndarray:
+        return np.clip(np.array([p.to_internal(float(v)) for p, v in zip(params, x, strict=True)]), lo, hi)
+
+    count = _Counter(evaluator, objective, model, max_evaluations, record)
+    x0 = np.asarray(start, float)
+    starts = [x0]
+    if global_starts > 0:
+        from scipy.stats import qmc
+
+        sample = qmc.LatinHypercube(d=len(params), seed=rng if rng is not None else np.random.default_rng(0))
+        starts += [to_x(lo + s * (hi - lo)) for s in sample.random(global_starts)]
+    try:
+        first = count(starts, "start")
+    except EvaluationLimit:
+        raise CalibrationError(
+            f"calibrate ({model}): the evaluation limit {max_evaluations} is below the "
+            f"{len(starts)} start evaluations"
+        ) from None
+    start_eval = first[0]
+    ok = [ev for ev in first if ev.ok]
+    if not ok:
+        reasons = "; ".join(sorted({ev.reason for ev in first}))
+        raise CalibrationError(f"calibrate ({model}): the simulation fails at the start: {reasons}")
+    objective.set_weights(start_eval if start_eval.ok else None)
+    begin = min(ok, key=objective.merit)
+    u = to_int(begin.x)
+
+    def fun(v: np.ndarray) -> np.ndarray:
+        return objective.residual(count([to_x(v)], "fit")[0])
+
+    def jac(v: np.ndarray) -> np.ndarray:
+        r0 = objective.residual(count([to_x(v)], "fit")[0])
+        pts = _fd_points(v, lo, hi, fd_step)
+        evs = count([to_x(p) for p, _ in pts], "jacobian")
+        J = np.empty((r0.size, v.size))
+        for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):
+            J[:, j] = (objective.residual(ev) - r0) / h if ev.ok else 0.0
+        return J
+
+    status, message, nfev, runs = "converged", "", 0, 0
+    try:
+        for runs in range(1, MAX_OUTER + 1):  # noqa: B007 - the count is reported
+            try:
+                res = least_squares(
+                    fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=tolerance,
+                    gtol=tolerance, x_scale=1.0,
+                )  # fmt: skip
+            except EvaluationLimit:
+                raise
+            except Exception as exc:  # noqa: BLE001 - the optimiser's failure, named
+                raise CalibrationError(
+                    f"calibrate ({model}): the optimiser failed: {type(exc).__name__}: {exc}"
+                ) from exc
+            nfev += int(res.nfev)
+            message = str(res.message)
+            if res.status <= 0:
+                raise CalibrationError(f"calibrate ({model}): the optimiser failed: {message}")
+            u = res.x
+            at = count([to_x(u)], "fit")[0]
+            if not at.ok or objective.set_weights(at) < WEIGHT_TOLERANCE:
+                break
+    except EvaluationLimit:
+        status = "evaluation_limit"
+        message = (
+            f"the evaluation limit ({max_evaluations}) was reached; the optimum is the best evaluation so far"
+        )
+    best = count.best if count.best is not None else start_eval
+    if status == "converged":
+        at = evaluator.evaluate(model, [to_x(u)])[0]
+        if at.ok and objective.merit(at) <= count.best_merit * (1 + 1e-12):
+            best = at
+    x_opt = best.x.copy()
+    jac_u = None
+    if best.ok:
+        objective.set_weights(best)
+        u_opt = np.array([p.to_internal(float(v)) for p, v in zip(params, x_opt, strict=True)])
+        pts = _fd_points(u_opt, lo, hi, fd_step)
+        evs = evaluator.evaluate(model, [to_x(p) for p, _ in pts])
+        for ev in evs:
+            record(ev, "uncertainty", objective)
+        r0 = objective.residual(best)
+        J = np.empty((r0.size, len(params)))
+        for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):
+            J[:, j] = (objective.residual(ev) - r0) / h if ev.ok else np.nan
+        jac_u = J
+    return Stage(
+        model=model,
+        start=x0,
+        optimum=x_opt,
+        status=status,
+        message=message,
+        start_eval=start_eval,
+        best_eval=best,
+        jacobian=jac_u,
+        residual=objective.residual(best),
+        evaluations=count.n,
+        outer_runs=runs,
+        optimizer_nfev=nfev,
+    )
+
+
+def determination(
+    params: Sequence[FitParameter], x: np.ndarray, jac: np.ndarray | None, residual: np.ndarray
+) -> dict[str, Any]:
+    """Standard errors, correlations and the parameters the data do not determine (module docstring).
+
+    Args:
+        params: the fitted parameters; x: their values at the optimum (parameter units).
+        jac: the residuals' Jacobian in the internal coordinates (m, p), or None.
+        residual: the residual vector at the optimum (m,).
+
+    Rules, each reported by name for the parameters it flags:
+    ``no_effect`` (its Jacobian column is below :data:`RANK_TOLERANCE` times the largest),
+    ``rank`` (a singular value of the column-scaled Jacobian below :data:`RANK_TOLERANCE` times the
+    largest; the parameters with a weight above 0.1 in its right singular vector),
+    ``correlation`` (|correlation| > :data:`CORRELATION_LIMIT` with another parameter),
+    ``relative_se`` (standard error > :data:`RELATIVE_SE_LIMIT` times |value|).
+
+    Returns:
+        ``standard_error`` (parameter units, None where undefined), ``correlation`` (p x p, None
+        entries where undefined), ``residual_variance`` (s^2), ``dof``, ``singular_values`` and
+        ``warnings``: one ``{"parameter", "rule", "message"}`` per finding.
+    """
+    p = len(params)
+    names = [q.path for q in params]
+    warnings: list[dict] = []
+    out: dict[str, Any] = {
+        "standard_error": [None] * p,
+        "correlation": None,
+        "residual_variance": None,
+        "dof": int(residual.size - p),
+        "singular_values": None,
+        "warnings": warnings,
+    }
+
+    def warn(j: int, rule: str, message: str) -> None:
+        warnings.append({"parameter": names[j], "rule": rule, "message": f"{names[j]}: {message}"})
+
+    if jac is None or not np.all(np.isfinite(jac)):
+        for j in range(p):
+            warn(
+                j,
+                "no_jacobian",
+                "no Jacobian at the optimum (a difference point failed); uncertainty unknown",
+            )
+        return out
+    s2 = float(residual @ residual) / max(residual.size - p, 1)
+    out["residual_variance"] = s2
+    norms = np.linalg.norm(jac, axis=0)
+    big = float(norms.max()) if norms.size else 0.0
+    dead = norms <= RANK_TOLERANCE * big if big > 0 else np.ones(p, bool)
+    for j in np.flatnonzero(dead):
+        warn(j, "no_effect", "the fitted signals do not depend on it (Jacobian column ~ 0)")
+    scaled = jac / np.where(norms > 0, norms, 1.0)[None, :]
+    _, sv, vt = np.linalg.svd(scaled, full_matrices=False)
+    out["singular_values"] = [float(v) for v in sv]
+    for k in np.flatnonzero(sv <= RANK_TOLERANCE * sv[0]):
+        involved = [j for j in np.flatnonzero(np.abs(vt[k]) > 0.1) if not dead[j]]
+        for j in involved:
+            others = ", ".join(names[i] for i in involved if i != j) or "the others"
+            warn(j, "rank", f"only a combination with {others} is determined (rank-deficient Jacobian)")
+    # in the internal coordinates (columns of similar size), then to parameter units: cov_p = D cov_u D
+    cov_u = s2 * np.linalg.pinv(jac.T @ jac)
+    d = np.array([q.dp_du(float(v)) for q, v in zip(params, x, strict=True)])
+    cov = cov_u * np.outer(d, d)
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    se[dead] = np.nan
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    corr[~np.isfinite(corr)] = np.nan
+    np.fill_diagonal(corr, np.where(np.isfinite(se) & (se > 0), 1.0, np.nan))
+    out["standard_error"] = [None if not np.isfinite(v) else float(v) for v in se]
+    out["correlation"] = [[None if not np.isfinite(v) else float(v) for v in row] for row in corr]
+    for i in range(p):
+        for j in range(p):
+            if i != j and np.isfinite(corr[i, j]) and abs(corr[i, j]) > CORRELATION_LIMIT:
+                warn(i, "correlation", f"correlation {corr[i, j]:+.3f} with {names[j]} (|r| > "
+                     f"{CORRELATION_LIMIT}): not determined separately")  # fmt: skip
+        if np.isfinite(se[i]) and abs(x[i]) > 0 and se[i] > RELATIVE_SE_LIMIT * abs(x[i]):
+            warn(i, "relative_se", f"standard error {se[i]:.3g} is {se[i] / abs(x[i]):.0%} of its value "
+                 f"{x[i]:.4g} (> {RELATIVE_SE_LIMIT:.0%})")  # fmt: skip
+    return out
+
+
+def timer() -> Callable[[], float]:
+    """Elapsed wall time since the call [s]."""
+    t0 = time.perf_counter()
+    return lambda: time.perf_counter() - t0
