@@ -281,20 +281,16 @@ def calibrate(
     history: list[dict] = []
     checkpoint = outputs.Checkpoint(partial, history, cache, settings)
 
-    def record(ev: Evaluation, phase: str, objective: Objective) -> None:
-        history.append(outputs.history_row(len(history), ev, phase, params, objective, elapsed()))
-
-    best_so_far: dict[str, float] = {}
-
-    def on_batch(evs: list[Evaluation]) -> None:
+    def record(evs: list[Evaluation], phase: str, objective: Objective) -> None:
+        for ev in evs:
+            history.append(outputs.history_row(len(history), ev, phase, params, objective, elapsed()))
         checkpoint.maybe_write()
         if progress is not None and history:
             ok = [h for h in history if h["status"] == "ok"]
             best = min((h["merit"] for h in ok), default=math.nan)
-            best_so_far["merit"] = best
             progress(
                 {
-                    "model": evs[0].model if evs else "",
+                    "model": history[-1]["model"],
                     "evaluations": len(history),
                     "simulated": sum(1 for h in history if not h["cached"]),
                     "best": best,
@@ -321,7 +317,7 @@ def calibrate(
                 for m in meas
             ]
             objective = Objective(meas)
-            with Evaluator(cases, paths, base, params_dir_s, data_dir_s, workers, cache, on_batch) as ev:
+            with Evaluator(cases, paths, base, params_dir_s, data_dir_s, workers, cache) as ev:
                 stage = fit_stage(
                     stage_model, params, start, ev, objective, record, budgets[stage_model],
                     global_starts=int(global_starts) if not stages else 0, rng=rng, fd_step=fd_step,

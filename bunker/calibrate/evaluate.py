@@ -22,7 +22,7 @@ import math
 import multiprocessing
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -231,7 +231,6 @@ class Evaluator:
         params_dir, data_dir: as :class:`Job`.
         workers: processes (1: in this process).
         cache: the cache to use.
-        on_batch: called after each batch with the new evaluations.
     """
 
     def __init__(
@@ -243,7 +242,6 @@ class Evaluator:
         data_dir: str | None,
         workers: int,
         cache: Cache,
-        on_batch: Callable[[list[Evaluation]], None] | None = None,
     ):
         self.cases = list(cases)
         self.paths = list(paths)
@@ -252,7 +250,6 @@ class Evaluator:
         self.data_dir = data_dir
         self.workers = max(1, int(workers))
         self.cache = cache
-        self.on_batch = on_batch
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def __enter__(self) -> Evaluator:
@@ -354,7 +351,4 @@ class Evaluator:
                 self.cache.put(ev)
                 for i in idx:
                     out[i] = ev
-        new = [ev for ev in out if ev is not None]
-        if self.on_batch is not None:
-            self.on_batch(new)
-        return new
+        return [ev for ev in out if ev is not None]

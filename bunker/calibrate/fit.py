@@ -72,6 +72,16 @@ FIT_REDUCED_OVERRIDES = (
 fixed 10 ms step and Newton tolerances 1e-4 instead of 3e-2, so that the objective is smooth in the
 parameters (module docstring of :data:`FD_STEP`); about twice the cost of the production settings."""
 
+FTOL = 1.0e-4
+"""Relative decrease of the least-squares cost below which a run stops: the objective's noise with
+:data:`FIT_REDUCED_OVERRIDES` is ~1e-5 of the signals' norm, so smaller steps chase noise."""
+
+XTOL = 1.0e-6
+"""Relative step of the internal coordinates below which a run stops."""
+
+GTOL = 1.0e-8
+"""Gradient tolerance of a run."""
+
 PENALTY_TIC = 2.0
 """TIC given to every signal of a failed evaluation (a TIC is at most 1)."""
 
@@ -216,26 +226,43 @@ class Stage:
 
 
 class _Counter:
-    """The stage's evaluations through the evaluator, with the history and the limit."""
+    """The stage's evaluations through the evaluator, with the history and the limit.
+
+    A vector already evaluated in the stage is returned again without counting or recording it (the
+    optimiser asks for its last point again for the Jacobian); the limit and the history count the
+    distinct vectors of the stage, whether simulated or taken from the cache of an earlier run.
+    """
 
     def __init__(self, evaluator: Evaluator, objective: Objective, model: str, limit: int | None,
-                 record: Callable[[Evaluation, str, Objective], None]):  # fmt: skip
+                 record: Callable[[list[Evaluation], str, Objective], None]):  # fmt: skip
         self.evaluator = evaluator
         self.objective = objective
         self.model = model
         self.limit = limit
         self.record = record
         self.n = 0
+        self.seen: set[tuple] = set()
         self.best: Evaluation | None = None
         self.best_merit = math.inf
 
     def __call__(self, xs: Sequence[np.ndarray], phase: str) -> list[Evaluation]:
-        if self.limit is not None and self.n + len(xs) > self.limit:
+        from bunker.calibrate.evaluate import vector_key
+
+        keys = [vector_key(self.model, x) for x in xs]
+        new = {k for k in keys if k not in self.seen}
+        if self.limit is not None and self.n + len(new) > self.limit:
             raise EvaluationLimit
         evs = self.evaluator.evaluate(self.model, xs)
-        self.n += len(evs)
-        for ev in evs:
-            self.record(ev, phase, self.objective)
+        fresh, done = [], set()
+        for k, ev in zip(keys, evs, strict=True):
+            if k in new and k not in done:
+                fresh.append(ev)
+                done.add(k)
+        self.seen |= new
+        self.n += len(fresh)
+        if fresh:
+            self.record(fresh, phase, self.objective)
+        for ev in fresh:
             if ev.ok:
                 merit = self.objective.merit(ev)
                 if merit < self.best_merit:
@@ -260,12 +287,12 @@ def fit_stage(
     start: np.ndarray,
     evaluator: Evaluator,
     objective: Objective,
-    record: Callable[[Evaluation, str, Objective], None],
+    record: Callable[[list[Evaluation], str, Objective], None],
     max_evaluations: int | None,
     global_starts: int = 0,
     rng: np.random.Generator | None = None,
     fd_step: float = FD_STEP,
-    tolerance: float = 1.0e-6,
+    tolerance: float = FTOL,
 ) -> Stage:
     """Fit with one model from ``start`` (parameter units); see the module docstring.
 
@@ -273,14 +300,15 @@ def fit_stage(
         model: ``"reduced"`` or ``"full"``.
         params: the fitted parameters; start: their start values.
         evaluator: runs the simulations; objective: the measurements and weights.
-        record: called for every evaluation with its phase (``start``, ``global``, ``fit``,
+        record: called after every batch of evaluations with their phase (``start``, ``global``, ``fit``,
             ``jacobian``, ``uncertainty``) and the objective.
         max_evaluations: the stage's limit (None: none); reaching it ends the stage with status
             ``evaluation_limit`` at the best evaluation so far.
         global_starts: Latin-hypercube points evaluated with the start (0: none).
         rng: the generator of the Latin hypercube.
         fd_step: forward-difference step in the internal coordinates.
-        tolerance: ``ftol`` and ``xtol`` of :func:`scipy.optimize.least_squares`.
+        tolerance: ``ftol`` of :func:`scipy.optimize.least_squares` (relative decrease of the cost
+            below which a run stops; ``xtol`` and ``gtol`` are :data:`XTOL`, :data:`GTOL`).
 
     Raises:
         CalibrationError: the start and every global point fail (no weights, nothing to start
@@ -337,8 +365,8 @@ def fit_stage(
         for runs in range(1, MAX_OUTER + 1):  # noqa: B007 - the count is reported
             try:
                 res = least_squares(
-                    fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=tolerance,
-                    gtol=tolerance, x_scale=1.0,
+                    fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=XTOL,
+                    gtol=GTOL, x_scale=1.0,
                 )  # fmt: skip
             except EvaluationLimit:
                 raise
@@ -371,8 +399,7 @@ def fit_stage(
         u_opt = np.array([p.to_internal(float(v)) for p, v in zip(params, x_opt, strict=True)])
         pts = _fd_points(u_opt, lo, hi, fd_step)
         evs = evaluator.evaluate(model, [to_x(p) for p, _ in pts])
-        for ev in evs:
-            record(ev, "uncertainty", objective)
+        record(evs, "uncertainty", objective)
         r0 = objective.residual(best)
         J = np.empty((r0.size, len(params)))
         for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):

@@ -1,0 +1,184 @@
+"""bunker.calibrate: a fit recovers the parameters of a synthetic measurement made by the model itself,
+the cache, the penalty of a failing evaluation, the outputs, bad input (CLI and Python)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bunker.calibrate import FIT_REDUCED_OVERRIDES, CalibrationError, calibrate
+from bunker.errors import ArgumentError, DataError
+from bunker.spec import SpecError, load_setup
+
+STOP = 5.0  # s: fig20's input steps at 3.9 s; 1.1 s of turning on sandy loam
+TRUTH = {"terrain.soils.sandy_loam.K": 0.034, "terrain.soils.sandy_loam.phi_deg": 23.0}
+SIGNALS = ["yaw_rate", "v_forward", "vx"]
+
+
+@pytest.fixture(scope="module")
+def measured(tmp_path_factory, data_dir):
+    """measured.csv of the reduced model (fit settings) at TRUTH, fig20 0-6 s, no noise."""
+    from bunker.reduced import run_reduced
+
+    setup = load_setup("fig20", overrides=[*FIT_REDUCED_OVERRIDES, *(f"{k}={v}" for k, v in TRUTH.items())])
+    sig = run_reduced(setup, data_dir=data_dir, stop_time=STOP).signals
+    path = tmp_path_factory.mktemp("calib") / "measured.csv"
+    sig[["t", *SIGNALS, "yaw"]].to_csv(path, index=False, float_format="%.12g")
+    return path
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory, measured, data_dir):
+    out = tmp_path_factory.mktemp("calib_out") / "fit"
+    seen = []
+    res = calibrate(
+        ["fig20"], [measured], list(TRUTH), signals=SIGNALS, data_dir=data_dir, out=out, workers=2,
+        progress=seen.append,
+    )  # fmt: skip
+    return res, out, seen
+
+
+def test_recovers_parameters(fitted):
+    res, _, seen = fitted
+    assert res.status == "converged"
+    for path, v in TRUTH.items():
+        assert res.optimum[path] == pytest.approx(v, rel=2e-3), path
+    before = res.tic_before["reduced"]["tic"]["fig20"]
+    after = res.tic_after["reduced"]["tic"]["fig20"]
+    assert set(after) == set(SIGNALS)
+    assert all(after[s] < 1e-3 < before[s] for s in SIGNALS)
+    assert seen and seen[-1]["evaluations"] == len(res.history) and seen[-1]["best"] < 1e-5
+    assert {h["phase"] for h in res.history} >= {"start", "fit", "jacobian", "uncertainty"}
+
+
+def test_outputs_parse_and_fitted_yaml_is_an_override_file(fitted):
+    res, out, _ = fitted
+    assert sorted(p.name for p in out.iterdir()) == [
+        "cache.json",
+        "calibration.json",
+        "calibration.png",
+        "fitted.yaml",
+    ]
+    assert not out.with_name(out.name + ".partial.json").exists()
+    doc = json.loads((out / "calibration.json").read_text())
+    assert doc["format"] == "bunker-calibration/1" and doc["status"] == "converged"
+    assert doc["start"]["terrain.soils.sandy_loam.K"] == 0.025
+    stage = doc["stages"][0]
+    assert set(stage["standard_error"]) == set(TRUTH)
+    corr = np.array(stage["correlation"], float)
+    assert corr.shape == (2, 2) and np.allclose(np.diag(corr), 1.0) and np.allclose(corr, corr.T)
+    assert len(doc["history"]) == doc["evaluations"] == len(res.history)
+    setup = load_setup("fig20", overrides=[f"@{out / 'fitted.yaml'}"])
+    soil = setup.terrain.soils[0]
+    assert soil.name == "sandy_loam"
+    assert soil.K == pytest.approx(res.optimum["terrain.soils.sandy_loam.K"], rel=1e-12)
+    assert math.degrees(math.atan(soil.tanphi)) == pytest.approx(
+        res.optimum["terrain.soils.sandy_loam.phi_deg"]
+    )
+
+
+def test_rerun_hits_the_cache(fitted, measured, data_dir):
+    res, out, _ = fitted
+    again = calibrate(
+        ["fig20"], [measured], list(TRUTH), signals=SIGNALS, data_dir=data_dir, out=out, workers=1
+    )
+    assert all(h["cached"] for h in again.history)
+    assert again.optimum == res.optimum
+    assert any("evaluations loaded" in n for n in again.settings["cache"])
+
+
+def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, data_dir):
+    # kphi of a few 1e3 N/m^(n+2): the vehicle sinks and Newton fails (fig20 0-5 s: at 6.8e3, not at
+    # 955 or 8.9e4), a point of this 3-point Latin hypercube in ln(kphi)
+    out = tmp_path / "fit"
+    res = calibrate(
+        ["fig20"], [measured], ["terrain.soils.sandy_loam.kphi"], bounds=["terrain.soils.sandy_loam.kphi=1e2:2e6"],
+        signals=SIGNALS, data_dir=data_dir, out=out, workers=1, global_starts=3, max_evaluations=6,
+    )  # fmt: skip
+    failed = [h for h in res.history if h["status"] == "failed"]
+    assert failed and all("did not converge" in h["reason"] for h in failed)
+    assert all(h["merit"] is None and h["tic"] == {} for h in failed)
+    assert res.stages[0].best_eval.ok and res.optimum["terrain.soils.sandy_loam.kphi"] > 1e5
+    assert res.status == "evaluation_limit"
+    assert any("evaluation limit (6)" in w for w in res.warnings)
+    assert (out / "fitted.yaml").is_file()
+
+
+def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, data_dir):
+    out = tmp_path / "fit"
+    out.mkdir()
+    (out / "fitted.yaml").write_text("old\n")
+    with pytest.raises(CalibrationError, match="fails at the start.*did not converge"):
+        calibrate(
+            ["fig20"], [measured], ["terrain.soils.sandy_loam.K"], overrides=["terrain.soils.sandy_loam.kphi=1e3"],
+            signals=SIGNALS, data_dir=data_dir, out=out, workers=1,
+        )  # fmt: skip
+    assert (out / "fitted.yaml").read_text() == "old\n"
+    partial = json.loads((tmp_path / "fit.partial.json").read_text())
+    assert "did not converge" in partial["error"] and partial["history"][0]["status"] == "failed"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"fit": ["terrain.soils.sandy_loam.kphx"]}, SpecError, "close matches: kphi"),
+        ({"fit": ["terrain.soil_inside"]}, ArgumentError, "not a finite number"),
+        (
+            {"bounds": ["terrain.soils.sandy_loam.K=0.03:0.05"]},
+            ArgumentError,
+            "exclude its start value 0.025",
+        ),
+        ({"bounds": ["terrain.soils.sandy_loam.K=0.05:0.03"]}, ArgumentError, "lo < hi"),
+        ({"bounds": ["terrain.soils.sandy_loam.K=a:b"]}, ArgumentError, "not numbers"),
+        (
+            {"bounds": ["terrain.soils.sandy_loam.n=0.5:1"]},
+            ArgumentError,
+            "not fitted: terrain.soils.sandy_loam.n",
+        ),
+        (
+            {
+                "bounds": ["terrain.soils.sandy_loam.phi_deg=-5:30"],
+                "fit": ["terrain.soils.sandy_loam.phi_deg"],
+            },
+            ArgumentError,
+            "lower bounds.*phi_deg",
+        ),  # fmt: skip
+        ({"signals": ["sinkage_left"]}, DataError, r"lacks the signal\(s\) \['sinkage_left'\]"),
+        ({"signals": ["no_such_signal"]}, DataError, "not signal columns"),
+        ({"model": "exact"}, ArgumentError, "reduced, full, reduced-then-full"),
+        ({"measured": []}, ArgumentError, "one --measured per --experiment"),
+        ({"max_evaluations": 0}, ArgumentError, "max_evaluations"),
+    ],
+)
+def test_bad_input(tmp_path, measured, kwargs, error, match):
+    args = {"fit": ["terrain.soils.sandy_loam.K"], "signals": SIGNALS, "out": tmp_path / "o", **kwargs}
+    fit = args.pop("fit")
+    meas = args.pop("measured", [measured])
+    with pytest.raises(error, match=match):
+        calibrate(["fig20"], meas, fit, workers=1, **args)
+    assert not (tmp_path / "o").exists()
+
+
+def test_measured_without_time_or_missing_file(tmp_path):
+    bad = tmp_path / "m.csv"
+    pd.DataFrame({"yaw_rate": [0.0, 1.0]}).to_csv(bad, index=False)
+    with pytest.raises(DataError, match="no time column 't'"):
+        calibrate(["fig20"], [bad], ["terrain.soils.sandy_loam.K"], workers=1)
+    with pytest.raises(DataError, match="no such file"):
+        calibrate(["fig20"], [tmp_path / "none.csv"], ["terrain.soils.sandy_loam.K"], workers=1)
+
+
+def test_cli_bad_input_is_one_line(tmp_path, measured, capsys):
+    from bunker.cli import main
+
+    code = main([
+        "calibrate", "--experiment", "fig20", "--measured", str(measured), "--fit", "terrain.soils.sandy_loam.K",
+        "--bounds", "terrain.soils.sandy_loam.K=0.03:0.05", "--out", str(tmp_path / "o"), "--workers", "1",
+    ])  # fmt: skip
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert err.startswith("bunker calibrate: error:") and "exclude its start value" in err
