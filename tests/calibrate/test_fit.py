@@ -36,9 +36,15 @@ def fitted(tmp_path_factory, measured, data_dir):
     out = tmp_path_factory.mktemp("calib_out") / "fit"
     seen = []
     res = calibrate(
-        ["fig20"], [measured], list(TRUTH), signals=SIGNALS, data_dir=data_dir, out=out, workers=2,
+        ["fig20"],
+        [measured],
+        list(TRUTH),
+        signals=SIGNALS,
+        data_dir=data_dir,
+        out=out,
+        workers=2,
         progress=seen.append,
-    )  # fmt: skip
+    )
     return res, out, seen
 
 
@@ -96,9 +102,17 @@ def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, dat
     # 955 or 8.9e4), a point of this 3-point Latin hypercube in ln(kphi)
     out = tmp_path / "fit"
     res = calibrate(
-        ["fig20"], [measured], ["terrain.soils.sandy_loam.kphi"], bounds=["terrain.soils.sandy_loam.kphi=1e2:2e6"],
-        signals=SIGNALS, data_dir=data_dir, out=out, workers=1, global_starts=3, max_evaluations=6,
-    )  # fmt: skip
+        ["fig20"],
+        [measured],
+        ["terrain.soils.sandy_loam.kphi"],
+        bounds=["terrain.soils.sandy_loam.kphi=1e2:2e6"],
+        signals=SIGNALS,
+        data_dir=data_dir,
+        out=out,
+        workers=1,
+        global_starts=3,
+        max_evaluations=6,
+    )
     failed = [h for h in res.history if h["status"] == "failed"]
     assert failed and all("did not converge" in h["reason"] for h in failed)
     assert all(h["merit"] is None and h["tic"] == {} for h in failed)
@@ -114,9 +128,15 @@ def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, 
     (out / "fitted.yaml").write_text("old\n")
     with pytest.raises(CalibrationError, match="fails at the start.*did not converge"):
         calibrate(
-            ["fig20"], [measured], ["terrain.soils.sandy_loam.K"], overrides=["terrain.soils.sandy_loam.kphi=1e3"],
-            signals=SIGNALS, data_dir=data_dir, out=out, workers=1,
-        )  # fmt: skip
+            ["fig20"],
+            [measured],
+            ["terrain.soils.sandy_loam.K"],
+            overrides=["terrain.soils.sandy_loam.kphi=1e3"],
+            signals=SIGNALS,
+            data_dir=data_dir,
+            out=out,
+            workers=1,
+        )
     assert (out / "fitted.yaml").read_text() == "old\n"
     partial = json.loads((tmp_path / "fit.partial.json").read_text())
     assert "did not converge" in partial["error"] and partial["history"][0]["status"] == "failed"
@@ -146,7 +166,7 @@ def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, 
             },
             ArgumentError,
             "lower bounds.*phi_deg",
-        ),  # fmt: skip
+        ),
         ({"signals": ["sinkage_left"]}, DataError, r"lacks the signal\(s\) \['sinkage_left'\]"),
         ({"signals": ["no_such_signal"]}, DataError, "not signal columns"),
         ({"model": "exact"}, ArgumentError, "reduced, full, reduced-then-full"),
@@ -175,10 +195,23 @@ def test_measured_without_time_or_missing_file(tmp_path):
 def test_cli_bad_input_is_one_line(tmp_path, measured, capsys):
     from bunker.cli import main
 
-    code = main([
-        "calibrate", "--experiment", "fig20", "--measured", str(measured), "--fit", "terrain.soils.sandy_loam.K",
-        "--bounds", "terrain.soils.sandy_loam.K=0.03:0.05", "--out", str(tmp_path / "o"), "--workers", "1",
-    ])  # fmt: skip
+    code = main(
+        [
+            "calibrate",
+            "--experiment",
+            "fig20",
+            "--measured",
+            str(measured),
+            "--fit",
+            "terrain.soils.sandy_loam.K",
+            "--bounds",
+            "terrain.soils.sandy_loam.K=0.03:0.05",
+            "--out",
+            str(tmp_path / "o"),
+            "--workers",
+            "1",
+        ]
+    )
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1
     assert err.startswith("bunker calibrate: error:") and "exclude its start value" in err
