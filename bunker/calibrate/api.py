@@ -142,6 +142,7 @@ def calibrate(
     seed: int = 0,
     fit_settings: bool = True,
     fd_step: float = FD_STEP,
+    speculative: bool | None = None,
     progress: Callable[[dict], None] | None = None,
     figure: bool = True,
 ) -> CalibrationResult:
@@ -175,6 +176,8 @@ def calibrate(
         seed: seed of the Latin hypercube's generator.
         fit_settings: apply :data:`bunker.calibrate.fit.FIT_REDUCED_OVERRIDES` to the reduced model.
         fd_step: forward-difference step in the internal coordinates.
+        speculative: evaluate each trial point's difference points with it
+            (:func:`bunker.calibrate.fit.fit_stage`); None: when ``workers > 1``.
         progress: called after every batch of evaluations with ``{"model", "evaluations", "best",
             "best_rms_tic", "elapsed_s"}``.
         figure: write ``calibration.png``.
@@ -321,6 +324,7 @@ def calibrate(
                 stage = fit_stage(
                     stage_model, params, start, ev, objective, record, budgets[stage_model],
                     global_starts=int(global_starts) if not stages else 0, rng=rng, fd_step=fd_step,
+                    speculative=workers > 1 if speculative is None else bool(speculative),
                 )  # fmt: skip
             stages.append(stage)
             objectives[stage_model] = objective

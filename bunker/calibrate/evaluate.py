@@ -323,6 +323,33 @@ class Evaluator:
             sims.append(vals)
         return Evaluation(model, x, True, "", sims, wall)
 
+    def _run(self, jobs: list[Job]) -> list[tuple]:
+        """The results of :func:`simulate_job` for ``jobs`` (in this process or the pool).
+
+        A worker process that dies (a crash, a signal) breaks the pool: the batch is then run again
+        one job at a time, each in a fresh pool, and a job that kills its worker again is a failed run
+        with that reason.
+        """
+        if self.workers == 1:
+            return [simulate_job(j) for j in jobs]
+        try:
+            return list(self._pool_of().map(simulate_job, jobs))
+        except cf.process.BrokenProcessPool:
+            self._reset()
+        out = []
+        for j in jobs:
+            try:
+                out.append(self._pool_of().submit(simulate_job, j).result())
+            except cf.process.BrokenProcessPool:
+                self._reset()
+                out.append((None, "the worker process died during the simulation (crash or signal)", 0.0))
+        return out
+
+    def _reset(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
     def evaluate(self, model: str, xs: Sequence[Sequence[float]]) -> list[Evaluation]:
         """The evaluations of parameter vectors (physical values, fit order), from the cache or simulated.
 
@@ -341,10 +368,7 @@ class Evaluator:
         if todo:
             vecs = list(todo.values())
             jobs = [j for x, _ in vecs for j in self.jobs(model, x)]
-            if self.workers == 1:
-                results = [simulate_job(j) for j in jobs]
-            else:
-                results = list(self._pool_of().map(simulate_job, jobs))
+            results = self._run(jobs)
             k = len(self.cases)
             for n, (x, idx) in enumerate(vecs):
                 ev = self._collect(model, x, results[n * k : (n + 1) * k])

@@ -82,6 +82,9 @@ XTOL = 1.0e-6
 GTOL = 1.0e-8
 """Gradient tolerance of a run."""
 
+X_SCALE: float | str = 1.0
+"""``x_scale`` of :func:`scipy.optimize.least_squares` (the internal coordinates are of order 1)."""
+
 PENALTY_TIC = 2.0
 """TIC given to every signal of a failed evaluation (a TIC is at most 1)."""
 
@@ -245,24 +248,32 @@ class _Counter:
         self.best: Evaluation | None = None
         self.best_merit = math.inf
 
-    def __call__(self, xs: Sequence[np.ndarray], phase: str) -> list[Evaluation]:
+    def fits(self, xs: Sequence[np.ndarray]) -> bool:
+        """Whether evaluating ``xs`` stays within the limit."""
         from bunker.calibrate.evaluate import vector_key
 
+        new = {vector_key(self.model, x) for x in xs} - self.seen
+        return self.limit is None or self.n + len(new) <= self.limit
+
+    def __call__(self, xs: Sequence[np.ndarray], phase: str | Sequence[str]) -> list[Evaluation]:
+        from bunker.calibrate.evaluate import vector_key
+
+        phases = [phase] * len(xs) if isinstance(phase, str) else list(phase)
         keys = [vector_key(self.model, x) for x in xs]
         new = {k for k in keys if k not in self.seen}
         if self.limit is not None and self.n + len(new) > self.limit:
             raise EvaluationLimit
         evs = self.evaluator.evaluate(self.model, xs)
         fresh, done = [], set()
-        for k, ev in zip(keys, evs, strict=True):
+        for k, ev, ph in zip(keys, evs, phases, strict=True):
             if k in new and k not in done:
-                fresh.append(ev)
+                fresh.append((ev, ph))
                 done.add(k)
         self.seen |= new
         self.n += len(fresh)
-        if fresh:
-            self.record(fresh, phase, self.objective)
-        for ev in fresh:
+        for ph in dict.fromkeys(ph for _, ph in fresh):
+            self.record([ev for ev, q in fresh if q == ph], ph, self.objective)
+        for ev, _ in fresh:
             if ev.ok:
                 merit = self.objective.merit(ev)
                 if merit < self.best_merit:
@@ -293,6 +304,7 @@ def fit_stage(
     rng: np.random.Generator | None = None,
     fd_step: float = FD_STEP,
     tolerance: float = FTOL,
+    speculative: bool = False,
 ) -> Stage:
     """Fit with one model from ``start`` (parameter units); see the module docstring.
 
@@ -307,6 +319,10 @@ def fit_stage(
         global_starts: Latin-hypercube points evaluated with the start (0: none).
         rng: the generator of the Latin hypercube.
         fd_step: forward-difference step in the internal coordinates.
+        speculative: evaluate the forward-difference points of every trial point in the same batch as
+            the trial (the optimiser asks for them next unless it rejects the step): with more workers
+            than one a step takes one round of the pool instead of two or more, at the cost of ``p``
+            wasted evaluations per rejected step.
         tolerance: ``ftol`` of :func:`scipy.optimize.least_squares` (relative decrease of the cost
             below which a run stops; ``xtol`` and ``gtol`` are :data:`XTOL`, :data:`GTOL`).
 
@@ -332,8 +348,15 @@ def fit_stage(
 
         sample = qmc.LatinHypercube(d=len(params), seed=rng if rng is not None else np.random.default_rng(0))
         starts += [to_x(lo + s * (hi - lo)) for s in sample.random(global_starts)]
+    more = (
+        []
+        if global_starts > 0 or not speculative
+        else [to_x(p) for p, _ in _fd_points(to_int(x0), lo, hi, fd_step)]
+    )
+    if more and not count.fits(starts + more):
+        more = []
     try:
-        first = count(starts, "start")
+        first = count(starts + more, ["start"] * len(starts) + ["jacobian"] * len(more))[: len(starts)]
     except EvaluationLimit:
         raise CalibrationError(
             f"calibrate ({model}): the evaluation limit {max_evaluations} is below the "
@@ -349,7 +372,12 @@ def fit_stage(
     u = to_int(begin.x)
 
     def fun(v: np.ndarray) -> np.ndarray:
-        return objective.residual(count([to_x(v)], "fit")[0])
+        xs = [to_x(v)]
+        if speculative:  # the difference points of the trial in the same batch (see the Args)
+            more = [to_x(p) for p, _ in _fd_points(v, lo, hi, fd_step)]
+            if count.fits(xs + more):
+                return objective.residual(count(xs + more, ["fit"] + ["jacobian"] * len(more))[0])
+        return objective.residual(count(xs, "fit")[0])
 
     def jac(v: np.ndarray) -> np.ndarray:
         r0 = objective.residual(count([to_x(v)], "fit")[0])
@@ -366,7 +394,7 @@ def fit_stage(
             try:
                 res = least_squares(
                     fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=XTOL,
-                    gtol=GTOL, x_scale=1.0,
+                    gtol=GTOL, x_scale=X_SCALE,
                 )  # fmt: skip
             except EvaluationLimit:
                 raise
