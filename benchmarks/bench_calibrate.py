@@ -1,4 +1,4 @@
-"""What a calibration costs: a 3-parameter fit of a 20 s sandy-loam recording, reduced model (issue 13, item 5).
+"""What a calibration costs: 3 soil constants fitted to a 20 s sandy-loam recording (issue 13, item 5).
 
     python benchmarks/bench_calibrate.py [--stop 20] [--workers 2] [--global-starts 0] [--out DIR]
         [--data-dir DIR] [--json OUT]
@@ -15,7 +15,8 @@ measurement's reading, every evaluation, the outputs; the belt path and the comp
 the synthetic run), the evaluations (simulated and from the cache), the recovered values and their
 relative errors, the TIC before and after, the CPU count and the 1-minute load average before and
 after, and the CPU time of this process and of the worker processes (a machine shared with other
-jobs stretches the wall time, not the CPU time). ``--json OUT`` writes them (``benchmarks/figures.py measure calibrate``).
+jobs stretches the wall time, not the CPU time). ``--json OUT`` writes them
+(``benchmarks/figures.py measure calibrate``).
 """
 
 from __future__ import annotations
