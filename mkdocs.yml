@@ -47,5 +47,6 @@ nav:
   - Parameters and provenance: parameters.md
   - Command line: cli.md
   - Pipeline and config: pipeline.md
+  - Calibration: calibration.md
   - Benchmarks: benchmarks.md
   - API reference: reference.md

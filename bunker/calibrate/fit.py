@@ -1,6 +1,6 @@
 """Fit model parameters to measurements: the objective of eq. 6, least squares, uncertainty.
 
-Objective (docs/calibration.md; TIC is eq. 6 of docs/model.md §14): for every experiment ``e`` and
+Objective (docs/calibration.md; TIC is eq. 6, docs/model.md §12.2): for every experiment ``e`` and
 fitted signal ``k``, on the measurement's grid (the alignment of scoring), the residuals
 
     r_ek,i = (s_ek,i - m_ek,i) / (||s_ek^ref|| + ||m_ek||)
