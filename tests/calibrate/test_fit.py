@@ -215,3 +215,28 @@ def test_cli_bad_input_is_one_line(tmp_path, measured, capsys):
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1
     assert err.startswith("bunker calibrate: error:") and "exclude its start value" in err
+
+
+@pytest.mark.slow
+def test_reduced_then_full_reports_both_optima(tmp_path, measured, data_dir):
+    res = calibrate(
+        ["fig20"],
+        [measured],
+        ["terrain.soils.sandy_loam.K"],
+        signals=["yaw_rate", "v_forward"],
+        model="reduced-then-full",
+        full_evaluations=3,
+        data_dir=data_dir,
+        out=tmp_path / "fit",
+        workers=2,
+    )
+    assert [s.model for s in res.stages] == ["reduced", "full"]
+    assert res.stages[0].optimum[0] == pytest.approx(TRUTH["terrain.soils.sandy_loam.K"], rel=2e-3)
+    cmp = res.comparison
+    row = cmp["parameters"][0]
+    assert row["path"] == "terrain.soils.sandy_loam.K" and row["reduced"] == res.stages[0].optimum[0]
+    assert row["full"] == res.optimum["terrain.soils.sandy_loam.K"]
+    assert cmp["full_evaluations"] <= 3 and cmp["full_sum_tic2_at_reduced_optimum"] is not None
+    assert {h["model"] for h in res.history} == {"reduced", "full"}
+    doc = json.loads((tmp_path / "fit" / "calibration.json").read_text())
+    assert doc["comparison"]["full_status"] in ("converged", "evaluation_limit")
