@@ -162,14 +162,16 @@ def calibrate(
             measurement has.
         out: output directory (``fitted.yaml``, ``calibration.json``, ``calibration.png``,
             ``cache.json``), written as a whole at the end; None: nothing written.
-        variant, overrides, params_dir: as :func:`bunker.spec.load_setup` (``overrides`` are applied
-            to every evaluation, before the fitted values).
+        variant, overrides, params_dir: as :func:`bunker.spec.load_setup` (``overrides``, strings
+            ``path=value`` or ``@file``, are applied to every evaluation before the fitted values).
         data_dir: the published files (recorded inputs), as :func:`bunker.sim.run.run`; None: as
             ``bunker simulate``, ``$BUNKER_DATA_DIR`` or ``raw_data/published``
             (:func:`bunker.published.default_data_dir`); without the recording a run uses the
             commanded profile.
         workers: processes for the evaluations (default ``os.cpu_count()``; 1: this process).
-        max_evaluations: evaluations of the reduced (or only) stage, cache hits included.
+        max_evaluations: evaluations of the reduced (or only) stage, cache hits included (and
+            besides them the ``p`` difference points at the optimum for the uncertainty, unless
+            already evaluated).
         full_evaluations: full-model evaluations of ``reduced-then-full`` (None: ``2 (p + 1) + 1``).
         global_starts: Latin-hypercube points evaluated with the start (0: start from the setup's
             values only).
@@ -230,7 +232,10 @@ def calibrate(
 
         data_dir = default_data_dir()
     data_dir_s = str(data_dir)
-    user_overrides = [str(o) for o in overrides]
+    from bunker.spec import expand_overrides
+
+    # override files (@file) read once: their values enter the cache key and every evaluation
+    user_overrides = list(expand_overrides([str(o) for o in overrides])[0])
 
     meas = [load_measurement(e, m, signals) for e, m in zip(experiments, measured, strict=True)]
     paths = [str(p) for p in fit]

@@ -108,7 +108,7 @@ def load_measurement(
     if "t" not in df:
         raise DataError(f"{where}: no time column 't'; columns: {list(df.columns)}")
     if signals:
-        unknown = [s for s in signals if s not in COLUMNS]
+        unknown = [s for s in signals if s not in COLUMNS or s == "t"]
         if unknown:
             raise DataError(f"signals {unknown} are not signal columns (bunker/columns.py)")
         want = list(signals)
