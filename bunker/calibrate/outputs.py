@@ -45,7 +45,7 @@ FORMAT = "bunker-calibration/1"
 OUT_FILES = ("fitted.yaml", "calibration.json", "calibration.png", "cache.json")
 """The files a fit owns in its output directory."""
 
-CHECKPOINT_INTERVAL = 5.0
+CHECKPOINT_INTERVAL = 30.0
 """Seconds between rewrites of ``<out>.partial.json``."""
 
 
