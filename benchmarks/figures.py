@@ -15,8 +15,9 @@ Usage:
 replace the default arguments), samples the load average every 2 s while it runs, and records the
 value with the date, the commit (``+dirty`` when the tree has changes), the command, the cores and the
 mean and peak 1-minute load average, first in the figure's list, then renders the tables. Figures:
-``full_rtf``, ``reduced_speed``, ``reduced_loop``, ``reproduction``. Timings on a shared machine
-scatter: compare figures measured under the same load, and say so when quoting one.
+``full_rtf``, ``reduced_speed``, ``reduced_loop``, ``reproduction``, ``plant_follower``, ``calibrate``.
+Timings on a shared machine scatter: compare figures measured under the same load, and say so when
+quoting one.
 """
 
 from __future__ import annotations
@@ -136,6 +137,15 @@ def _plant_follower(report: dict) -> str:
     )
 
 
+def _calibrate(report: dict) -> str:
+    worst = max(abs(v) for v in report["relative_error"].values())
+    cpu = report["cpu_time_parent_s"] + report["cpu_time_workers_s"]
+    return (
+        f"{report['wall_time_s']:.0f} s wall, CPU {cpu:.0f} s ({report['evaluations']} evaluations, "
+        f"{report['workers']} workers; {report['status']}, values within {worst:.1e})"
+    )
+
+
 def _reproduction(summary: dict) -> str:
     jobs = sum(r["jobs"] for r in summary["rules"].values())
     return f"{summary['wall_s'] / 60:.1f} min ({summary['wall_s']:.0f} s, {jobs} jobs)"
@@ -147,6 +157,7 @@ EXTRACT = {
     "reduced_loop": _reduced_loop,
     "reproduction": _reproduction,
     "plant_follower": _plant_follower,
+    "calibrate": _calibrate,
 }
 """How each figure's value is read from its benchmark's ``--json`` output."""
 
