@@ -55,12 +55,15 @@ __all__ = [
     "fit_stage",
 ]
 
-FD_STEP = 1.0e-3
-"""Forward-difference step in the internal coordinates: 0.1 % of a log-scale parameter, 0.1 % of the
+FD_STEP = 1.0e-2
+"""Forward-difference step in the internal coordinates: 1 % of a log-scale parameter, 1 % of the
 bounds' range of a linear one. Measured on fig20 (20 s, sandy loam, reduced model with
 :data:`FIT_REDUCED_OVERRIDES`): relative changes of kphi from 1e-4 to 1e-2 give the same derivative of
 the signals within 10 %, 1e-6 does not (noise ~1e-5 of the signal norm); with the production settings
-the signals jump by ~1 % at any step (the variable step's sequence changes), see docs/calibration.md."""
+the signals jump by ~1 % at any step (the variable step's sequence changes), see docs/calibration.md.
+Of the steps 1e-3 and 1e-2, 1e-2 fits kphi, K and phi_deg of a synthetic fig20 0-10 s recording in 47
+evaluations instead of 91 (the less noisy Jacobian; benchmarks/bench_calibrate.py --stop 10), with
+errors below 1e-4."""
 
 FIT_REDUCED_OVERRIDES = (
     "reduced.step_size_s=1e-2",
