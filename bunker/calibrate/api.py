@@ -110,11 +110,11 @@ def _start_values(
 
 def _check_paths(experiments, params: Sequence[FitParameter], variant, overrides, params_dir) -> None:
     """Every experiment loads with the fitted paths set to their bounds (range checks before the fit)."""
-    from bunker.spec import SpecError, load_setup
+    from bunker.spec import SpecError, format_override, load_setup
 
     for e in experiments:
         for bound in ("lower", "upper"):
-            sets = [f"{p.path}={getattr(p, bound)!r}" for p in params]
+            sets = [format_override(p.path, float(getattr(p, bound))) for p in params]
             try:
                 load_setup(e, variant, [*overrides, *sets], params_dir)
             except SpecError as exc:

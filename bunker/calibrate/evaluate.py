@@ -277,7 +277,10 @@ class Evaluator:
 
     def jobs(self, model: str, x: Sequence[float]) -> list[Job]:
         """The simulations of one parameter vector."""
-        fitted = tuple(f"{p}={float(v)!r}" for p, v in zip(self.paths, x, strict=True))
+        from bunker.spec import format_override
+
+        # format_override: a text that reads back as the same float (1e-05 would be a YAML 1.1 string)
+        fitted = tuple(format_override(p, float(v)) for p, v in zip(self.paths, x, strict=True))
         return [
             Job(
                 model,

@@ -37,7 +37,15 @@ if TYPE_CHECKING:
     from bunker.calibrate.api import CalibrationResult
     from bunker.calibrate.fit import Objective
 
-__all__ = ["FORMAT", "OUT_FILES", "Checkpoint", "fitted_yaml", "history_row", "partial_path", "write_outputs"]
+__all__ = [
+    "FORMAT",
+    "OUT_FILES",
+    "Checkpoint",
+    "fitted_header",
+    "history_row",
+    "partial_path",
+    "write_outputs",
+]
 
 FORMAT = "bunker-calibration/1"
 """``format`` of calibration.json."""
@@ -128,30 +136,17 @@ class Checkpoint:
             self.path.unlink(missing_ok=True)
 
 
-def yaml_number(v: float) -> str:
-    """A float as YAML reads it back as the same float (``1e+20`` would be a string in YAML 1.1)."""
-    s = repr(float(v))
-    mant, e, exp = s.partition("e")
-    if e and "." not in mant:
-        s = f"{mant}.0e{exp}"
-    return s
-
-
-def fitted_yaml(result: CalibrationResult) -> str:
-    """The ``fitted.yaml`` text: the fitted values as ``path: value``, with a header of provenance."""
+def fitted_header(result: CalibrationResult) -> str:
+    """The comment header of ``fitted.yaml`` (provenance: experiments, model, status, overrides)."""
     s = result.settings
     lines = [
-        "# Parameters fitted by bunker calibrate (calibration.json beside this file has the details).",
-        f"# experiments: {', '.join(s['experiments'])}; model: {s['model']}; status: {result.status}",
+        "Parameters fitted by bunker calibrate (calibration.json beside this file has the details).",
+        f"experiments: {', '.join(s['experiments'])}; model: {s['model']}; status: {result.status}",
     ]
     if s["overrides"]:
-        lines.append(f"# fitted with these overrides in effect: {' '.join(s['overrides'])}")
-    lines.append(
-        "# use: bunker simulate EXPERIMENT --set-file fitted.yaml (or the pipeline's override files)"
-    )
-    for path, v in result.optimum.items():
-        lines.append(f"{path}: {yaml_number(v)}")
-    return "\n".join(lines) + "\n"
+        lines.append(f"fitted with these overrides in effect: {' '.join(s['overrides'])}")
+    lines.append("use: bunker simulate EXPERIMENT --set-file fitted.yaml (or the pipeline's override_files)")
+    return "\n".join(lines)
 
 
 def _stage_json(result: CalibrationResult, k: int) -> dict:
@@ -233,10 +228,11 @@ def _json_default(o: Any) -> Any:
 def write_outputs(result: CalibrationResult, out_dir: Path, cache: Cache, figure: bool = True) -> None:
     """Write the output set into ``out_dir`` as one change (module docstring)."""
     from bunker.atomic import atomic_dir
+    from bunker.spec import write_override_file
 
     doc = result_json(result)
     with atomic_dir(out_dir, owns=OUT_FILES) as tmp:
-        (tmp / "fitted.yaml").write_text(fitted_yaml(result))
+        write_override_file(tmp / "fitted.yaml", result.optimum, fitted_header(result))
         (tmp / "calibration.json").write_text(
             json.dumps(doc, indent=1, default=_json_default, allow_nan=False) + "\n"
         )
