@@ -407,7 +407,12 @@ def fit_stage(
                 ) from exc
             nfev += int(res.nfev)
             message = str(res.message)
-            if res.status <= 0:
+            if res.status == 0:  # least_squares' own limit of objective evaluations (100 p)
+                u = res.x
+                status = "evaluation_limit"
+                message = f"the optimiser's own evaluation limit: {message}"
+                break
+            if res.status < 0:
                 raise CalibrationError(f"calibrate ({model}): the optimiser failed: {message}")
             u = res.x
             at = count([to_x(u)], "fit")[0]
@@ -419,18 +424,21 @@ def fit_stage(
             f"the evaluation limit ({max_evaluations}) was reached; the optimum is the best evaluation so far"
         )
     best = count.best if count.best is not None else start_eval
-    if status == "converged":
-        at = evaluator.evaluate(model, [to_x(u)])[0]
-        if at.ok and objective.merit(at) <= count.best_merit * (1 + 1e-12):
-            best = at
+    at = evaluator.evaluate(model, [to_x(u)])[0]  # evaluated already (the optimiser's last point)
+    if at.ok and objective.merit(at) <= count.best_merit * (1 + 1e-12):
+        best = at
     x_opt = best.x.copy()
     jac_u = None
     if best.ok:
         objective.set_weights(best)
         u_opt = np.array([p.to_internal(float(v)) for p, v in zip(params, x_opt, strict=True)])
         pts = _fd_points(u_opt, lo, hi, fd_step)
+        from bunker.calibrate.evaluate import vector_key
+
         evs = evaluator.evaluate(model, [to_x(p) for p, _ in pts])
-        record(evs, "uncertainty", objective)
+        fresh = [ev for ev in evs if vector_key(model, ev.x) not in count.seen]
+        if fresh:
+            record(fresh, "uncertainty", objective)
         r0 = objective.residual(best)
         J = np.empty((r0.size, len(params)))
         for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):
