@@ -180,8 +180,10 @@ def calibrate(
         fd_step: forward-difference step in the internal coordinates.
         speculative: evaluate each trial point's difference points with it
             (:func:`bunker.calibrate.fit.fit_stage`); None: when ``workers > 1``.
-        progress: called after every batch of evaluations with ``{"model", "evaluations", "best",
-            "best_rms_tic", "elapsed_s"}``.
+        progress: called after every batch of evaluations with ``{"model", "evaluations",
+            "simulated", "best", "best_rms_tic", "elapsed_s"}`` (evaluations of the whole fit, of them
+            simulated rather than cached; the best ``sum TIC^2`` and rms TIC of the current model;
+            elapsed wall time [s]).
         figure: write ``calibration.png``.
 
     Returns:
@@ -294,11 +296,12 @@ def calibrate(
             history.append(outputs.history_row(len(history), ev, phase, params, objective, elapsed()))
         checkpoint.maybe_write()
         if progress is not None and history:
-            ok = [h for h in history if h["status"] == "ok"]
+            model_now = history[-1]["model"]
+            ok = [h for h in history if h["status"] == "ok" and h["model"] == model_now]
             best = min((h["merit"] for h in ok), default=math.nan)
             progress(
                 {
-                    "model": history[-1]["model"],
+                    "model": model_now,
                     "evaluations": len(history),
                     "simulated": sum(1 for h in history if not h["cached"]),
                     "best": best,
