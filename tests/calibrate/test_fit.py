@@ -226,6 +226,7 @@ def test_reduced_then_full_reports_both_optima(tmp_path, measured, data_dir):
         signals=["yaw_rate", "v_forward"],
         model="reduced-then-full",
         full_evaluations=3,
+        overrides=["terrain.soils.sandy_loam.phi_deg=23.0"],  # the truth's: only K is off
         data_dir=data_dir,
         out=tmp_path / "fit",
         workers=2,
