@@ -58,7 +58,9 @@ def test_recovers_parameters(fitted):
     assert set(after) == set(SIGNALS)
     assert all(after[s] < 1e-3 < before[s] for s in SIGNALS)
     assert seen and seen[-1]["evaluations"] == len(res.history) and seen[-1]["best"] < 1e-5
-    assert {h["phase"] for h in res.history} >= {"start", "fit", "jacobian", "uncertainty"}
+    # the optimum's difference points were evaluated with it (speculatively, 2 workers): no new ones
+    assert {h["phase"] for h in res.history} == {"start", "fit", "jacobian"}
+    assert len({tuple(h["x"].values()) for h in res.history}) == len(res.history)
 
 
 def test_outputs_parse_and_fitted_yaml_is_an_override_file(fitted):
