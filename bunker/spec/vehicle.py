@@ -372,6 +372,41 @@ def grouser_layout(n: int, total_length: float, count: int, pitch: float, length
     return {"has": has, "cm1": cm1, "cm2": cm2, "lg": lg, "fr": fr, "fl": fl}
 
 
+def element_at_arc(n: int, total_length: float, s: float) -> int:
+    """The element (0-based) of an n-element track whose span holds the arc length s.
+
+    Element i spans [i l_e, (i + 1) l_e) along the loop from element 1's frame_a (docs/model.md §6.6),
+    l_e = total_length / n; s is wrapped onto the loop.
+
+    Args:
+        n: elements per track; total_length: track length [m]; s: arc length [m].
+    """
+    le = total_length / n
+    return int(math.floor(round((s % total_length) / le, 9))) % n
+
+
+def equivalent_element(track: TrackSpec, element: int, n: int) -> int:
+    """The element of an n-element copy of ``track`` that carries the same piece of the belt.
+
+    The piece is the centre of ``element``'s grouser part (cm2, docs/model.md §6.5), or its middle when
+    it carries none: the material point a sinkage sensor on that element follows. With the grousers laid
+    at their physical pitch (:func:`grouser_layout`) the returned element carries part of the same
+    grouser, so a signal such as ``sinkage_grouser13_*`` compares like with like across element counts.
+
+    Args:
+        track: the track the element belongs to; element: its index (0-based); n: the other element count.
+
+    Raises:
+        SpecError: ``element`` is not an element of ``track``.
+    """
+    if not 0 <= element < track.n:
+        raise SpecError(
+            f"element {element} is not an element of the {track.n}-element track (0 ... {track.n - 1})"
+        )
+    local = track.grouser_cm2[element] if track.grouser_has[element] else 0.5 * track.element_length
+    return element_at_arc(n, track.total_length, element * track.element_length + local)
+
+
 def resample_layout(xz: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Initial layout of n elements resampled from a published closed layout (frame_a points).
 
