@@ -7,9 +7,10 @@ Usage:
 For each experiment it runs the full model with 80 elements per track and with ``--n`` elements
 (``vehicle.track.n_elements``: the published layout resampled, the grousers re-laid at their pitch,
 per-length properties kept; docs/model.md §6.7), both on the recorded input over the experiment's
-window (fig15 and fig20 0-12 s, fig18 whole), and prints the TIC of the finer run against the 80-element
-one for yaw, yaw rate, speed, vx, vy, the sensor grouser's sinkage (the sensor element follows its
-grouser: :func:`bunker.spec.vehicle.equivalent_element`) and the per-track mean sinkage. Runs are
+window (fig15 and fig18 0-12 s, fig20 0-8 s: each turn's first 4-8 s), and prints the TIC of the
+finer run against the 80-element one for yaw, yaw rate, speed, vx, vy, the sensor grouser's sinkage
+(the sensor element follows its grouser: :func:`bunker.spec.vehicle.equivalent_element`) and the
+per-track mean sinkage. Runs are
 kept as ``DIR/<experiment>_<variant>_<n>/signals.csv`` (default ``/tmp/bunker_element_count``) and
 read back when present, so the table can be re-printed without simulating.
 
@@ -30,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 REPO = Path(__file__).resolve().parents[1]
-WINDOWS = {"fig15": 12.0, "fig16": 12.0, "fig18": None, "fig20": 12.0}
+WINDOWS = {"fig15": 12.0, "fig16": 12.0, "fig18": 12.0, "fig20": 8.0}
 """Simulated window per experiment [s] (None: the whole experiment)."""
 SIGNALS = ("yaw", "yaw_rate", "speed", "vx", "vy")
 SINKAGE = ("sinkage_grouser13_left", "sinkage_grouser13_right", "sinkage_left", "sinkage_right")

@@ -5,7 +5,7 @@ Usage:
         [--json OUT]
 
 Item 4, where the backward drift and the different track slips come from. Over the steady part of
-the pivot (t >= 8 s) it prints the mean forward speed of RP in the chassis frame (``v_forward``, the
+the pivot (t >= 6 s) it prints the mean forward speed of RP in the chassis frame (``v_forward``, the
 drift), the lateral one, the yaw rate, the slips of both tracks and the ICR's x, for
 - the full model: ``as_published`` and ``corrected`` at 80 elements, ``corrected`` at ``--n``;
 - the reduced model (rigid belt, same soil law): both variants as they are and with the input
@@ -19,7 +19,8 @@ drift), the lateral one, the yaw rate, the slips of both tracks and the ICR's x,
 Item 5, the reduced model against the full one on fig18: TIC of ``speed`` (what the pipeline's
 reduced_vs_full reports), and the measures that fit a turn on the spot: the RMSE and the mean
 difference of the drift (``v_forward``) and of the speed [m/s], with the full model's speed mean and
-fluctuation.
+fluctuation; the same after a 0.5 s moving mean (``*_mean``: the grouser-passing oscillation
+removed) and the correlation of the two speeds.
 
 Full-model runs are kept as ``DIR/fig18_<variant>_<n>/signals.csv`` (as in element_count.py) and
 read back when present.
@@ -39,8 +40,12 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from element_count import data_dir, signals_of  # noqa: E402
 
-T_STEADY = 8.0
-"""Start of the steady part of the pivot [s] (the recorded turn starts at about 4 s)."""
+T_STEADY = 6.0
+"""Start of the steady part of the pivot [s] (the recorded turn starts at about 4 s; from 5 s on the
+means over 1-10 s spans of the whole run agree to 0.002 m/s and 0.01 in slip)."""
+GROUSER_MEAN_S = 0.5
+"""Moving-mean window [s] that removes the grouser-passing oscillation (0.0586 m at the track's
+0.35 m/s: 6 Hz, out of phase between the two models) from the compared drift and speed."""
 COLUMNS = ("v_forward", "v_lateral", "yaw_rate", "slip_left", "slip_right", "icr_x")
 COM_OVERRIDES = ("[-0.005443, 0.12598, 0.287]", "[-0.024454, 0.12598, 0.287]")
 """``vehicle.chassis.com_m`` (authors' frame) of the CoM test: the chassis CoM moved back from x = 0.035358
@@ -56,10 +61,10 @@ def with_body_velocity(d: pd.DataFrame) -> pd.DataFrame:
 
 
 def steady_means(d: pd.DataFrame) -> dict[str, float]:
-    """Means of :data:`COLUMNS` over t >= :data:`T_STEADY` [m/s, rad/s, -, m]."""
+    """Means of :data:`COLUMNS` over t >= :data:`T_STEADY` [m/s, rad/s, -, m]; ``t_end`` the run's end [s]."""
     d = with_body_velocity(d)
     m = d["t"] >= T_STEADY
-    return {c: float(d[c][m].mean()) for c in COLUMNS}
+    return {**{c: float(d[c][m].mean()) for c in COLUMNS}, "t_end": float(d["t"].iloc[-1])}
 
 
 def mirrored(sin):
@@ -122,6 +127,12 @@ def reduced_vs_full(red: pd.DataFrame, full: pd.DataFrame) -> dict[str, float]:
         "reduced_speed_mean_m_s": float(r["speed"][m].mean()),
         "reduced_speed_std_m_s": float(r["speed"][m].std()),
     }
+    w = max(1, round(GROUSER_MEAN_S / float(f["t"].iloc[1] - f["t"].iloc[0])))
+    rv, fv = (x["v_forward"].rolling(w, center=True, min_periods=1).mean() for x in (r, f))
+    rs, fs = (x["speed"].rolling(w, center=True, min_periods=1).mean() for x in (r, f))
+    out["rmse_v_forward_mean_m_s"] = rmse(rv, fv)
+    out["tic_speed_mean"] = tic(rs, fs)
+    out["correlation_speed"] = float(np.corrcoef(r["speed"][m], f["speed"][m])[0, 1])
     # what the speed TIC is made of: the difference of the means and of the fluctuations around them
     out["rms_speed_fluctuation_difference_m_s"] = float(
         np.sqrt(
@@ -133,7 +144,8 @@ def reduced_vs_full(red: pd.DataFrame, full: pd.DataFrame) -> dict[str, float]:
 
 def _row(label: str, v: dict[str, float]) -> str:
     return (
-        f"| {label} | {v['v_forward']:+.4f} | {v['v_lateral']:+.4f} | {v['yaw_rate']:+.3f} | "
+        f"| {label} | {T_STEADY:g}-{v['t_end']:.4g} s | {v['v_forward']:+.4f} | {v['v_lateral']:+.4f} | "
+        f"{v['yaw_rate']:+.3f} | "
         f"{v['slip_left']:+.3f} | {v['slip_right']:+.3f} | {v['icr_x']:+.4f} |"
     )
 
@@ -173,14 +185,14 @@ def main(argv: list[str] | None = None) -> int:
     x0 = base.vehicle.mass_properties()[1][0]
     print(f"fig18 pivot turn, means over t >= {T_STEADY:g} s (vehicle CoM at x = {x0:+.3f} m from A)")
     print(
-        "| run | v_forward (drift) [m/s] | v_lateral [m/s] | yaw rate [rad/s] "
+        "| run | means over | v_forward (drift) [m/s] | v_lateral [m/s] | yaw rate [rad/s] "
         "| slip left | slip right | icr_x [m] |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for label, v in rows.items():
         print(_row(label, v))
     cmp = {v: reduced_vs_full(red[v], full[(v, 80)]) for v in ("as_published", "corrected")}
-    print("\nreduced against full model on fig18 (whole run; means and biases over t >= 8 s)")
+    print(f"\nreduced against full model on fig18 (whole run; means and biases over t >= {T_STEADY:g} s)")
     keys = list(cmp["as_published"])
     print("| variant | " + " | ".join(keys) + " |")
     print("|---" * (1 + len(keys)) + "|")
