@@ -22,8 +22,9 @@ difference of the drift (``v_forward``) and of the speed [m/s], with the full mo
 fluctuation; the same after a 0.5 s moving mean (``*_mean``: the grouser-passing oscillation
 removed) and the correlation of the two speeds.
 
-Full-model runs are kept as ``DIR/fig18_<variant>_<n>/signals.csv`` (as in element_count.py) and
-read back when present.
+Runs are kept as ``DIR/fig18_<variant>_<n>/signals.csv`` (full model, as in element_count.py) and
+``DIR/fig18_<variant>_reduced[_mirrored|_com<i>]/signals.csv`` and read back when present;
+``--no-full`` skips the full-model runs that are not there.
 """
 
 from __future__ import annotations
@@ -74,16 +75,32 @@ def mirrored(sin):
     )
 
 
-def reduced(variant: str, data: Path, mirror: bool = False, overrides: tuple[str, ...] = ()) -> pd.DataFrame:
-    """Signals of the reduced model on fig18's recorded input (mirrored when asked)."""
+def reduced(
+    variant: str, data: Path, runs_dir: Path, mirror: bool = False, overrides: tuple[str, ...] = ()
+) -> pd.DataFrame:
+    """Signals of the reduced model on fig18's recorded input (mirrored when asked), kept in ``runs_dir``.
+
+    The file is named by the variant, ``_mirrored`` and the index of ``overrides`` in
+    :data:`COM_OVERRIDES` (``_com<i>``); other overrides are not cached.
+    """
+    name = f"fig18_{variant}_reduced" + ("_mirrored" if mirror else "")
+    if overrides:
+        name += "".join(f"_com{COM_OVERRIDES.index(o.split('=', 1)[1])}" for o in overrides)
+    f = runs_dir / name / "signals.csv"
+    if f.is_file():
+        return pd.read_csv(f)
     sys.exudynFast = True
+    from bunker.atomic import atomic_write_text
     from bunker.sim.inputs import select_input
     from bunker.sim.run import run
     from bunker.spec import load_setup
 
     setup = load_setup("fig18", variant=variant, overrides=list(overrides))
     sin = select_input(setup.experiment, data)
-    return run(setup, data_dir=data, model="reduced", sprocket_input=mirrored(sin) if mirror else sin).signals
+    d = run(setup, data_dir=data, model="reduced", sprocket_input=mirrored(sin) if mirror else sin).signals
+    f.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(f, d.to_csv(index=False, float_format="%.17g"))
+    return d
 
 
 def full_mirrored(variant: str, data: Path, stop: float, runs_dir: Path) -> pd.DataFrame:
@@ -156,12 +173,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data-dir")
     ap.add_argument("--n", type=int, default=120, help="the finer element count of the full model")
     ap.add_argument("--full-mirror", type=float, help="also the full model on the mirrored input, 0-S s")
+    ap.add_argument("--no-full", action="store_true", help="skip full-model runs not already in --runs-dir")
     ap.add_argument("--json", type=Path, help="also write the tables as JSON")
     a = ap.parse_args(argv)
     data = data_dir(a.data_dir)
     rows: dict[str, dict[str, float]] = {}
     full = {}
     for variant, n in (("as_published", 80), ("corrected", 80), ("corrected", a.n)):
+        if a.no_full and not (a.runs_dir / f"fig18_{variant}_{n}" / "signals.csv").is_file():
+            continue
         full[(variant, n)] = signals_of("fig18", variant, n, a.runs_dir, data)
         rows[f"full, {variant}, {n} elements"] = steady_means(full[(variant, n)])
     if a.full_mirror:
@@ -170,9 +190,11 @@ def main(argv: list[str] | None = None) -> int:
         )
     red = {}
     for variant in ("as_published", "corrected"):
-        red[variant] = reduced(variant, data)
+        red[variant] = reduced(variant, data, a.runs_dir)
         rows[f"reduced, {variant}"] = steady_means(red[variant])
-        rows[f"reduced, {variant}, mirrored input"] = steady_means(reduced(variant, data, mirror=True))
+        rows[f"reduced, {variant}, mirrored input"] = steady_means(
+            reduced(variant, data, a.runs_dir, mirror=True)
+        )
     from bunker.spec import load_setup
 
     base = load_setup("fig18")
@@ -180,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
         over = (f"vehicle.chassis.com_m={com}",)
         x_cm = load_setup("fig18", overrides=list(over)).vehicle.mass_properties()[1][0]
         rows[f"reduced, as_published, vehicle CoM at x = {x_cm:+.3f} m"] = steady_means(
-            reduced("as_published", data, overrides=over)
+            reduced("as_published", data, a.runs_dir, overrides=over)
         )
     x0 = base.vehicle.mass_properties()[1][0]
     print(f"fig18 pivot turn, means over t >= {T_STEADY:g} s (vehicle CoM at x = {x0:+.3f} m from A)")
@@ -191,7 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|---|---|---|")
     for label, v in rows.items():
         print(_row(label, v))
-    cmp = {v: reduced_vs_full(red[v], full[(v, 80)]) for v in ("as_published", "corrected")}
+    cmp = {
+        v: reduced_vs_full(red[v], full[(v, 80)]) for v in ("as_published", "corrected") if (v, 80) in full
+    }
     print(f"\nreduced against full model on fig18 (whole run; means and biases over t >= {T_STEADY:g} s)")
     keys = list(cmp["as_published"])
     print("| variant | " + " | ".join(keys) + " |")
