@@ -1,7 +1,7 @@
 """The fig18 pivot turn's drift and slip asymmetry (issue 14, items 4 and 5).
 
 Usage:
-    python benchmarks/pivot_drift.py [--runs-dir DIR] [--data-dir DIR] [--n 120] [--full-mirror S]
+    python benchmarks/pivot_drift.py [--runs-dir DIR] [--data-dir DIR] [--n 120] [--no-full]
         [--json OUT]
 
 Item 4, where the backward drift and the different track slips come from. Over the steady part of
@@ -13,8 +13,7 @@ drift), the lateral one, the yaw rate, the slips of both tracks and the ICR's x,
   vehicle that is its own mirror image turns the mirrored input into the mirrored motion: the same
   drift, the opposite yaw rate, the two slips swapped;
 - the reduced model with the vehicle's CoM moved back (chassis CoM shifted along x), which tests
-  the fore-aft load distribution as the cause;
-- with ``--full-mirror S``: the full model on the mirrored input over 0-S s as well.
+  the fore-aft load distribution as the cause.
 
 Item 5, the reduced model against the full one on fig18: TIC of ``speed`` (what the pipeline's
 reduced_vs_full reports), and the measures that fit a turn on the spot: the RMSE and the mean
@@ -103,25 +102,6 @@ def reduced(
     return d
 
 
-def full_mirrored(variant: str, data: Path, stop: float, runs_dir: Path) -> pd.DataFrame:
-    """Signals of the full model on fig18's mirrored input over 0-stop s (kept in ``runs_dir``)."""
-    f = runs_dir / f"fig18_{variant}_80_mirrored" / "signals.csv"
-    if f.is_file():
-        return pd.read_csv(f)
-    sys.exudynFast = True
-    from bunker.atomic import atomic_write_text
-    from bunker.sim.inputs import select_input
-    from bunker.sim.run import run
-    from bunker.spec import load_setup
-
-    setup = load_setup("fig18", variant=variant)
-    sin = select_input(setup.experiment, data)
-    d = run(setup, data_dir=data, stop_time=stop, sprocket_input=mirrored(sin)).signals
-    f.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(f, d.to_csv(index=False, float_format="%.17g"))
-    return d
-
-
 def reduced_vs_full(red: pd.DataFrame, full: pd.DataFrame) -> dict[str, float]:
     """Item 5: TIC of speed and the RMSE / mean difference of drift and speed, reduced against full."""
     from bunker.metrics.tic import bias, rmse, tic
@@ -172,7 +152,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs-dir", type=Path, default=Path("/tmp/bunker_element_count"))
     ap.add_argument("--data-dir")
     ap.add_argument("--n", type=int, default=120, help="the finer element count of the full model")
-    ap.add_argument("--full-mirror", type=float, help="also the full model on the mirrored input, 0-S s")
     ap.add_argument("--no-full", action="store_true", help="skip full-model runs not already in --runs-dir")
     ap.add_argument("--json", type=Path, help="also write the tables as JSON")
     a = ap.parse_args(argv)
@@ -184,10 +163,6 @@ def main(argv: list[str] | None = None) -> int:
             continue
         full[(variant, n)] = signals_of("fig18", variant, n, a.runs_dir, data)
         rows[f"full, {variant}, {n} elements"] = steady_means(full[(variant, n)])
-    if a.full_mirror:
-        rows["full, as_published, 80 elements, mirrored input"] = steady_means(
-            full_mirrored("as_published", data, a.full_mirror, a.runs_dir)
-        )
     red = {}
     for variant in ("as_published", "corrected"):
         red[variant] = reduced(variant, data, a.runs_dir)
