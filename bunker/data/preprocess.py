@@ -36,9 +36,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 import pandas as pd
@@ -47,6 +48,7 @@ from scipy.spatial.transform import Rotation
 from bunker.atomic import atomic_dir
 from bunker.columns import COLUMNS
 from bunker.data.detect import detect_source
+from bunker.data.frames import HEADING_SOURCES, lever_arm_correction, mount_selected_imu, select_heading
 from bunker.data.imu_csv import FRAMES, read_imu_csv
 from bunker.data.nmea import read_nmea
 from bunker.data.recording import Recording
@@ -126,6 +128,22 @@ class PreprocessOptions:
         repair_time: sort streams whose times are not strictly increasing (a clock jumping back,
             repeated Vicon frames) and drop repeated times, reporting counts and the first jumps as
             ``time_repair`` of the stream in ``preprocess.json``; False (default) makes them an error.
+        imu_mount_rpy_deg: roll, pitch, yaw of the IMU frame in the body frame, as a ROS static transform
+            body -> IMU (``v_body = Rz(yaw) Ry(pitch) Rx(roll) v_imu``) [deg]; None: the recording's
+            transform from ``body_frame`` to the IMU's ``frame_id`` (``/tf_static``, ``/tf``), else identity.
+        imu_mount_xyz_m: IMU origin in the body frame (from RP, x forward, y left, z up) [m]; the lever
+            arm is removed from the specific force; None: from the recording's transform, else zero.
+        imu_accel_sign: -1 for IMU drivers that report the gravity vector (-9.81 on z at rest) instead of
+            the specific force [-].
+        body_frame: frame id of the body in the recording's tf tree (REP-105 ``base_link``).
+        gravity_tolerance_deg: largest angle of the at-rest body-frame specific force from +z before
+            a warning [deg] (:mod:`bunker.data.frames`).
+        heading_source: ``auto``, ``imu``, ``pose`` or ``gnss_course``
+            (:func:`bunker.data.frames.select_heading`).
+        heading_spread_max_deg: largest spread of a heading against the course over ground (or the pose
+            yaw) before a warning [deg].
+        gnss_course_window_s: chord length of the course over ground [s].
+        strict_frames: make a failed frame check (gravity, heading) an error instead of a warning.
     """
 
     rate_hz: float = 50.0
@@ -162,6 +180,15 @@ class PreprocessOptions:
     initial_pose: tuple[float, ...] | None = None
     initial_window_s: float = 0.2
     repair_time: bool = False
+    imu_mount_rpy_deg: tuple[float, float, float] | None = None
+    imu_mount_xyz_m: tuple[float, float, float] | None = None
+    imu_accel_sign: float = 1.0
+    body_frame: str = "base_link"
+    gravity_tolerance_deg: float = 5.0
+    heading_source: str = "auto"
+    heading_spread_max_deg: float = 15.0
+    gnss_course_window_s: float = 2.0
+    strict_frames: bool = False
 
     def __post_init__(self) -> None:
         def bad(name: str, allowed: str) -> ValueError:
@@ -195,6 +222,19 @@ class PreprocessOptions:
             raise bad("savgol_polyorder", "must be >= 1")
         if self.gear_ratio is not None and not self.gear_ratio > 0:
             raise bad("gear_ratio", "must be > 0 or null")
+        for name in ("imu_mount_rpy_deg", "imu_mount_xyz_m"):
+            v = getattr(self, name)
+            if v is not None and (len(v) != 3 or not all(math.isfinite(x) for x in v)):
+                raise bad(name, "give 3 finite numbers or null")
+        if self.imu_accel_sign not in (1.0, -1.0):
+            raise bad("imu_accel_sign", "must be 1 or -1")
+        for name in ("gravity_tolerance_deg", "heading_spread_max_deg", "gnss_course_window_s"):
+            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
+                raise bad(name, "must be a finite number > 0")
+        if self.heading_source not in HEADING_SOURCES:
+            raise bad("heading_source", f"allowed: {HEADING_SOURCES}")
+        if not self.body_frame:
+            raise bad("body_frame", "give a frame id")
 
     def bag_options(self) -> BagOptions:
         """The :class:`BagOptions` these options imply."""
@@ -248,6 +288,15 @@ _OPTION_TYPES: dict[str, tuple[type, bool, int | None]] = {
     "initial_pose": (float, True, -1),
     "initial_window_s": (float, False, None),
     "repair_time": (bool, False, None),
+    "imu_mount_rpy_deg": (float, True, 3),
+    "imu_mount_xyz_m": (float, True, 3),
+    "imu_accel_sign": (float, False, None),
+    "body_frame": (str, False, None),
+    "gravity_tolerance_deg": (float, False, None),
+    "heading_source": (str, False, None),
+    "heading_spread_max_deg": (float, False, None),
+    "gnss_course_window_s": (float, False, None),
+    "strict_frames": (bool, False, None),
 }
 assert set(_OPTION_TYPES) == {f.name for f in fields(PreprocessOptions)}
 
@@ -687,7 +736,11 @@ def _stream_report(
 
 
 def preprocess(
-    sources: list[Path], out_dir: Path, options: PreprocessOptions | None = None
+    sources: list[Path],
+    out_dir: Path,
+    options: PreprocessOptions | None = None,
+    *,
+    warn: IO[str] | None = None,
 ) -> dict[str, Any]:
     """Read, align, merge and resample measurement recordings; write measured.csv and preprocess.json.
 
@@ -695,6 +748,8 @@ def preprocess(
         sources: recordings (bags, Vicon CSV, NMEA logs, IMU CSV); see the module docstring.
         out_dir: output directory (created if needed).
         options: see :class:`PreprocessOptions`; None uses the defaults.
+        warn: stream for the warnings of the frame checks (also in ``preprocess.json``'s ``warnings``);
+            None: stderr.
 
     Returns:
         The content of ``preprocess.json``.
@@ -730,6 +785,7 @@ def preprocess(
     roles, sel_notes = _select(all_recs, opt)
     if not roles:
         raise ValueError(f"preprocess: no usable stream in {[str(s) for s in sources]}")
+    roles, all_recs, imu_frames = mount_selected_imu(roles, all_recs, opt)
     ref_role, shifts, clock_report = _align_clocks(roles, all_recs, opt)
     ref = roles[ref_role]
     dt = 1.0 / opt.rate_hz
@@ -741,7 +797,9 @@ def preprocess(
     if opt.sim_onset_time is None:
         t0_ref = t_lo  # t = t_ref - t0_ref
     else:
-        pre_base, _, pre_rates = _base_table(roles, shifts, t_lo + time_grid(0.0, t_hi - t_lo, dt), opt)
+        pre_grid = t_lo + time_grid(0.0, t_hi - t_lo, dt)
+        pre_base, _, pre_rates = _base_table(roles, shifts, pre_grid, opt)
+        pre_base, _, _ = select_heading(pre_base, roles, all_recs, shifts, pre_grid, opt, imu_frames.gravity)
         pre, _ = _derive(pre_base, opt, pre_rates)
         onset = _onset(pre, opt)
         onset["sim_onset_time"] = opt.sim_onset_time
@@ -756,6 +814,19 @@ def preprocess(
         raise ValueError(f"preprocess: fewer than 2 samples on the time base [{tau_lo:.3f}, {tau_hi:.3f}] s")
     base, origin, rates = _base_table(roles, shifts, tau + t0_ref, opt)
     base["t"] = tau
+    if imu_frames.mount is not None:
+        window = savgol_samples(opt.savgol_window_s, dt, opt.savgol_polyorder)
+        base = lever_arm_correction(base, imu_frames.mount.xyz_m, dt, window, opt.savgol_polyorder)
+    base, heading, heading_warnings = select_heading(
+        base, roles, all_recs, shifts, tau + t0_ref, opt, imu_frames.gravity
+    )
+    if heading["stream"] is not None:
+        origin["yaw"] = f"heading {heading['source']}: {heading['stream']}"
+    frame_warnings = [*imu_frames.warnings, *heading_warnings]
+    if opt.strict_frames and frame_warnings:
+        raise ValueError("strict_frames: " + "; ".join(frame_warnings))
+    for w in frame_warnings:
+        print(f"warning: {w}", file=warn if warn is not None else sys.stderr, flush=True)
 
     base, fa_report = _align_initial_pose(base, opt)
 
@@ -788,6 +859,8 @@ def preprocess(
             "resampling": "linear after a box anti-alias mean of width dt for faster sources",
         },
         "frame_alignment": fa_report,
+        "frames": {**imu_frames.to_dict(), "heading": heading},
+        "warnings": frame_warnings,
         "columns": [
             {
                 "name": c,
