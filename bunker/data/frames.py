@@ -19,10 +19,12 @@ Where the options give no mount, :func:`resolve_mount` looks the transform from 
 (or ``/tf``), chaining transforms through intermediate frames (:func:`read_bag_frames`).
 
 **Gravity check** (:func:`check_gravity_frame`): at rest the body-frame specific force is ``+g`` along
-+z; a mean over the longest rest window (rates below :data:`REST_RATE`, magnitude within 5 % of g, at
-least :data:`MIN_REST_S`; else the mean over the whole stream) more than ``gravity_tolerance_deg`` from
-+z, or with a magnitude off by more than :data:`GRAVITY_MAGNITUDE_TOLERANCE`, is reported with where
-gravity points in the body frame and the rotation that would align it.
++z. The median over the longest still window (not turning: rates below :data:`REST_RATE`; not
+accelerating: magnitude within 5 % of g; at rest or in uniform straight motion, which an IMU cannot tell
+apart; at least :data:`MIN_REST_S`; else the median over the whole stream) more than
+``gravity_tolerance_deg`` from +z, or with a magnitude off by more than
+:data:`GRAVITY_MAGNITUDE_TOLERANCE`, is reported with where gravity points in the body frame and the
+rotation that would align it.
 
 **Heading check** (:func:`check_heading`): while driving straight (the heading changes by less than
 :data:`STRAIGHT_MAX_DEG` over the course window) at more than :data:`COURSE_MIN_SPEED`, the course over
@@ -59,10 +61,10 @@ HEADING_SOURCES = ("auto", "imu", "pose", "gnss_course")
 """Allowed values of the ``heading_source`` option."""
 
 REST_RATE = 0.05
-"""Angular-rate magnitude (0.5 s mean) below which the IMU counts as at rest [rad/s]."""
+"""Angular-rate magnitude (0.5 s mean) below which the IMU counts as still [rad/s]."""
 
 MIN_REST_S = 1.0
-"""Shortest rest window the gravity check uses; shorter ones fall back to the whole stream [s]."""
+"""Shortest still window the gravity check uses; shorter ones fall back to the whole stream [s]."""
 
 GRAVITY_MAGNITUDE_TOLERANCE = 0.05
 """Allowed relative deviation of the at-rest specific-force magnitude from g [-]."""
@@ -160,7 +162,7 @@ class ImuMount:
             "offset_source": self.offset_source,
             "imu_frame_id": self.frame_id,
             "body_frame": self.body_frame,
-            "convention": "v_body = R v_imu, R = Rz(yaw) Ry(pitch) Rx(roll) (ROS static transform body -> imu)",
+            "convention": "v_body = R v_imu, R = Rz(yaw) Ry(pitch) Rx(roll) (static transform body -> imu)",
         }
 
 
@@ -178,11 +180,11 @@ def apply_mount(table: pd.DataFrame, mount: ImuMount) -> pd.DataFrame:
     out = table.copy()
     rot = mount.rotation
     if all(c in out for c in _ACC):
-        out[list(_ACC)] = mount.accel_sign * rot.apply(out[list(_ACC)].to_numpy(float))
+        out[list(_ACC)] = mount.accel_sign * rot.apply(np.array(out[list(_ACC)], dtype=float))
     if all(c in out for c in _GYR):
-        out[list(_GYR)] = rot.apply(out[list(_GYR)].to_numpy(float))
+        out[list(_GYR)] = rot.apply(np.array(out[list(_GYR)], dtype=float))
     if all(c in out for c in _ATT) and any(mount.rpy_deg):
-        ypr = out[["yaw", "pitch", "roll"]].to_numpy(float)
+        ypr = np.array(out[["yaw", "pitch", "roll"]], dtype=float)
         ok = np.isfinite(ypr).all(axis=1)
         new = np.full_like(ypr, np.nan)
         if ok.any():
@@ -272,7 +274,7 @@ def read_bag_frames(path: Path | str, imu_topics: list[str] | tuple[str, ...]) -
                 for _, _, raw in reader.messages(connections=[conn]):
                     frame_ids[conn.topic] = reader.deserialize(raw, conn.msgtype).header.frame_id.lstrip("/")
                     break
-            for conn, _, raw in reader.messages(connections=tf_conns):
+            for conn, _, raw in reader.messages(connections=tf_conns) if tf_conns else ():
                 is_static = conn.topic.rstrip("/").endswith("tf_static")
                 store = static if is_static else dynamic
                 for ts in reader.deserialize(raw, conn.msgtype).transforms:
@@ -385,10 +387,11 @@ class GravityCheck:
     """The body-frame specific force at rest against ``+g`` on +z.
 
     Attributes:
-        window: ``rest`` (the longest rest window) or ``whole stream`` (no rest window of MIN_REST_S).
+        window: ``still`` (the longest still window: rates below REST_RATE, |f| within 5 % of g) or
+            ``whole stream`` (no still window of MIN_REST_S).
         t_start: window start [s after the stream's first sample].
         t_end: window end [s after the stream's first sample].
-        specific_force: mean body-frame specific force over the window [m/s^2] (3,).
+        specific_force: median body-frame specific force over the window [m/s^2] (3,).
         magnitude: its norm [m/s^2].
         angle_deg: angle between it and +z [deg].
         passed: angle within the tolerance and magnitude within GRAVITY_MAGNITUDE_TOLERANCE of g.
@@ -415,11 +418,11 @@ class GravityCheck:
     def message(self, stream: str, mount: ImuMount) -> str:
         """The warning for a failed check (where gravity points, the aligning rotation, the mount used)."""
         g = np.asarray(self.gravity_direction)
-        down = f"{180.0 - self.angle_deg:.1f} deg from body -z"
+        down = f"{self.angle_deg:.1f} deg from body -z"
         where = (
-            f"at rest (t = {self.t_start:.1f}..{self.t_end:.1f} s of the stream)"
-            if self.window == "rest"
-            else "on average over the stream (no rest window found)"
+            f"while still (t = {self.t_start:.1f}..{self.t_end:.1f} s of the stream)"
+            if self.window == "still"
+            else "over the whole stream (no still window found)"
         )
         s = (
             f"IMU frame is not the body frame: {stream}: {where} the body-frame specific force is "
@@ -460,6 +463,22 @@ def _longest_run(mask: np.ndarray) -> tuple[int, int]:
     return int(starts[k]), int(ends[k])
 
 
+def _minimal_to_z(u: np.ndarray) -> Rotation:
+    axis = np.cross(u, [0.0, 0.0, 1.0])
+    s = float(np.linalg.norm(axis))
+    if s < 1e-12:
+        return Rotation.identity()
+    return Rotation.from_rotvec(axis / s * math.atan2(s, float(u[2])))
+
+
+def _align_to_z(u: np.ndarray) -> Rotation:
+    """The smallest rotation taking the unit vector u onto +z; near -z a roll by 180 deg first."""
+    if u[2] < math.cos(math.radians(170.0)):
+        flip = Rotation.from_rotvec([math.pi, 0.0, 0.0])
+        return _minimal_to_z(flip.apply(u)) * flip
+    return _minimal_to_z(u)
+
+
 def check_gravity_frame(
     t: np.ndarray, f: np.ndarray, w: np.ndarray | None, mount: ImuMount, tolerance_deg: float
 ) -> GravityCheck | None:
@@ -486,21 +505,16 @@ def check_gravity_frame(
         still &= box_mean(t, np.linalg.norm(np.asarray(w, float), axis=1), 0.5) < REST_RATE
     a, b = _longest_run(still)
     if b > a and t[b - 1] - t[a] >= MIN_REST_S:
-        sel, window = slice(a, b), "rest"
+        sel, window = slice(a, b), "still"
         t0, t1 = t[a], t[b - 1]
     else:
         sel, window = ok, "whole stream"
         t0, t1 = t[ok][0], t[ok][-1]
-    mean = np.nanmean(f[sel], axis=0)
+    mean = np.nanmedian(f[sel], axis=0)
     m = float(np.linalg.norm(mean))
     u = mean / m if m > 0 else np.array([0.0, 0.0, 1.0])
     angle = math.degrees(math.acos(float(np.clip(u[2], -1.0, 1.0))))
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(u, z)
-    if np.linalg.norm(axis) < 1e-9:
-        align = Rotation.identity() if u[2] > 0 else Rotation.from_rotvec([math.pi, 0.0, 0.0])
-    else:
-        align = Rotation.from_rotvec(axis / np.linalg.norm(axis) * math.radians(angle))
+    align = _align_to_z(u)
     passed = angle <= tolerance_deg and abs(m / G_N - 1.0) <= GRAVITY_MAGNITUDE_TOLERANCE
     t_first = float(t[0])
     return GravityCheck(
