@@ -609,7 +609,7 @@ MIN_SOURCE_SAMPLES_PER_WINDOW = 5
 
 
 def _derive(
-    df: pd.DataFrame, opt: PreprocessOptions, rates: dict[str, float | None]
+    df: pd.DataFrame, opt: PreprocessOptions, rates: dict[str, float | None], heading: dict[str, Any]
 ) -> tuple[pd.DataFrame, dict[str, str]]:
     dt = 1.0 / opt.rate_hz
     window = savgol_samples(opt.savgol_window_s, dt, opt.savgol_polyorder)
@@ -618,7 +618,13 @@ def _derive(
         w_s = max(opt.savgol_window_s, MIN_SOURCE_SAMPLES_PER_WINDOW / rate) if rate else opt.savgol_window_s
         windows[col] = savgol_samples(w_s, dt, opt.savgol_polyorder)
     return derive_signals(
-        df, dt, method=opt.derivative, window=window, polyorder=opt.savgol_polyorder, windows=windows
+        df,
+        dt,
+        method=opt.derivative,
+        window=window,
+        polyorder=opt.savgol_polyorder,
+        windows=windows,
+        yaw_rate_from_imu=heading["source"] == "gnss_course",  # the fused heading's rate is the IMU's
     )
 
 
@@ -799,8 +805,10 @@ def preprocess(
     else:
         pre_grid = t_lo + time_grid(0.0, t_hi - t_lo, dt)
         pre_base, _, pre_rates = _base_table(roles, shifts, pre_grid, opt)
-        pre_base, _, _ = select_heading(pre_base, roles, all_recs, shifts, pre_grid, opt, imu_frames.gravity)
-        pre, _ = _derive(pre_base, opt, pre_rates)
+        pre_base, pre_heading, _ = select_heading(
+            pre_base, roles, all_recs, shifts, pre_grid, opt, imu_frames.gravity
+        )
+        pre, _ = _derive(pre_base, opt, pre_rates, pre_heading)
         onset = _onset(pre, opt)
         onset["sim_onset_time"] = opt.sim_onset_time
         t0_ref = onset["t_onset_reference_clock"] - opt.sim_onset_time
@@ -830,7 +838,7 @@ def preprocess(
 
     base, fa_report = _align_initial_pose(base, opt)
 
-    table, derivations = _derive(base, opt, rates)
+    table, derivations = _derive(base, opt, rates, heading)
     keep = [c for c in COLUMNS if c in table and c != "t" and np.isfinite(table[c].to_numpy(float)).any()]
     measured = table[["t", *keep]]
     empty = [c for c in COLUMNS if c in table and c != "t" and c not in keep]

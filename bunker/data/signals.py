@@ -6,7 +6,8 @@ pitch positive nose down):
 * ``vx, vy`` = d/dt of the RP position ``x, y``; ``speed = sqrt(vx^2 + vy^2)`` (horizontal);
 * ``v_forward`` = velocity along the chassis x axis,
   ``cos(pitch) (vx cos(yaw) + vy sin(yaw)) - sin(pitch) vz`` (pitch, vz taken as 0 when unknown);
-* ``yaw_rate`` = d/dt of the unwrapped yaw; with no yaw source, the IMU rate about world z,
+* ``yaw_rate`` = d/dt of the unwrapped yaw; with no yaw source (or a yaw fused from the GNSS course and
+  the IMU rate, ``yaw_rate_from_imu``), the IMU rate about world z,
   ``-sin(pitch) gx + cos(pitch) sin(roll) gy + cos(pitch) cos(roll) gz`` (roll, pitch 0 when unknown);
 * ``pitch_rate, roll_rate`` = IMU ``gy, gx`` (body rates) when an IMU is present, else the body rates
   from the Euler-angle rates ``roll_rate = roll' - sin(pitch) yaw'``,
@@ -212,6 +213,7 @@ def derive_signals(
     window: int = 11,
     polyorder: int = 2,
     windows: Mapping[str, int] | None = None,
+    yaw_rate_from_imu: bool = False,
 ) -> tuple[pd.DataFrame, dict[str, str]]:
     """Add the derived columns to a table on a uniform grid (see the module docstring).
 
@@ -221,6 +223,8 @@ def derive_signals(
         method, window, polyorder: derivative settings (:func:`derivative`).
         windows: Savitzky-Golay window [samples] per differentiated column (x, y, z, roll, pitch, yaw,
             v_forward), overriding ``window``; e.g. longer for positions from a 5-10 Hz GNSS.
+        yaw_rate_from_imu: take ``yaw_rate`` from the IMU rates even when there is a yaw (a heading
+            fused from the GNSS course and the IMU rate, whose slow offset corrections are no rate).
 
     Returns:
         A new table with the derived columns that the inputs allow, and for each derived column the
@@ -262,7 +266,7 @@ def derive_signals(
                 out["v_forward"] = horiz
                 how["v_forward"] = "vx cos(yaw) + vy sin(yaw) (no pitch source)"
     roll, pitch = col("roll"), col("pitch")
-    if "yaw" in out:
+    if "yaw" in out and not (yaw_rate_from_imu and "imu_gz" in out):
         out["yaw_rate"] = d("yaw")
         how["yaw_rate"] = deriv_of("yaw") + " (unwrapped)"
     elif "imu_gz" in out:

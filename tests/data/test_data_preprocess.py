@@ -129,12 +129,14 @@ def test_gnss_and_imu_need_a_clock_offset(nmea_log, imu_csv, truth, tmp_path):
     assert df["x"][drop].isna().all()
     gnss = next(s for s in js["streams"] if s["role"] == "gnss")
     assert [g["filled"] for g in gnss["gaps"]] == [False]
+    # no pose, no IMU orientation: the heading is the GNSS course, the IMU yaw rate integrated in between
+    assert js["frames"]["heading"]["source"] == "gnss_course" and js["warnings"] == []
     assert "IMU rate about world z" in js["derivations"]["yaw_rate"]
     near_drop = (t_true > GPS_DROPOUT[0] - 0.3) & (t_true < GPS_DROPOUT[1] + 0.3)  # derivative window edges
     m = _steady(df, t_true, extra=~near_drop)
     assert np.nanmax(np.abs(df["speed"][m] - 0.5)) < 0.08
     assert np.nanmax(np.abs(df["yaw_rate"][m] - truth.at("yaw_rate", t_true[m]))) < 0.03
-    assert "yaw" not in df  # no yaw source: never invented
+    assert np.nanmax(np.abs(np.angle(np.exp(1j * (df["yaw"][m] - truth.at("yaw", t_true[m])))))) < 0.08  # 4.6 deg
 
 
 def test_failures_leave_no_partial_outputs(ros2_sqlite_bag, tmp_path, monkeypatch):
