@@ -1,0 +1,218 @@
+"""Issue 17 items 1-3 end to end: bags of an outdoor drive (frames_bags.py) through ``preprocess``.
+
+Each bag reproduces one case of a real recording: an IMU mounted rotated (with and without ``/tf_static``),
+a driver reporting the gravity vector, a magnetometer heading with an offset, an IMU heading that is wrong.
+The truth drives forward at 0.9 m/s, so ``v_forward`` must be +0.9 while driving straight.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from frames_bags import STRAIGHT, ImuCase, V, drive_truth, write_drive_bag
+
+from bunker.cli import main as cli_main
+from bunker.conventions import G_N
+from bunker.data.preprocess import PreprocessOptions, options_from_dict, preprocess
+
+ROTATED = (90.0, 0.0, 0.0)  # the issue's IMU: at rest (0, 9.81, 0) in its own frame
+GENERAL = ((30.0, -20.0, 120.0), (0.3, 0.1, 0.2))
+
+
+def _run(tmp_path, case, name, ros1=True, **options):
+    bag = write_drive_bag(tmp_path / (f"{name}.bag" if ros1 else name), case, ros1=ros1)
+    out = tmp_path / f"out_{name}"
+    err = io.StringIO()
+    js = preprocess([bag], out, PreprocessOptions(**options), warn=err)
+    df = pd.read_csv(out / "measured.csv")
+    assert js == json.loads((out / "preprocess.json").read_text())
+    return df, js, err.getvalue()
+
+
+def _straight(df):
+    m = np.zeros(len(df), bool)
+    for a, b in STRAIGHT:
+        m |= (df.t > a) & (df.t < b)
+    return m
+
+
+def _rest(df):
+    return df.t < 2.5
+
+
+def _assert_body_frame_right(df):
+    """Gravity on +z at rest, level attitude, forward speed +0.9 m/s, the yaw rate of the turn."""
+    rest, straight = _rest(df), _straight(df)
+    assert df.imu_az[rest].mean() == pytest.approx(G_N, abs=0.05)
+    assert np.abs(df[["imu_ax", "imu_ay"]][rest].mean()).max() < 0.05
+    if "roll" in df:
+        assert np.abs(df.roll[rest]).max() < 0.01 and np.abs(df.pitch[rest]).max() < 0.01
+    assert df.v_forward[straight].mean() == pytest.approx(V, abs=0.03)
+    turn = (df.t > 15.0) & (df.t < 18.5)
+    assert df.imu_gz[turn].mean() == pytest.approx(np.pi / 10, abs=0.01)
+    truth = drive_truth()
+    yaw_err = np.angle(np.exp(1j * (df.yaw - truth.at("yaw", df.t.to_numpy()))))
+    assert np.nanmax(np.abs(yaw_err[straight])) < np.radians(4.0)
+
+
+def test_a_well_mounted_imu_gives_no_warning(tmp_path):
+    df, js, err = _run(tmp_path, ImuCase(frame_id="base_link"), "good")
+    assert js["warnings"] == [] and err == ""
+    fr = js["frames"]
+    assert fr["imu_mount"]["rotation_source"] == "IMU frame_id 'base_link' is the body frame"
+    assert fr["gravity_check"]["passed"] and fr["gravity_check"]["angle_deg"] < 1.0
+    assert fr["heading"]["source"] == "imu" and fr["heading"]["checks"]["imu_vs_course"]["passed"]
+    _assert_body_frame_right(df)
+
+
+def test_a_rotated_imu_without_tf_is_reported_with_the_rotation_that_aligns_it(tmp_path):
+    """The issue's recording: without the mount, preprocess.json and stderr say that the IMU frame is not
+    the body frame, where gravity points and the mount that would fix it; the heading falls back to
+    the GNSS course, so v_forward still has the right sign."""
+    df, js, err = _run(tmp_path, ImuCase(mount_rpy_deg=ROTATED), "rotated")
+    (w,) = js["warnings"]
+    assert w.startswith("IMU frame is not the body frame") and "gravity points along body -y" in w
+    assert "imu_mount_rpy_deg: [90.0, " in w and "no transform base_link -> imu_link" in w
+    assert f"warning: {w}" in err
+    g = js["frames"]["gravity_check"]
+    assert g["angle_deg"] == pytest.approx(90.0, abs=0.5) and not g["passed"]
+    assert g["suggested_mount_rpy_deg"] == pytest.approx([90.0, 0.0, 0.0], abs=0.5)
+    assert df.imu_ay[_rest(df)].mean() == pytest.approx(G_N, abs=0.05)  # as recorded: wrong, and said so
+    hd = js["frames"]["heading"]
+    assert hd["source"] == "gnss_course" and "failed a check" in hd["reason"]
+    assert df.v_forward[_straight(df)].mean() == pytest.approx(V, abs=0.05)
+    with pytest.raises(ValueError, match=r"strict_frames: IMU frame is not the body frame.*body -y"):
+        _run(tmp_path, ImuCase(mount_rpy_deg=ROTATED), "rotated_strict", strict_frames=True)
+    assert not (tmp_path / "out_rotated_strict").exists()
+
+
+def test_the_mount_option_puts_gravity_on_z(tmp_path):
+    df, js, err = _run(tmp_path, ImuCase(mount_rpy_deg=ROTATED), "rot_opt", imu_mount_rpy_deg=ROTATED)
+    assert js["warnings"] == [] and err == ""
+    assert js["frames"]["imu_mount"]["rotation_source"] == "option imu_mount_rpy_deg"
+    assert js["frames"]["heading"]["source"] == "imu"
+    _assert_body_frame_right(df)
+
+
+@pytest.mark.parametrize("ros1", [True, False], ids=["ros1", "ros2"])
+def test_the_recordings_tf_static_chain_is_used_with_its_lever_arm(tmp_path, ros1):
+    """A general mount (roll 30, pitch -20, yaw 120 deg, 0.3/0.1/0.2 m off RP) published as
+    base_link -> imu_mount -> imu_link on /tf_static: used, reported, lever arm removed in the turn."""
+    case = ImuCase(mount_rpy_deg=GENERAL[0], mount_xyz_m=GENERAL[1], tf_static=GENERAL)
+    df, js, err = _run(tmp_path, case, "tf", ros1=ros1)
+    assert js["warnings"] == [] and err == ""
+    m = js["frames"]["imu_mount"]
+    assert m["rotation_source"] == "transform base_link -> imu_mount (/tf_static) -> imu_link (/tf_static)"
+    assert m["imu_mount_rpy_deg"] == pytest.approx(list(GENERAL[0]), abs=1e-6)
+    assert m["imu_mount_xyz_m"] == pytest.approx(list(GENERAL[1]), abs=1e-9)
+    _assert_body_frame_right(df)
+    turn = (df.t > 15.0) & (df.t < 18.5)  # RP's centripetal v w, not the IMU point's
+    assert df.imu_ay[turn].mean() == pytest.approx(V * np.pi / 10, abs=0.02)
+    assert df.imu_ax[turn].mean() == pytest.approx(0.0, abs=0.01)  # uncorrected: -w^2 x = -0.03
+
+
+def test_options_override_a_wrong_tf_static_and_say_so(tmp_path):
+    """The published transform gives gravity pointing down (identity for an IMU mounted rolled): with
+    it alone the check warns; imu_mount_rpy_deg wins over it and the report names both."""
+    case = ImuCase(mount_rpy_deg=ROTATED, tf_static=((0.0, 0.0, 0.0), (0.0, 0.0, 0.1)))
+    _, js, _ = _run(tmp_path, case, "wrong_tf")
+    assert "IMU frame is not the body frame" in js["warnings"][0] and "(/tf_static)" in js["warnings"][0]
+    df, js, _ = _run(tmp_path, case, "wrong_tf_opt", imu_mount_rpy_deg=ROTATED)
+    assert js["warnings"] == []
+    src = js["frames"]["imu_mount"]["rotation_source"]
+    assert src.startswith("option imu_mount_rpy_deg (over the recording's transform base_link -> imu_mount")
+    assert js["frames"]["imu_mount"]["offset_source"].startswith("transform base_link")  # xyz from the tf
+    _assert_body_frame_right(df)
+
+
+def test_a_driver_reporting_gravity_is_named_and_imu_accel_sign_fixes_it(tmp_path):
+    _, js, _ = _run(tmp_path, ImuCase(accel_sign=-1.0), "flip")
+    (w,) = js["warnings"]
+    assert "gravity points along body +z" in w and "imu_accel_sign: -1" in w
+    df, js, err = _run(tmp_path, ImuCase(accel_sign=-1.0), "flip_fixed", imu_accel_sign=-1.0)
+    assert js["warnings"] == [] and err == "" and js["frames"]["imu_mount"]["imu_accel_sign"] == -1.0
+    _assert_body_frame_right(df)
+
+
+def test_a_magnetometer_heading_offset_is_estimated_and_removed(tmp_path):
+    df, js, err = _run(tmp_path, ImuCase(heading_offset_deg=25.0), "mag")
+    assert js["warnings"] == [] and err == ""
+    hd = js["frames"]["heading"]
+    c = hd["checks"]["imu_vs_course"]
+    assert c["offset_deg"] == pytest.approx(25.0, abs=1.0) and c["spread_deg"] < 5.0 and c["passed"]
+    assert c["duration_s"] > 15.0 and c["reference"].startswith("GNSS course (")
+    assert hd["source"] == "imu" and hd["offset_removed_deg"] == pytest.approx(c["offset_deg"])
+    _assert_body_frame_right(df)
+    # asked for the IMU heading, the same; asked for the GNSS course, the fused heading
+    df2, js2, _ = _run(tmp_path, ImuCase(heading_offset_deg=25.0), "mag_gnss", heading_source="gnss_course")
+    assert js2["frames"]["heading"]["source"] == "gnss_course" and js2["frames"]["heading"]["requested"] == (
+        "gnss_course"
+    )
+    assert "IMU rate about world z" in js2["derivations"]["yaw_rate"]
+    _assert_body_frame_right(df2)
+
+
+def test_a_wrong_imu_heading_is_a_warning_naming_both_sources_and_the_course_is_used(tmp_path):
+    df, js, err = _run(tmp_path, ImuCase(mirrored_heading=True), "mirror")
+    (w,) = js["warnings"]
+    assert w.startswith("heading check: IMU orientation yaw (") and "/imu/data) and GNSS course (" in w
+    assert "/fix) disagree" in w and f"warning: {w}" in err
+    c = js["frames"]["heading"]["checks"]["imu_vs_course"]
+    assert c["spread_deg"] > 60.0 and c["passed"] is False
+    assert js["frames"]["heading"]["source"] == "gnss_course"
+    assert df.v_forward[_straight(df)].mean() == pytest.approx(V, abs=0.05)
+    _, js, _ = _run(tmp_path, ImuCase(mirrored_heading=True), "mirror_imu", heading_source="imu")
+    assert js["frames"]["heading"]["source"] == "imu" and js["warnings"] == [
+        w.replace("mirror", "mirror_imu")
+    ]
+
+
+def test_a_heading_source_that_is_not_there_is_an_error(tmp_path):
+    bag = write_drive_bag(tmp_path / "g.bag", ImuCase())
+    with pytest.raises(
+        ValueError, match=r"heading_source = 'pose': no such heading.*\['imu', 'gnss_course'\]"
+    ):
+        preprocess([bag], tmp_path / "o", PreprocessOptions(heading_source="pose"))
+
+
+@pytest.mark.parametrize(
+    ("doc", "match"),
+    [
+        ({"imu_mount_rpy_deg": [90, 0]}, r"f.yaml: option imu_mount_rpy_deg = \[90, 0\] must be a list of 3"),
+        ({"imu_mount_xyz_m": [0, float("nan"), 0]}, r"f.yaml: option imu_mount_xyz_m = \(0.0, nan, 0.0\)"),
+        ({"imu_mount_rpy_deg": ["a", 0, 0]}, r"f.yaml: option imu_mount_rpy_deg = 'a' must be a number"),
+        ({"imu_accel_sign": 2}, r"f.yaml: option imu_accel_sign = 2.0 not allowed; must be 1 or -1"),
+        ({"heading_source": "compass"}, r"option heading_source = 'compass' not allowed; allowed: \("),
+        ({"heading_spread_max_deg": 0}, r"option heading_spread_max_deg = 0.0 not allowed"),
+        ({"strict_frames": "yes"}, r"option strict_frames = 'yes' must be true or false"),
+        ({"imu_mount_rpy": [0, 0, 0]}, r"unknown option\(s\) \['imu_mount_rpy'\]"),
+    ],
+)
+def test_frame_options_are_validated(doc, match):
+    with pytest.raises(ValueError, match=match):
+        options_from_dict(doc, where="f.yaml")
+
+
+def test_cli_config_and_stderr(tmp_path, capsys):
+    """``bunker preprocess --config`` takes the mount options; the warning goes to stderr."""
+    bag = write_drive_bag(tmp_path / "r.bag", ImuCase(mount_rpy_deg=ROTATED))
+    assert cli_main(["preprocess", "--source", str(bag), "--out", str(tmp_path / "a")]) == 0
+    assert "warning: IMU frame is not the body frame" in capsys.readouterr().err
+    (tmp_path / "pp.yaml").write_text("imu_mount_rpy_deg: [90, 0, 0]\nimu_mount_xyz_m: [0.0, 0.0, 0.0]\n")
+    args = [
+        "preprocess",
+        "--source",
+        str(bag),
+        "--out",
+        str(tmp_path / "b"),
+        "--config",
+        str(tmp_path / "pp.yaml"),
+    ]
+    assert cli_main(args) == 0
+    assert capsys.readouterr().err == ""
+    js = json.loads((tmp_path / "b" / "preprocess.json").read_text())
+    assert js["options"]["imu_mount_rpy_deg"] == [90.0, 0.0, 0.0] and js["warnings"] == []
