@@ -42,6 +42,7 @@ offset against the course removed when above :data:`HEADING_OFFSET_MIN_DEG`; els
 from __future__ import annotations
 
 import math
+import warnings
 from collections import deque
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -104,8 +105,10 @@ def mount_rotation(rpy_deg: tuple[float, float, float] | list[float]) -> Rotatio
 
 def mount_rpy_deg(rot: Rotation) -> tuple[float, float, float]:
     """Roll, pitch, yaw [deg] of ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (inverse of :func:`mount_rotation`)."""
-    y, p, r = rot.as_euler("ZYX", degrees=True)
-    return (float(r), float(p), float(y))
+    with warnings.catch_warnings():  # at pitch +-90 deg scipy puts the roll into the yaw: still exact
+        warnings.filterwarnings("ignore", message="Gimbal lock detected")
+        y, p, r = rot.as_euler("ZYX", degrees=True)
+    return (float(r) + 0.0, float(p) + 0.0, float(y) + 0.0)
 
 
 def _vec(v: np.ndarray, digits: int = 2) -> str:

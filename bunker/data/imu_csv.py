@@ -20,6 +20,10 @@ angles of a NED-referenced FRD attitude expressed as a z-up FLU attitude). Outpu
 [m/s^2, specific force, +9.81 on imu_az at rest], imu_gx..imu_gz [rad/s], roll, pitch, yaw [rad, pitch
 positive nose down]. Times larger than 1e8 s are taken as UNIX epoch (clock domain ``epoch``),
 otherwise the file has its own relative clock.
+
+An IMU mounted rotated from the body frame (``mount``, :class:`bunker.data.frames.ImuMount`; in
+``bunker preprocess`` the options ``imu_mount_rpy_deg``, ``imu_mount_xyz_m`` and ``imu_accel_sign``) has
+its columns turned into the body frame after the FLU/FRD conversion (:func:`bunker.data.frames.apply_mount`).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from bunker.conventions import G_N
+from bunker.data.frames import ImuMount, mount_recording
 from bunker.data.recording import CLOCK_EPOCH, Recording, binary_content, make_recording
 from bunker.yamlio import YamlError, read_yaml
 
@@ -141,7 +146,9 @@ def check_gravity(out: pd.DataFrame, path: Path, units: dict[str, str]) -> float
     )
 
 
-def read_imu_csv(path: Path | str, *, frame: str | None = None, repair_time: bool = False) -> Recording:
+def read_imu_csv(
+    path: Path | str, *, frame: str | None = None, repair_time: bool = False, mount: ImuMount | None = None
+) -> Recording:
     """Read an IMU CSV log and convert it to SI units and the FLU body frame.
 
     The time column must be strictly increasing (a clock jumping back is an error naming the line;
@@ -152,6 +159,9 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None, repair_time: boo
         path: the CSV file.
         frame: axes of the log, ``FLU`` or ``FRD``; None takes the sidecar's ``frame`` or FLU.
         repair_time: sort a non-monotonic time column and drop repeated times instead of raising.
+        mount: the IMU frame in the body frame; None: the log's axes are the body axes. The rotation and
+            the accelerometer sign are applied here; the lever arm (``mount.xyz_m``) needs the angular
+            acceleration and is removed by ``preprocess`` on its time base.
 
     Returns:
         Columns t [s] and those of imu_ax..imu_gz, roll, pitch, yaw present in the file.
@@ -264,7 +274,7 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None, repair_time: boo
     t0 = float(out["t"].iloc[0]) if len(out) else 0.0
     epoch = t0 > 1e8
     cols = ["t"] + [c for c in _ALIASES if c != "t" and c in out]
-    return make_recording(
+    rec = make_recording(
         out[cols],
         path=path,
         format="imu_csv",
@@ -277,3 +287,4 @@ def read_imu_csv(path: Path | str, *, frame: str | None = None, repair_time: boo
         lines=data.index.to_numpy() + 2,
         repair_time=repair_time,
     )
+    return rec if mount is None else mount_recording(rec, mount)

@@ -216,3 +216,38 @@ def test_cli_config_and_stderr(tmp_path, capsys):
     assert capsys.readouterr().err == ""
     js = json.loads((tmp_path / "b" / "preprocess.json").read_text())
     assert js["options"]["imu_mount_rpy_deg"] == [90.0, 0.0, 0.0] and js["warnings"] == []
+
+
+def _rotated_imu_csv(path, rpy_deg):
+    """The drive's IMU at 100 Hz as a CSV log (units in the header), in the frame of an IMU mounted rpy."""
+    from bunker.data.frames import mount_rotation
+
+    drive = drive_truth()
+    t = np.arange(0.0, 30.0, 0.01)
+    inv = mount_rotation(rpy_deg).inv()
+    f, w = inv.apply(drive.body_force(t)), inv.apply(drive.body_rate(t))
+    cols = {"t [s]": t, "ax [m/s^2]": f[:, 0], "ay [m/s^2]": f[:, 1], "az [m/s^2]": f[:, 2]}
+    cols |= {"gx [rad/s]": w[:, 0], "gy [rad/s]": w[:, 1], "gz [rad/s]": w[:, 2]}
+    pd.DataFrame(cols).to_csv(path, index=False)
+    return path
+
+
+def test_imu_csv_takes_the_same_mount_options(tmp_path):
+    from bunker.data.frames import ImuMount
+    from bunker.data.imu_csv import read_imu_csv
+
+    csv = _rotated_imu_csv(tmp_path / "imu.csv", (0.0, -90.0, 0.0))  # IMU x axis up
+    err = io.StringIO()
+    js = preprocess([csv], tmp_path / "a", warn=err)
+    assert (
+        "gravity points along body -x" in js["warnings"][0]
+        and "imu_mount_rpy_deg: [0.0, -90.0, 0.0]" in err.getvalue()
+    )
+    assert js["frames"]["imu_mount"]["rotation_source"] == "no frame id (not a bag)"
+    js = preprocess([csv], tmp_path / "b", PreprocessOptions(imu_mount_rpy_deg=(0.0, -90.0, 0.0)), warn=err)
+    df = pd.read_csv(tmp_path / "b" / "measured.csv")
+    assert js["warnings"] == [] and df.imu_az[df.t < 2.5].mean() == pytest.approx(G_N, abs=1e-6)
+    turn = (df.t > 15.0) & (df.t < 18.5)
+    assert df.yaw_rate[turn].mean() == pytest.approx(np.pi / 10, abs=1e-3)  # the IMU rate about world z
+    rec = read_imu_csv(csv, mount=ImuMount(rpy_deg=(0.0, -90.0, 0.0)))
+    assert rec.table.imu_az.iloc[0] == pytest.approx(G_N) and "IMU frame -> body frame" in rec.info.notes[-1]
