@@ -191,7 +191,9 @@ def apply_mount(table: pd.DataFrame, mount: ImuMount) -> pd.DataFrame:
         ok = np.isfinite(ypr).all(axis=1)
         new = np.full_like(ypr, np.nan)
         if ok.any():
-            new[ok] = (Rotation.from_euler("ZYX", ypr[ok]) * rot.inv()).as_euler("ZYX")
+            with warnings.catch_warnings():  # gimbal lock: the angles are still a valid attitude
+                warnings.filterwarnings("ignore", message="Gimbal lock detected")
+                new[ok] = (Rotation.from_euler("ZYX", ypr[ok]) * rot.inv()).as_euler("ZYX")
         out["yaw"], out["pitch"], out["roll"] = unwrap_nan(new[:, 0]), new[:, 1], new[:, 2]
     return out
 

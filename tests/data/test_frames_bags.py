@@ -18,6 +18,7 @@ from frames_bags import STRAIGHT, ImuCase, V, drive_truth, write_drive_bag
 from bunker.cli import main as cli_main
 from bunker.conventions import G_N
 from bunker.data.preprocess import PreprocessOptions, options_from_dict, preprocess
+from bunker.data.rosbag import read_bag
 
 ROTATED = (90.0, 0.0, 0.0)  # the issue's IMU: at rest (0, 9.81, 0) in its own frame
 GENERAL = ((30.0, -20.0, 120.0), (0.3, 0.1, 0.2))
@@ -251,3 +252,51 @@ def test_imu_csv_takes_the_same_mount_options(tmp_path):
     assert df.yaw_rate[turn].mean() == pytest.approx(np.pi / 10, abs=1e-3)  # the IMU rate about world z
     rec = read_imu_csv(csv, mount=ImuMount(rpy_deg=(0.0, -90.0, 0.0)))
     assert rec.table.imu_az.iloc[0] == pytest.approx(G_N) and "IMU frame -> body frame" in rec.info.notes[-1]
+
+
+def _plant_bag(path, imu_offset):
+    """4 s of the reduced plant (1.2 s at rest, then v = 0.5 m/s, omega = 0.8 rad/s), noise off, written
+    by bag_out with the sensors' /tf_static (base_link -> imu_link at the IMU's mount offset)."""
+    from bunker.data.bag_out import TOPICS, sensor_mounts, write_bag
+    from bunker.plant import Plant
+    from bunker.sensors import Readings
+    from bunker.spec import load_setup
+
+    over = ["reduced.belt_path=layout", f"sensors.imu.mount_offset_m=[{', '.join(map(str, imu_offset))}]"]
+    setup = load_setup("fig15", overrides=over)
+    plant = Plant(setup, model="reduced", seed=3, noise=False)
+    plant.reset()
+    parts: dict[str, list] = {}
+    for i in range(40):
+        obs = plant.step(0.1, v=0.0 if i < 12 else 0.5, omega=0.0 if i < 12 else 0.8)
+        for k in TOPICS:
+            parts.setdefault(k, []).append(getattr(obs, k))
+    readings = {k: Readings.concat(v, v[0].channels) for k, v in parts.items()}
+    return write_bag(path, readings, gear_ratio=20.0, mounts=sensor_mounts(setup.sensors))
+
+
+def test_the_simulators_bags_round_trip_without_warning_and_the_lever_arm_is_removed(tmp_path):
+    """bag_out's /tf_static is read as the mount; an IMU 0.3/0.1/0.2 m off RP in the turn reads
+    -w^2 r = (-0.24, -0.08) m/s^2 more than at RP (w = 0.89 rad/s); after preprocess both give RP's
+    specific force."""
+    out = {}
+    for name, off in (("rp", (0.0, 0.0, 0.0)), ("off", (0.3, 0.1, 0.2))):
+        err = io.StringIO()
+        js = preprocess([_plant_bag(tmp_path / name, off)], tmp_path / f"o_{name}", warn=err)
+        assert js["warnings"] == [] and err.getvalue() == ""
+        m = js["frames"]["imu_mount"]
+        assert m["rotation_source"] == "transform base_link -> imu_link (/tf_static)"
+        assert m["imu_mount_xyz_m"] == pytest.approx(list(off)) and m["imu_mount_rpy_deg"] == [0.0, 0.0, 0.0]
+        assert js["frames"]["gravity_check"]["passed"] and js["frames"]["heading"]["source"] == "pose"
+        out[name] = pd.read_csv(tmp_path / f"o_{name}" / "measured.csv")
+    a, b = out["rp"], out["off"]
+    turning = (a.t > 3.0).to_numpy()
+    assert a.imu_gz[turning].mean() > 0.7
+    # means over the turn (the samples differ by up to 0.14 m/s^2: the chassis' vibration above the
+    # 0.2 s derivative window gives dw/dt x r that the smoothed angular acceleration does not follow)
+    for c in ("imu_ax", "imu_ay", "imu_az"):
+        assert b[c][turning].mean() == pytest.approx(a[c][turning].mean(), abs=0.005), c
+    raw = {k: {r.info.kind: r.table for r in read_bag(tmp_path / k).recordings}["imu"] for k in ("rp", "off")}
+    assert raw["off"].imu_ax.iloc[-50:].mean() - raw["rp"].imu_ax.iloc[-50:].mean() == pytest.approx(
+        -0.19, abs=0.03
+    )
