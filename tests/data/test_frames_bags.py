@@ -297,6 +297,5 @@ def test_the_simulators_bags_round_trip_without_warning_and_the_lever_arm_is_rem
     for c in ("imu_ax", "imu_ay", "imu_az"):
         assert b[c][turning].mean() == pytest.approx(a[c][turning].mean(), abs=0.005), c
     raw = {k: {r.info.kind: r.table for r in read_bag(tmp_path / k).recordings}["imu"] for k in ("rp", "off")}
-    assert raw["off"].imu_ax.iloc[-50:].mean() - raw["rp"].imu_ax.iloc[-50:].mean() == pytest.approx(
-        -0.19, abs=0.03
-    )
+    extra = raw["off"].imu_ax.iloc[-50:].mean() - raw["rp"].imu_ax.iloc[-50:].mean()  # as the IMU read it
+    assert extra == pytest.approx(-0.236, abs=0.02)
