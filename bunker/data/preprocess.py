@@ -6,7 +6,9 @@
    ``gnss`` (positions only when there is no pose stream), ``imu``, ``motors`` (sprocket speeds from
    BunkerStatus) and ``cmd`` (cmd_vel, used for the motion onset only). The first stream of a role in
    source order (topics alphabetically within a bag) wins unless ``pose_source``/``imu_source`` name
-   one; the others are listed as ignored in ``preprocess.json``.
+   one; the others are listed as ignored in ``preprocess.json``. The IMU is turned into the body frame
+   (``imu_mount_*`` options, else the bag's transforms) and checked against gravity
+   (:mod:`bunker.data.frames`).
 2. **aligns clocks**: the reference is the clock of the pose stream (else GNSS, IMU, motors, cmd).
    Streams of other clock domains (relative clocks of CSV files, or bags vs. a Vicon CSV) are shifted by
    ``clock_offsets[file name]`` when given, otherwise by the cross-correlation of the IMU yaw rate
@@ -19,15 +21,18 @@
 4. **resamples** to ``rate_hz`` (50 Hz) at ``t = k / rate_hz``: linear interpolation after a box
    anti-alias average for faster sources; gaps up to ``max_gap_s`` (``max_gnss_gap_s`` for GNSS) are
    interpolated, longer ones are NaN; every gap is reported.
-5. **aligns the frame** (with ``initial_pose``): rotates about z and translates positions and yaw so
+5. **chooses the heading** (``heading_source``) after checking the pose/IMU headings against the course
+   over ground; failed checks are ``warnings`` in ``preprocess.json`` and on stderr (``strict_frames``:
+   an error); the IMU's lever arm is removed from its specific force;
+6. **aligns the frame** (with ``initial_pose``): rotates about z and translates positions and yaw so
    that the mean pose over the first ``initial_window_s`` matches ``initial_pose`` (x, y[, yaw]).
-6. **derives** vx, vy, speed, v_forward, yaw_rate, pitch_rate, roll_rate, long_accel
+7. **derives** vx, vy, speed, v_forward, yaw_rate, pitch_rate, roll_rate, long_accel
    (:mod:`bunker.data.signals`, same definitions as the simulated columns); Savitzky-Golay derivative
    windows are ``savgol_window_s`` but span at least 5 samples of the source (0.5 s for a 10 Hz GNSS).
 
 It writes ``out_dir/measured.csv`` (column ``t`` and the project columns the sources provide, in the
 order of :mod:`bunker.columns`) and ``out_dir/preprocess.json`` (sources, rates, gaps, clock offsets,
-onset, frame alignment, derivations, options). Both are written to temporary files and renamed at the
+onset, frame alignment, IMU frames and heading, warnings, derivations, options). Both are written to temporary files and renamed at the
 end, so a failure leaves no partial output.
 """
 

@@ -21,10 +21,12 @@ geometry_msgs/msg/Twist               cmd      cmd_v, cmd_omega (``cmd_vel``); b
 geometry_msgs/msg/TwistStamped        cmd      same; header stamp
 ====================================  =======  ===========================================================
 
-A ``/tf_static`` topic (static transforms: sensor mounts) is not read unless named in
-``BagOptions.topics``. A header stamp of zero falls back to the receive time (noted in ``info.notes``).
+A ``/tf_static`` topic (static transforms: sensor mounts) is not read as a stream unless named in
+``BagOptions.topics``; :func:`bunker.data.frames.read_bag_frames` reads it (and ``/tf``) for the IMU's
+mount. A header stamp of zero falls back to the receive time (noted in ``info.notes``).
 Poses are those of the tracked body in the tracking system's world frame (z up assumed) and its body
-frame (FLU assumed); IMU data are taken as REP-103 FLU. All times are UNIX epoch seconds (clock domain
+frame (FLU assumed); IMU data are read in the IMU's own frame (its ``frame_id``) and turned into the body
+frame by ``preprocess`` (:mod:`bunker.data.frames`). All times are UNIX epoch seconds (clock domain
 ``epoch``).
 
 ``bunker_msgs/msg/BunkerStatus`` is not part of any ROS distribution; :data:`BUNKER_STATUS_MSG` and

@@ -90,7 +90,10 @@ properties:
           items: {type: string}
           minItems: 1
         options:
-          description: Path of a preprocess YAML, or the options as a mapping.
+          description: >-
+            Path of a preprocess YAML, or the options as a mapping (bunker.data.preprocess options, e.g.
+            imu_mount_rpy_deg, imu_mount_xyz_m, heading_source, strict_frames; validated by
+            bunker.data.preprocess.options_from_dict).
           type: [string, object, "null"]
           default: null
   reduced:
