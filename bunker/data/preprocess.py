@@ -32,8 +32,8 @@
 
 It writes ``out_dir/measured.csv`` (column ``t`` and the project columns the sources provide, in the
 order of :mod:`bunker.columns`) and ``out_dir/preprocess.json`` (sources, rates, gaps, clock offsets,
-onset, frame alignment, IMU frames and heading, warnings, derivations, options). Both are written to temporary files and renamed at the
-end, so a failure leaves no partial output.
+onset, frame alignment, IMU frames and heading, warnings, derivations, options). Both are written to
+temporary files and renamed at the end, so a failure leaves no partial output.
 """
 
 from __future__ import annotations

@@ -136,7 +136,8 @@ def test_gnss_and_imu_need_a_clock_offset(nmea_log, imu_csv, truth, tmp_path):
     m = _steady(df, t_true, extra=~near_drop)
     assert np.nanmax(np.abs(df["speed"][m] - 0.5)) < 0.08
     assert np.nanmax(np.abs(df["yaw_rate"][m] - truth.at("yaw_rate", t_true[m]))) < 0.03
-    assert np.nanmax(np.abs(np.angle(np.exp(1j * (df["yaw"][m] - truth.at("yaw", t_true[m])))))) < 0.08  # 4.6 deg
+    yaw_err = np.angle(np.exp(1j * (df["yaw"][m] - truth.at("yaw", t_true[m]))))
+    assert np.nanmax(np.abs(yaw_err)) < 0.08  # 4.6 deg: the course over 2 s chords, offset over 10 s
 
 
 def test_failures_leave_no_partial_outputs(ros2_sqlite_bag, tmp_path, monkeypatch):
