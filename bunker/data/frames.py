@@ -660,6 +660,69 @@ def check_heading(
     )
 
 
+YAW_RATE_GAIN_TOLERANCE = 0.3
+"""Allowed deviation from 1 of the gain of the IMU body z rate on the heading rate [-]."""
+
+MIN_TURN_S = 2.0
+"""Least turning (windows turning by more than 0.2 rad) the yaw-rate check needs [s]."""
+
+YAW_RATE_WINDOW_S = 2.0
+"""Window of the heading increments the yaw-rate check compares [s]."""
+
+
+def check_yaw_rate(
+    gz: np.ndarray, heading: np.ndarray, valid: np.ndarray, dt: float, reference: str
+) -> dict[str, Any]:
+    """Does the IMU body z rate follow the rate of a reference heading (gain about 1)?
+
+    Over windows of :data:`YAW_RATE_WINDOW_S` inside runs of valid reference samples, the change of the
+    unwrapped reference heading is compared with the integral of ``gz``; the gain is the least-squares
+    factor of the latter on the former over the windows that turn by more than 0.2 rad (increments,
+    not rates: the noise of a GNSS course would dominate its derivative). A gain near -1 means the IMU
+    z axis points down (mounted upside down, or a rate sign flipped); near 0, ``gz`` is another axis's
+    rate.
+
+    Args:
+        gz: IMU angular rate about body z [rad/s] (n,).
+        heading: reference heading [rad] (n,).
+        valid: where the reference is valid (n,).
+        dt: grid spacing [s].
+        reference: its name for the report.
+
+    Returns:
+        ``reference``, ``gain``, ``turning_s`` (time of the windows used), ``passed`` (None when there
+        was too little turning) and ``message``.
+    """
+    k = max(1, int(round(YAW_RATE_WINDOW_S / dt)))
+    psi = np.concatenate([[0.0], np.cumsum(np.nan_to_num(np.asarray(gz, float)) * dt)])[:-1]
+    dh_all, dpsi_all = [], []
+    m = np.asarray(valid, bool) & np.isfinite(heading) & np.isfinite(gz)
+    d = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
+    for a, b in zip(np.nonzero(d == 1)[0], np.nonzero(d == -1)[0], strict=True):
+        if b - a > k:
+            h = np.unwrap(np.asarray(heading, float)[a:b])
+            dh_all.append(h[k:] - h[:-k])
+            dpsi_all.append(psi[a + k : b] - psi[a : b - k])
+    dh = np.concatenate(dh_all) if dh_all else np.zeros(0)
+    dpsi = np.concatenate(dpsi_all) if dpsi_all else np.zeros(0)
+    use = np.abs(dh) > 0.2
+    out: dict[str, Any] = {"reference": reference, "turning_s": float(use.sum() * dt)}
+    if use.sum() * dt < MIN_TURN_S:
+        out.update(gain=None, passed=None, message=f"not checked: {use.sum() * dt:.1f} s of turning")
+        return out
+    rate, gz = dh[use], dpsi[use]
+    gain = float(np.sum(rate * gz) / np.sum(rate**2))
+    passed = abs(gain - 1.0) <= YAW_RATE_GAIN_TOLERANCE
+    why = (
+        "the IMU z axis points down in the body frame (mounted upside down, or its rate sign flipped)"
+        if gain < -0.5
+        else "the IMU rate about body z is not the yaw rate (another axis's rate, or a scale error)"
+    )
+    msg = f"yaw-rate check: the IMU rate about body z is {gain:.2f} x the rate of {reference}: {why}"
+    out.update(gain=gain, passed=bool(passed), message="" if passed else msg)
+    return out
+
+
 def fuse_course_and_rate(
     t: np.ndarray, course: np.ndarray, valid: np.ndarray, yaw_rate: np.ndarray | None
 ) -> np.ndarray:
@@ -850,6 +913,24 @@ def select_heading(
             threshold_deg=opt.heading_spread_max_deg,
         )
     warns.extend(c.message() for c in checks.values() if c.passed is False)
+    rate_check = None
+    if "imu_gz" in base and ("pose" in yaws or course is not None):
+        if "pose" in yaws:
+            ref, ref_ok, ref_name = yaws["pose"], np.isfinite(yaws["pose"]), f"pose yaw ({name['pose']})"
+        else:
+            ref, ref_ok, ref_name = course, valid, course_name
+        rate_check = check_yaw_rate(base["imu_gz"].to_numpy(float), ref, ref_ok, dt, ref_name)
+        if rate_check.get("passed") is False:
+            warns.append(rate_check["message"] + f" (IMU {name['imu']})")
+        if gravity is not None and gravity.angle_deg > 150.0 and rate_check["passed"] is not None:
+            if rate_check["passed"]:
+                hint = "its z axis is up, so the driver reports the gravity vector: set imu_accel_sign: -1"
+            else:
+                hint = "its z axis points down: the IMU is mounted upside down (imu_mount_rpy_deg)"
+            warns.append(
+                f"gravity along body +z and a yaw rate of {rate_check['gain']:+.2f} x the heading rate "
+                f"({name['imu']}): {hint}"
+            )
 
     imu_checks = [c for k, c in checks.items() if k.startswith("imu")]
     imu_ok = (
@@ -895,6 +976,7 @@ def select_heading(
         "checks": {k: c.to_dict() for k, c in checks.items()},
         "course_window_s": opt.gnss_course_window_s,
         "reverse_driving_from": fwd_src,
+        "yaw_rate_check": rate_check,
     }
     if chosen == "pose":
         out["yaw"] = yaws["pose"]
@@ -911,12 +993,18 @@ def select_heading(
         out["yaw"] = yaw
     elif chosen == "gnss_course":
         rate = _world_yaw_rate(base)
+        if rate_check is not None and rate_check["passed"] is False:
+            rate = None  # the IMU's z rate is not the yaw rate: hold the course instead
         out["yaw"] = fuse_course_and_rate(t, course, valid, rate)
         report["stream"] = name["gnss"]
         report["fusion"] = (
             f"course over {opt.gnss_course_window_s:g} s chords while faster than {COURSE_MIN_SPEED} m/s "
             f"({float(np.mean(valid)):.0%} of the time); "
-            + ("IMU yaw rate integrated in between" if rate is not None else "held in between (no IMU rate)")
+            + (
+                "IMU yaw rate integrated in between"
+                if rate is not None
+                else "held in between (no IMU rate, or it failed the yaw-rate check)"
+            )
             + f", offset smoothed over {FUSION_WINDOW_S:g} s"
         )
     elif "yaw" in out:

@@ -16,6 +16,7 @@ from bunker.data.frames import (
     apply_mount,
     check_gravity_frame,
     check_heading,
+    check_yaw_rate,
     course_over_ground,
     fuse_course_and_rate,
     lever_arm_correction,
@@ -213,3 +214,22 @@ def test_fusion_follows_the_course_and_bridges_stops_with_the_rate():
     held = fuse_course_and_rate(t, course, valid, None)
     assert np.max(np.abs(wrap(held - yaw)[valid])) < 1e-9
     assert np.isnan(fuse_course_and_rate(t, course, np.zeros(t.size, bool), rate)).all()
+
+
+def test_yaw_rate_check_gain_sign_and_axis():
+    """The IMU z rate against a noisy course turning at 0.3 rad/s for 5 s: gain 1; upside down -1;
+    another axis 0; straight driving only: not checked."""
+    dt = 0.02
+    t = np.arange(0.0, 20.0, dt)
+    rate = np.where((t > 5) & (t < 10), 0.3, 0.0)
+    heading = wrap(0.5 + np.cumsum(rate) * dt + np.random.default_rng(1).normal(0, 0.03, t.size))
+    valid = np.ones(t.size, bool)
+    ok = check_yaw_rate(rate, heading, valid, dt, "GNSS course")
+    assert ok["passed"] and ok["gain"] == pytest.approx(1.0, abs=0.05) and ok["turning_s"] > 2.0
+    down = check_yaw_rate(-rate, heading, valid, dt, "GNSS course")
+    assert down["passed"] is False and down["gain"] == pytest.approx(-1.0, abs=0.05)
+    assert "IMU z axis points down" in down["message"]
+    other = check_yaw_rate(np.zeros(t.size), heading, valid, dt, "GNSS course")
+    assert other["passed"] is False and "not the yaw rate" in other["message"]
+    none = check_yaw_rate(rate, heading, valid & (t < 5), dt, "GNSS course")
+    assert none["passed"] is None and none["gain"] is None

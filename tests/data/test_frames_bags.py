@@ -75,7 +75,9 @@ def test_a_rotated_imu_without_tf_is_reported_with_the_rotation_that_aligns_it(t
     the body frame, where gravity points and the mount that would fix it; the heading falls back to
     the GNSS course, so v_forward still has the right sign."""
     df, js, err = _run(tmp_path, ImuCase(mount_rpy_deg=ROTATED), "rotated")
-    (w,) = js["warnings"]
+    w, rate = js["warnings"]
+    assert rate.startswith("yaw-rate check: the IMU rate about body z is 0.00 x the rate of GNSS course")
+    assert "held in between" in js["frames"]["heading"]["fusion"]  # not the IMU's wrong axis
     assert w.startswith("IMU frame is not the body frame") and "gravity points along body -y" in w
     assert "imu_mount_rpy_deg: [90.0, " in w and "no transform base_link -> imu_link" in w
     assert f"warning: {w}" in err
@@ -131,9 +133,19 @@ def test_options_override_a_wrong_tf_static_and_say_so(tmp_path):
 
 
 def test_a_driver_reporting_gravity_is_named_and_imu_accel_sign_fixes_it(tmp_path):
+    """Gravity on -z: a sign-flipping driver or an IMU upside down; the yaw rate tells them apart."""
     _, js, _ = _run(tmp_path, ImuCase(accel_sign=-1.0), "flip")
-    (w,) = js["warnings"]
+    w, hint = js["warnings"]
     assert "gravity points along body +z" in w and "imu_accel_sign: -1" in w
+    assert "z axis is up, so the driver reports the gravity vector: set imu_accel_sign: -1" in hint
+    assert js["frames"]["heading"]["yaw_rate_check"]["gain"] == pytest.approx(1.0, abs=0.1)
+    _, js, _ = _run(tmp_path, ImuCase(mount_rpy_deg=(180.0, 0.0, 0.0)), "upside_down")
+    w, rate, hint = js["warnings"]
+    assert "gravity points along body +z" in w and "imu_mount_rpy_deg: [180.0, 0.0, 0.0]" in w.replace(
+        "-180", "180"
+    )
+    assert rate.startswith("yaw-rate check: the IMU rate about body z is -1.0") and "points down" in rate
+    assert "the IMU is mounted upside down" in hint
     df, js, err = _run(tmp_path, ImuCase(accel_sign=-1.0), "flip_fixed", imu_accel_sign=-1.0)
     assert js["warnings"] == [] and err == "" and js["frames"]["imu_mount"]["imu_accel_sign"] == -1.0
     _assert_body_frame_right(df)
