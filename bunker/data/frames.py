@@ -33,6 +33,10 @@ its median and its spread (circular standard deviation) are reported, a spread a
 ``heading_spread_max_deg`` is a warning naming both sources. Reverse driving is recognised from the
 sprocket speeds or ``cmd_v`` where present (else the robot is assumed to drive forward).
 
+**Yaw-rate check** (:func:`check_yaw_rate`): the IMU rate about body z integrated over 2 s windows
+against the reference heading's increments, gain 1 within :data:`YAW_RATE_GAIN_TOLERANCE`; -1 is an IMU
+upside down (which also tells it from a driver reporting gravity), 0 another axis's rate.
+
 **Heading source** (:func:`select_heading`): ``pose``, ``imu``, ``gnss_course`` (the course while
 moving, the IMU yaw rate integrated in between: :func:`fuse_course_and_rate`) or ``auto`` (pose when a
 pose stream has a yaw; else the IMU orientation when its gravity and heading checks pass, with a constant
