@@ -262,52 +262,61 @@ class BagFrames:
     transforms: tuple[Transform, ...]
 
 
-def read_bag_frames(path: Path | str, imu_topics: list[str] | tuple[str, ...]) -> BagFrames:
-    """The IMU topics' frame ids and the bag's transforms (one pass over those topics only).
+TF_SCAN_S = 5.0
+"""How much of ``/tf`` (bag time from its first message) :func:`read_bag_frames` reads for a mount [s]."""
 
-    ``/tf`` is read only until every IMU frame is reachable from some frame; a mount published on ``/tf``
-    is taken from its first message.
+
+def read_bag_frames(path: Path | str, imu_topics: list[str] | tuple[str, ...]) -> BagFrames:
+    """The IMU topics' frame ids and the bag's transforms (reading those topics only).
+
+    Every ``*/tf_static`` message is read; ``/tf`` (a mount published there is periodic) only for its
+    first :data:`TF_SCAN_S`, or until every IMU frame appears in some transform. A pair of frames keeps
+    its first transform.
 
     Raises:
         ValueError: the bag cannot be read (naming it).
     """
     bag, fmt = resolve_bag(path)
     frame_ids: dict[str, str] = {}
-    static: dict[tuple[str, str], Transform] = {}
-    dynamic: dict[tuple[str, str], Transform] = {}
+    found: dict[tuple[str, str], Transform] = {}
+
+    def take(conn, raw) -> None:
+        for ts in reader.deserialize(raw, conn.msgtype).transforms:
+            key = (ts.header.frame_id.lstrip("/"), ts.child_frame_id.lstrip("/"))
+            if key not in found:
+                tr, q = ts.transform.translation, ts.transform.rotation
+                found[key] = Transform(
+                    key[0],
+                    key[1],
+                    (float(tr.x), float(tr.y), float(tr.z)),
+                    (float(q.x), float(q.y), float(q.z), float(q.w)),
+                    conn.topic,
+                )
+
     try:
         with AnyReader([bag], default_typestore=make_typestore(ros1=fmt == "rosbag1")) as reader:
             imu_conns = [c for c in reader.connections if c.topic in imu_topics and c.msgtype == _IMU_TYPE]
             tf_conns = [c for c in reader.connections if c.msgtype == _TF_TYPE]
+            static = [c for c in tf_conns if c.topic.rstrip("/").endswith("tf_static")]
+            dynamic = [c for c in tf_conns if c not in static]
             for conn in imu_conns:
                 for _, _, raw in reader.messages(connections=[conn]):
                     frame_ids[conn.topic] = reader.deserialize(raw, conn.msgtype).header.frame_id.lstrip("/")
                     break
-            for conn, _, raw in reader.messages(connections=tf_conns) if tf_conns else ():
-                is_static = conn.topic.rstrip("/").endswith("tf_static")
-                store = static if is_static else dynamic
-                for ts in reader.deserialize(raw, conn.msgtype).transforms:
-                    key = (ts.header.frame_id.lstrip("/"), ts.child_frame_id.lstrip("/"))
-                    if key not in store:
-                        tr, q = ts.transform.translation, ts.transform.rotation
-                        store[key] = Transform(
-                            key[0],
-                            key[1],
-                            (float(tr.x), float(tr.y), float(tr.z)),
-                            (float(q.x), float(q.y), float(q.z), float(q.w)),
-                            conn.topic,
-                        )
-                if (
-                    not is_static
-                    and frame_ids
-                    and all(any(f in k for k in (*static, *dynamic)) for f in frame_ids.values())
-                ):
+            for conn, _, raw in reader.messages(connections=static) if static else ():
+                take(conn, raw)
+            t_first = None
+            for conn, t_ns, raw in reader.messages(connections=dynamic) if dynamic else ():
+                if all(any(f in k for k in found) for f in frame_ids.values()):
                     break
+                t_first = t_ns if t_first is None else t_first
+                if (t_ns - t_first) * 1e-9 > TF_SCAN_S:
+                    break
+                take(conn, raw)
     except AnyReaderError as exc:
         raise ValueError(f"{path}: cannot read bag: {exc}") from None
-    merged = dict(static)
-    merged.update({k: v for k, v in dynamic.items() if k not in static})
-    return BagFrames(frame_ids=frame_ids, transforms=tuple(merged.values()))
+    static_first = sorted(found.values(), key=lambda tr: not tr.topic.rstrip("/").endswith("tf_static"))
+    return BagFrames(frame_ids=frame_ids, transforms=tuple(static_first))
 
 
 def lookup_transform(

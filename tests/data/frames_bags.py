@@ -83,6 +83,7 @@ class ImuCase:
         tf_static: publish ``/tf_static`` base_link -> ... -> imu_link with this (rpy [deg], xyz [m]), or
             None; written as a chain base_link -> imu_mount -> imu_link.
         frame_id: the IMU messages' frame id.
+        tf_topic: ``/tf_static`` (once) or ``/tf`` (the mount republished at 10 Hz).
     """
 
     mount_rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -92,6 +93,7 @@ class ImuCase:
     mirrored_heading: bool = False
     tf_static: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
     frame_id: str = "imu_link"
+    tf_topic: str = "/tf_static"
 
 
 class _Msgs:
@@ -177,16 +179,17 @@ def messages(drive: Drive, case: ImuCase, rng: np.random.Generator):
         # a chain: base_link -> imu_mount (the translation, half the rotation) -> imu_link (the rest)
         half = Rotation.from_rotvec(q.as_rotvec() / 2)
 
-        def tf(m):
+        def tf(m, t=0.0):
             return m.T["tf2_msgs/msg/TFMessage"](
                 transforms=[
-                    m.transform(T0, "base_link", "imu_mount", xyz, half.as_quat()),
-                    m.transform(T0, "imu_mount", "imu_link", (0, 0, 0), (half.inv() * q).as_quat()),
-                    m.transform(T0, "base_link", "gps", (0, 0, 0.5), (0, 0, 0, 1)),
+                    m.transform(T0 + t, "base_link", "imu_mount", xyz, half.as_quat()),
+                    m.transform(T0 + t, "imu_mount", "imu_link", (0, 0, 0), (half.inv() * q).as_quat()),
+                    m.transform(T0 + t, "base_link", "gps", (0, 0, 0.5), (0, 0, 0, 1)),
                 ]
             )
 
-        out.append((0.0, "/tf_static", "tf2_msgs/msg/TFMessage", tf))
+        times = [0.0] if case.tf_topic == "/tf_static" else np.arange(0.0, drive.t[-1], 0.1)
+        out += [(t, case.tf_topic, "tf2_msgs/msg/TFMessage", lambda m, t=t: tf(m, t)) for t in times]
     return sorted(out, key=lambda x: x[0])
 
 

@@ -118,6 +118,16 @@ def test_the_recordings_tf_static_chain_is_used_with_its_lever_arm(tmp_path, ros
     assert df.imu_ax[turn].mean() == pytest.approx(0.0, abs=0.01)  # uncorrected: -w^2 x = -0.03
 
 
+def test_a_mount_republished_on_tf_is_used(tmp_path):
+    case = ImuCase(mount_rpy_deg=GENERAL[0], mount_xyz_m=GENERAL[1], tf_static=GENERAL, tf_topic="/tf")
+    df, js, _ = _run(tmp_path, case, "tf_dynamic", ros1=False)
+    assert js["warnings"] == []
+    assert js["frames"]["imu_mount"]["rotation_source"] == (
+        "transform base_link -> imu_mount (/tf) -> imu_link (/tf)"
+    )
+    _assert_body_frame_right(df)
+
+
 def test_options_override_a_wrong_tf_static_and_say_so(tmp_path):
     """The published transform gives gravity pointing down (identity for an IMU mounted rolled): with
     it alone the check warns; imu_mount_rpy_deg wins over it and the report names both."""
