@@ -554,7 +554,12 @@ def check_gravity_frame(
 
 
 def course_over_ground(
-    t: np.ndarray, x: np.ndarray, y: np.ndarray, window_s: float, forward: np.ndarray | None = None
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    window_s: float,
+    forward: np.ndarray | None = None,
+    min_chord_m: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Course of the chord over a centred window on a uniform grid, and where it is valid.
 
@@ -562,6 +567,7 @@ def course_over_ground(
         t: uniform times [s] (n,).
         x, y: positions, world frame [m] (n,).
         window_s: chord length in time [s].
+        min_chord_m: shortest chord that counts (against the position noise) [m].
         forward: +1 / -1 per sample for forward / reverse driving (the course is turned by pi where
             reverse), or None (forward assumed).
 
@@ -579,7 +585,8 @@ def course_over_ground(
     dx = x[2 * h :] - x[: -2 * h]
     dy = y[2 * h :] - y[: -2 * h]
     with np.errstate(invalid="ignore"):
-        moving = np.hypot(dx, dy) / (2 * h * dt) > COURSE_MIN_SPEED
+        chord = np.hypot(dx, dy)
+        moving = (chord / (2 * h * dt) > COURSE_MIN_SPEED) & (chord >= min_chord_m)
     c = np.arctan2(dy, dx)
     if forward is not None:
         c = np.where(np.asarray(forward)[h:-h] < 0, c + math.pi, c)
@@ -684,7 +691,13 @@ YAW_RATE_WINDOW_S = 2.0
 
 
 def check_yaw_rate(
-    gz: np.ndarray, heading: np.ndarray, valid: np.ndarray, dt: float, reference: str
+    gz: np.ndarray,
+    heading: np.ndarray,
+    valid: np.ndarray,
+    dt: float,
+    reference: str,
+    window_s: float = YAW_RATE_WINDOW_S,
+    min_turn_rad: float = 0.2,
 ) -> dict[str, Any]:
     """Does the IMU body z rate follow the rate of a reference heading (gain about 1)?
 
@@ -701,12 +714,14 @@ def check_yaw_rate(
         valid: where the reference is valid (n,).
         dt: grid spacing [s].
         reference: its name for the report.
+        window_s: window of the increments [s].
+        min_turn_rad: smallest reference increment that counts as turning (above its noise) [rad].
 
     Returns:
         ``reference``, ``gain``, ``turning_s`` (time of the windows used), ``passed`` (None when there
         was too little turning) and ``message``.
     """
-    k = max(1, int(round(YAW_RATE_WINDOW_S / dt)))
+    k = max(1, int(round(window_s / dt)))
     psi = np.concatenate([[0.0], np.cumsum(np.nan_to_num(np.asarray(gz, float)) * dt)])[:-1]
     dh_all, dpsi_all = [], []
     m = np.asarray(valid, bool) & np.isfinite(heading) & np.isfinite(gz)
@@ -718,7 +733,7 @@ def check_yaw_rate(
             dpsi_all.append(psi[a + k : b] - psi[a : b - k])
     dh = np.concatenate(dh_all) if dh_all else np.zeros(0)
     dpsi = np.concatenate(dpsi_all) if dpsi_all else np.zeros(0)
-    use = np.abs(dh) > 0.2
+    use = np.abs(dh) > min_turn_rad
     out: dict[str, Any] = {"reference": reference, "turning_s": float(use.sum() * dt)}
     if use.sum() * dt < MIN_TURN_S:
         out.update(gain=None, passed=None, message=f"not checked: {use.sum() * dt:.1f} s of turning")
@@ -826,6 +841,39 @@ def _on_grid(
     return resample(t, {n: tab[n].to_numpy(float) for n in names}, grid, max_gap=max_gap, antialias=dt)
 
 
+COURSE_CHORD_SIGMAS = 8.0
+"""A GNSS course chord is at least this many times sqrt(2) sigma_h long (course noise <= 1/8 rad) [-]."""
+
+MAX_COURSE_WINDOW_S = 20.0
+"""Longest chord the course window grows to for a noisy GNSS [s]."""
+
+
+def _gnss_sigma(rec: Recording) -> float:
+    """Median horizontal sigma of a GNSS stream's fixes (``gnss_sigma_h_m``) [m]; 0 when unknown."""
+    if "gnss_sigma_h_m" not in rec.table:
+        return 0.0
+    s = rec.table["gnss_sigma_h_m"].to_numpy(float)
+    return float(np.nanmedian(s)) if np.isfinite(s).any() else 0.0
+
+
+def _course_window(t: np.ndarray, x: np.ndarray, y: np.ndarray, window_s: float, sigma: float) -> float:
+    """The chord [s]: ``window_s``, longer for a noisy GNSS so that a chord at the typical speed (median
+    over 10 s chords faster than COURSE_MIN_SPEED) spans COURSE_CHORD_SIGMAS sqrt(2) sigma."""
+    if sigma <= 0 or t.size < 3:
+        return window_s
+    dt = float(t[1] - t[0])
+    k = max(1, int(round(10.0 / dt)))
+    if t.size <= k:
+        return window_s
+    with np.errstate(invalid="ignore"):
+        v = np.hypot(x[k:] - x[:-k], y[k:] - y[:-k]) / (k * dt)
+    v = v[np.isfinite(v) & (v > COURSE_MIN_SPEED)]
+    if v.size == 0:
+        return window_s
+    need = COURSE_CHORD_SIGMAS * math.sqrt(2.0) * sigma / float(np.median(v))
+    return float(max(window_s, min(MAX_COURSE_WINDOW_S, need)))
+
+
 def _forward_sign(base: pd.DataFrame) -> tuple[np.ndarray | None, str]:
     if "sprocket_right" in base and "sprocket_left" in base:
         s = base["sprocket_right"].to_numpy(float) + base["sprocket_left"].to_numpy(float)
@@ -886,18 +934,22 @@ def select_heading(
         yaws["imu"] = _on_grid(imu, shifts, t_grid_ref, ["yaw"], opt.max_gap_s, dt)["yaw"]
     fwd, fwd_src = _forward_sign(base)
     course, valid, course_name = None, None, None
+    window, sigma = opt.gnss_course_window_s, 0.0
     if gnss is not None:
         g = _on_grid(gnss, shifts, t_grid_ref, ["x", "y"], opt.max_gnss_gap_s, dt)
         if g:
-            course, valid = course_over_ground(t, g["x"], g["y"], opt.gnss_course_window_s, fwd)
+            sigma = _gnss_sigma(gnss)
+            window = _course_window(t, g["x"], g["y"], window, sigma)
+            chord = COURSE_CHORD_SIGMAS * math.sqrt(2.0) * sigma
+            course, valid = course_over_ground(t, g["x"], g["y"], window, fwd, min_chord_m=chord)
             course_name = f"GNSS course ({gnss.info.path}:{gnss.info.stream})"
     elif pose is not None and "x" in base and "y" in base:
         p = _on_grid(pose, shifts, t_grid_ref, ["x", "y"], opt.max_gap_s, dt)
-        course, valid = course_over_ground(t, p["x"], p["y"], opt.gnss_course_window_s, fwd)
+        course, valid = course_over_ground(t, p["x"], p["y"], window, fwd)
         course_name = f"pose course ({pose.info.path}:{pose.info.stream})"
     labels = {"pose": "pose yaw", "imu": "IMU orientation yaw"}
     checks: dict[str, HeadingCheck] = {}
-    h = max(1, int(round(opt.gnss_course_window_s / dt / 2)))
+    h = max(1, int(round(window / dt / 2)))
     for k, yaw in yaws.items():
         if course is None:
             continue
@@ -912,6 +964,7 @@ def select_heading(
             dt,
             names=(label, course_name),
             threshold_deg=opt.heading_spread_max_deg,
+            min_s=max(MIN_STRAIGHT_S, 2.0 * window),  # samples within one chord are not independent
         )
     if "pose" in yaws and "imu" in yaws:
         checks["imu_vs_pose"] = check_heading(
@@ -932,7 +985,16 @@ def select_heading(
             ref, ref_ok, ref_name = yaws["pose"], np.isfinite(yaws["pose"]), f"pose yaw ({name['pose']})"
         else:
             ref, ref_ok, ref_name = course, valid, course_name
-        rate_check = check_yaw_rate(base["imu_gz"].to_numpy(float), ref, ref_ok, dt, ref_name)
+        noisy = "pose" not in yaws and sigma > 0  # a GNSS course: increments over its chord, above its noise
+        rate_check = check_yaw_rate(
+            base["imu_gz"].to_numpy(float),
+            ref,
+            ref_ok,
+            dt,
+            ref_name,
+            window_s=max(YAW_RATE_WINDOW_S, window) if noisy else YAW_RATE_WINDOW_S,
+            min_turn_rad=max(0.2, 3.0 * math.sqrt(2.0) / COURSE_CHORD_SIGMAS) if noisy else 0.2,
+        )
         if rate_check.get("passed") is False:
             warns.append(rate_check["message"] + f" (IMU {name['imu']})")
         if gravity is not None and gravity.angle_deg > 150.0 and rate_check["passed"] is not None:
@@ -987,7 +1049,8 @@ def select_heading(
         "reason": why,
         "stream": None,
         "checks": {k: c.to_dict() for k, c in checks.items()},
-        "course_window_s": opt.gnss_course_window_s,
+        "course_window_s": window,
+        "gnss_sigma_h_m": sigma if gnss is not None else None,
         "reverse_driving_from": fwd_src,
         "yaw_rate_check": rate_check,
     }

@@ -5,7 +5,9 @@ heading 0.7 rad for 10 s, a 90 deg left turn over 5 s, straight for 10 s, stop, 
 (30 Hz, frame ``imu_link``) measures in its own frame, rotated by ``mount_rpy_deg`` from the body frame
 (``v_body = R v_imu``) and placed at ``mount_xyz_m``; its orientation can carry a magnetometer offset or a
 wrong (mirrored) heading, and its driver may report the gravity vector instead of the specific force. The
-GNSS (``NavSatFix`` at 2.5 Hz, status SBAS, 0.81 m^2 covariance) sees the body origin with 5 cm noise.
+GNSS (``NavSatFix`` at 2.5 Hz, status SBAS) sees the body origin with 5 cm white noise, as its
+covariance says (the course check scales its chord with that sigma; tests/data/test_gnss_bags.py has
+the 0.81 m^2 white-noise receiver).
 """
 
 from __future__ import annotations
@@ -165,7 +167,7 @@ def messages(drive: Drive, case: ImuCase, rng: np.random.Generator):
             latitude=float(la),
             longitude=float(lo),
             altitude=float(hh),
-            position_covariance=np.diag([0.81, 0.81, 2.0]).ravel(),
+            position_covariance=np.diag([0.05**2, 0.05**2, 0.1**2]).ravel(),
             position_covariance_type=2,
         )
 

@@ -76,7 +76,11 @@ def test_a_rotated_imu_without_tf_is_reported_with_the_rotation_that_aligns_it(t
     the GNSS course, so v_forward still has the right sign."""
     df, js, err = _run(tmp_path, ImuCase(mount_rpy_deg=ROTATED), "rotated")
     w, rate = js["warnings"]
-    assert rate.startswith("yaw-rate check: the IMU rate about body z is 0.00 x the rate of GNSS course")
+    assert (
+        rate.startswith("yaw-rate check: the IMU rate about body z is")
+        and "x the rate of GNSS course" in rate
+    )
+    assert abs(js["frames"]["heading"]["yaw_rate_check"]["gain"]) < 0.05  # another axis's rate
     assert "held in between" in js["frames"]["heading"]["fusion"]  # not the IMU's wrong axis
     assert w.startswith("IMU frame is not the body frame") and "gravity points along body -y" in w
     assert "imu_mount_rpy_deg: [90.0, " in w and "no transform base_link -> imu_link" in w
@@ -321,3 +325,18 @@ def test_the_simulators_bags_round_trip_without_warning_and_the_lever_arm_is_rem
     raw = {k: {r.info.kind: r.table for r in read_bag(tmp_path / k).recordings}["imu"] for k in ("rp", "off")}
     extra = raw["off"].imu_ax.iloc[-50:].mean() - raw["rp"].imu_ax.iloc[-50:].mean()  # as the IMU read it
     assert extra == pytest.approx(-0.236, abs=0.02)
+
+
+def test_a_metre_class_gnss_gives_no_false_heading_warning(tmp_path):
+    """The 0.81 m^2 white-noise SBAS receiver of tests/data/test_gnss_bags.py with a right IMU: the course
+    chord grows with sigma (8 sqrt(2) sigma long at the typical speed), the straight driving it leaves
+    is too short for a verdict, so no heading or yaw-rate warning and the IMU heading is kept."""
+    from test_gnss_bags import _write_bag
+
+    bag = _write_bag(tmp_path / "sbas.bag", fix_rate=2.5, status=1, sigma=0.9, cov_type=2)
+    err = io.StringIO()
+    js = preprocess([bag], tmp_path / "o", warn=err)
+    assert js["warnings"] == [] and err.getvalue() == ""
+    hd = js["frames"]["heading"]
+    assert hd["gnss_sigma_h_m"] == pytest.approx(0.9) and hd["course_window_s"] > 10.0
+    assert hd["checks"]["imu_vs_course"]["passed"] is None and hd["source"] == "imu"
