@@ -31,7 +31,10 @@ rotation that would align it.
 ground (GNSS, else the pose positions) and a heading (pose yaw, IMU orientation yaw) differ by a constant;
 its median and its spread (circular standard deviation) are reported, a spread above
 ``heading_spread_max_deg`` is a warning naming both sources. Reverse driving is recognised from the
-sprocket speeds or ``cmd_v`` where present (else the robot is assumed to drive forward).
+sprocket speeds or ``cmd_v`` where present (else the robot is assumed to drive forward). For a GNSS
+with a known sigma (``gnss_sigma_h_m``) the chord is at least :data:`COURSE_CHORD_SIGMAS` sqrt(2) sigma
+long (the window grows to reach it at the typical speed, up to :data:`MAX_COURSE_WINDOW_S`) and a
+verdict needs two chords of straight driving.
 
 **Yaw-rate check** (:func:`check_yaw_rate`): the IMU rate about body z integrated over 2 s windows
 against the reference heading's increments, gain 1 within :data:`YAW_RATE_GAIN_TOLERANCE`; -1 is an IMU
