@@ -361,7 +361,7 @@ def _preprocess_options(
 def _options_yaml(options: Mapping[str, Any], experiment: str, moves: Sequence[MovedParameter]) -> str:
     """``preprocess.yaml`` of a twin: the options, with a header saying what made the recording."""
     head = [
-        f"# Preprocessing of the synthetic twin of {experiment} (bunker.calibrate.twin; truth in {TWIN_FILE}):",
+        f"# Preprocessing of the synthetic twin of {experiment} (bunker.calibrate.twin, truth: {TWIN_FILE}):",
         "# the sensor topics only, GNSS ENU about the field origin (params/sensors/gnss.yaml), t = 0 where",
         "# the encoders' motion onset matches the onset of the experiment's sprocket input.",
     ]
