@@ -71,7 +71,7 @@ def test_rig_errors_name_the_rig(capsys):
 
 
 def test_every_command_has_a_module_and_the_old_entry_points_work():
-    assert set(cli.COMMANDS) == {"simulate", "describe", "fetch-data", "preprocess", "rig", "init"}
+    assert set(cli.COMMANDS) == {"simulate", "describe", "fetch-data", "preprocess", "rig", "init", "twin"}
     for args in (
         ["-m", "bunker.cli", "rig", "--help"],
         ["-m", "bunker.rigs_cli", "rig", "turning", "--help"],

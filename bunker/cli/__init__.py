@@ -16,7 +16,7 @@ import argparse
 import os
 import sys
 
-from bunker.cli import describe, fetch, init, preprocess, rigs, simulate
+from bunker.cli import describe, fetch, init, preprocess, rigs, simulate, twin
 from bunker.cli._args import add_params_dir
 from bunker.errors import BunkerError
 
@@ -29,6 +29,7 @@ COMMANDS = {
     "preprocess": preprocess,
     "rig": rigs,
     "init": init,
+    "twin": twin,
 }
 """Command name -> its module."""
 
