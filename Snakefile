@@ -34,9 +34,11 @@ include: "workflow/rules/metrics.smk"
 include: "workflow/rules/visualize.smk"
 include: "workflow/rules/sweeps.smk"
 include: "workflow/rules/reduced.smk"
+include: "workflow/rules/calibrate.smk"
 
 
 rule all:
     default_target: True
     input:
         all_targets(),
+        calibration_targets(),

@@ -20,6 +20,16 @@ reduced:                          # the reduced mode (rigid-track body model, bu
   variant: as_published           # vehicle variant of both (its full runs are the reference)
   overrides: []                   # extra "section.key=value" for the reduced runs, e.g. reduced.error_tolerance.velocity_m_s=3e-2
 
+calibration:                      # fit parameters to the measurements (bunker.calibrate); nothing without measured data
+  experiments: [fig20]            # fitted on (jointly); each needs a measurement in data.measured_dir or measured
+  held_out: [fig18]               # not fitted on: re-simulated at the fitted values and scored (when measured)
+  fit: [terrain.soils.sandy_loam.kphi, terrain.soils.sandy_loam.K]  # add vehicle.roller_contact.friction.mu_k with a full model
+  bounds: {}                      # {path: [low, high]}; default: bunker.calibrate's (start / 10 .. 10 x start for scale parameters)
+  model: reduced                  # reduced | full | reduced-then-full; the runs before/after: reduced for reduced, else full
+  variant: as_published
+  signals: null                   # null = the paper's TIC signals the measurement provides
+  overrides: []                   # extra "section.key=value" for the fit and its runs
+
 outputs:
   rrd: true
   figures: true

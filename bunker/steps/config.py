@@ -100,7 +100,8 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
 
     Returns:
         The setups loaded, one line each: ``"<experiment> x <variant>"`` for the runs,
-        ``"reduced <experiment> x <variant>"`` and ``"sweep <name> run <id>"``.
+        ``"reduced <experiment> x <variant>"``, ``"sweep <name> run <id>"`` and ``"calibration
+        <experiment>"`` (:func:`bunker.steps.calibration.check_calibration`).
 
     Raises:
         ConfigError: listing every problem (unknown experiment, variant, signal or sweep output column,
@@ -203,6 +204,12 @@ def check_config(config: Mapping[str, Any], params_dir: Path | None = None) -> l
                 checked.append(f"sweep {sw['name']} run {run}")
             except SpecError as exc:
                 problems.append(f"{where}, run {run}: {exc}")
+    if not problems:
+        from bunker.steps.calibration import check_calibration
+
+        cal_problems, cal_checked = check_calibration(config, pdir)
+        problems += cal_problems
+        checked += cal_checked
     if problems:
         raise ConfigError("invalid workflow configuration:\n  - " + "\n  - ".join(problems))
     return checked

@@ -115,6 +115,77 @@ properties:
         type: array
         items: {type: string}
         default: []
+  calibration:
+    description: >-
+      Calibration of model parameters to measured recordings (bunker.calibrate, docs/calibration.md).
+      When every experiment of `experiments` has a measurement (data.measured_dir or measured), the
+      workflow fits the parameters `fit` on them (results/calibration/fit/: fitted.yaml,
+      calibration.json, figure), re-simulates the model at the fitted values on them and on the
+      `held_out` experiments that have a measurement, scores both against their measurements and
+      reports TIC before (the defaults) and after beside the paper's (results/calibration/summary.csv).
+      Without measurements it does nothing; an empty `experiments` list turns it off.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      experiments:
+        description: Experiments the parameters are fitted on (jointly); each must be in experiments.
+        type: array
+        items: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+        uniqueItems: true
+        default: []
+      held_out:
+        description: >-
+          Experiments not fitted on, re-simulated at the fitted values and scored (the prediction
+          check); each must be in experiments and not among the fitted ones.
+        type: array
+        items: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+        uniqueItems: true
+        default: []
+      fit:
+        description: >-
+          Parameter paths to fit (the --set syntax, e.g. terrain.soils.sandy_loam.kphi); at least one
+          when experiments is not empty.
+        type: array
+        items: {type: string, pattern: "^[a-z_]+\\..+$"}
+        uniqueItems: true
+        default: []
+      bounds:
+        description: >-
+          Bounds per fitted path, [low, high] in the parameter's unit; a path without bounds gets
+          bunker.calibrate's defaults (the start / 10 .. 10 x the start for scale parameters).
+        type: object
+        default: {}
+        additionalProperties:
+          type: array
+          items: {type: number}
+          minItems: 2
+          maxItems: 2
+      model:
+        description: >-
+          Model of the fit: reduced (cheap), full, or reduced-then-full (the reduced optimum refined
+          by a few full-model evaluations). The runs before and after the fit use the reduced model
+          for reduced and the full model otherwise.
+        enum: [reduced, full, reduced-then-full]
+        default: reduced
+      variant:
+        description: Vehicle variant of the fit and of its runs (must be one of variants).
+        type: string
+        default: as_published
+      signals:
+        description: >-
+          Signals the fit compares and the summary scores (bunker.columns names); null = the paper's
+          TIC signals of each experiment that its measurement provides.
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+      overrides:
+        description: >-
+          Extra section.key=value overrides of the fit and of its runs, after the global overrides
+          (e.g. tighter reduced.* tolerances for a smoother objective).
+        type: array
+        items: {type: string, pattern: "^[a-z_]+\\..+=.+$"}
+        default: []
   outputs:
     description: Which optional outputs to make.
     type: object

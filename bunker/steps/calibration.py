@@ -1,0 +1,385 @@
+"""The workflow's calibration steps (config ``calibration:``, ``workflow/rules/calibrate.smk``).
+
+When the experiments of ``calibration.experiments`` have measurements, the workflow
+
+1. fits ``calibration.fit`` on them (:func:`fit_experiments`, :func:`bunker.calibrate.calibrate`):
+   ``results/calibration/fit/{fitted.yaml, calibration.json, calibration.png}``;
+2. runs every fitted and held-out experiment that has a measurement twice with the calibration's model
+   (:func:`simulate_calibrated`): at the defaults (``results/calibration/default/<experiment>/``) and
+   with ``fitted.yaml`` (``results/calibration/fitted/<experiment>/``), each over its measurement's
+   span, and scores both against the measurement (the pipeline's scoring, :func:`bunker.steps.metrics.
+   score_experiment`);
+3. puts the TIC before and after beside the paper's (:func:`calibration_summary`):
+   ``results/calibration/summary.{csv,png}``.
+
+:func:`check_calibration` checks the block when the workflow is parsed (called by
+:func:`bunker.steps.config.check_config`), :func:`calibration_plan` says which experiments take part.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import pandas as pd
+
+__all__ = [
+    "CALIBRATION_DIR",
+    "STAGES",
+    "CalibrationPlan",
+    "calibration_plan",
+    "calibration_summary",
+    "check_calibration",
+    "fitted_overrides",
+    "measured_span",
+    "run_model",
+    "simulate_calibrated",
+]
+
+CALIBRATION_DIR = "results/calibration"
+"""Where the workflow writes the calibration's outputs."""
+
+STAGES = ("default", "fitted")
+"""The two runs of each calibration experiment: at the defaults and with the fitted values."""
+
+MODELS = ("reduced", "full", "reduced-then-full")
+"""Models of the fit (``calibration.model``)."""
+
+
+def run_model(fit_model: str) -> str:
+    """The model of the runs before and after a fit with ``fit_model``: reduced for reduced, else full."""
+    if fit_model not in MODELS:
+        raise ValueError(f"calibration model {fit_model!r} unknown; valid: {', '.join(MODELS)}")
+    return "reduced" if fit_model == "reduced" else "full"
+
+
+@dataclass(frozen=True)
+class CalibrationPlan:
+    """Which experiments the workflow's calibration uses, and why others are left out.
+
+    Attributes:
+        fitted: experiments fitted on (those of ``calibration.experiments`` with a measurement).
+        held_out: held-out experiments with a measurement (re-simulated and scored, not fitted).
+        notes: one line per experiment left out (no measurement), for the terminal and the report.
+    """
+
+    fitted: tuple[str, ...] = ()
+    held_out: tuple[str, ...] = ()
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def active(self) -> bool:
+        """Whether the calibration runs (some fitted experiment has a measurement)."""
+        return bool(self.fitted)
+
+    @property
+    def experiments(self) -> tuple[str, ...]:
+        """Every experiment that is run before and after the fit: the fitted ones, then the held-out."""
+        return self.fitted + self.held_out
+
+    def role(self, experiment: str) -> str:
+        """``fitted`` or ``held_out``."""
+        return "fitted" if experiment in self.fitted else "held_out"
+
+
+def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | None]) -> CalibrationPlan:
+    """The experiments of a (checked) config's calibration that have measurements.
+
+    Args:
+        config: the validated workflow config.
+        measured: experiment -> its measurement spec (:func:`bunker.steps.config.measured_spec`) or None.
+
+    Returns:
+        The plan; not :attr:`CalibrationPlan.active` when ``calibration.experiments`` is empty or none
+        of them has a measurement (then nothing is run and the notes say why).
+    """
+    cal = config.get("calibration") or {}
+    fit_exps = list(cal.get("experiments") or [])
+    held = list(cal.get("held_out") or [])
+    if not fit_exps:
+        return CalibrationPlan()
+    notes = []
+    fitted = tuple(e for e in fit_exps if measured.get(e) is not None)
+    for e in fit_exps:
+        if measured.get(e) is None:
+            notes.append(f"calibration: {e} has no measurement, so it is not fitted on")
+    if not fitted:
+        notes.append("calibration: no experiment of calibration.experiments has a measurement; nothing fitted")
+        return CalibrationPlan((), (), tuple(notes))
+    held_ok = tuple(e for e in held if measured.get(e) is not None)
+    for e in held:
+        if measured.get(e) is None:
+            notes.append(f"calibration: held-out {e} has no measurement, so it is not scored")
+    return CalibrationPlan(fitted, held_ok, tuple(notes))
+
+
+def check_calibration(config: Mapping[str, Any], params_dir: Path | None = None) -> tuple[list[str], list[str]]:
+    """Check a (schema-validated) config's ``calibration:`` block against ``params/`` and the config.
+
+    Every fitted and held-out experiment must be one of ``experiments``, the two lists disjoint, ``fit``
+    not empty when there are experiments to fit, each path a number of each experiment's setup
+    (:func:`bunker.spec.parameter_value`), each bounds entry one of ``fit`` with low < high, the variant
+    one of ``variants``, the signals known columns; every run's setup (the overrides and the fitted
+    parameters at their bounds) loads.
+
+    Returns:
+        (problems, setups checked): the problems as lines naming the key and the value, the setups as
+        ``"calibration <experiment>"`` lines.
+    """
+    from bunker.columns import COLUMNS
+    from bunker.spec import SpecError, load_setup, parameter_value
+
+    cal = config.get("calibration") or {}
+    fit_exps = list(cal.get("experiments") or [])
+    held = list(cal.get("held_out") or [])
+    problems: list[str] = []
+    checked: list[str] = []
+    if not fit_exps:
+        if held:
+            problems.append(f"calibration.held_out: {held} given but calibration.experiments is empty")
+        return problems, checked
+    exps = list(config.get("experiments", []))
+    for key, names in (("experiments", fit_exps), ("held_out", held)):
+        for e in names:
+            if e not in exps:
+                problems.append(
+                    f"calibration.{key}: {e!r} is not one of experiments {exps} (its measurement is "
+                    "preprocessed and scored with them)"
+                )
+    both = sorted(set(fit_exps) & set(held))
+    if both:
+        problems.append(f"calibration.held_out: {both} are also fitted on (calibration.experiments)")
+    fit = list(cal.get("fit") or [])
+    if not fit:
+        problems.append("calibration.fit: no parameter to fit (give paths such as terrain.soils.sandy_loam.kphi)")
+    bounds = dict(cal.get("bounds") or {})
+    for path, b in bounds.items():
+        if path not in fit:
+            problems.append(f"calibration.bounds: {path!r} is not one of calibration.fit {fit}")
+        elif not float(b[0]) < float(b[1]):
+            problems.append(f"calibration.bounds.{path}: low {b[0]} must be below high {b[1]}")
+    variant = cal.get("variant", "as_published")
+    if variant not in config.get("variants", []):
+        problems.append(f"calibration.variant: {variant!r} is not one of variants {config.get('variants')}")
+    for s in cal.get("signals") or []:
+        if s not in COLUMNS:
+            problems.append(f"calibration.signals: unknown column {s!r}; valid: {', '.join(COLUMNS)}")
+    if problems:
+        return problems, checked
+    overrides = list(config.get("overrides", [])) + list(cal.get("overrides") or [])
+    for e in dict.fromkeys(fit_exps + held):
+        try:
+            values = {p: parameter_value(e, p, variant, overrides, params_dir) for p in fit}
+        except SpecError as exc:
+            problems.append(f"calibration, experiment {e}: {exc}")
+            continue
+        bad = [p for p, v in values.items() if isinstance(v, bool) or not isinstance(v, (int, float))]
+        if bad:
+            problems.append(f"calibration.fit: {bad} of {e} are not numbers ({[values[p] for p in bad]})")
+            continue
+        for p, (lo, hi) in bounds.items():
+            for end in (lo, hi):
+                try:
+                    load_setup(e, variant, [*overrides, f"{p}={float(end)!r}"], params_dir)
+                except SpecError as exc:
+                    problems.append(f"calibration.bounds.{p}: {end} for {e}: {exc}")
+        checked.append(f"calibration {e}")
+    return problems, checked
+
+
+def measured_span(measured_csv: str | Path) -> float:
+    """The last time of a ``measured.csv`` [s] (the calibration's runs simulate up to it)."""
+    t = pd.read_csv(measured_csv, usecols=["t"])["t"].to_numpy(float)
+    if t.size == 0:
+        from bunker.errors import DataError
+
+        raise DataError(f"{measured_csv}: no rows")
+    return float(t[-1])
+
+
+def fitted_overrides(fitted_yaml: str | Path) -> list[str]:
+    """The ``path=value`` overrides of a ``fitted.yaml`` (flat ``{path: value}``, bunker calibrate's).
+
+    Raises:
+        ConfigError: the file is missing, not YAML or not a flat mapping of paths to numbers.
+    """
+    from bunker.errors import ConfigError
+    from bunker.yamlio import YamlError, read_yaml
+
+    path = Path(fitted_yaml)
+    if not path.is_file():
+        raise ConfigError(f"{path}: fitted parameter file not found")
+    try:
+        doc = read_yaml(path)
+    except YamlError as exc:
+        raise ConfigError(str(exc)) from None
+    if not isinstance(doc, dict) or not doc:
+        raise ConfigError(f"{path}: a fitted parameter file maps parameter paths to values, got {doc!r}")
+    out = []
+    for key, value in doc.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{path}: {key}: {value!r} is not a number")
+        out.append(f"{key}={float(value)!r}")
+    return out
+
+
+def simulate_calibrated(
+    experiment: str,
+    out_dir: str | Path,
+    measured_csv: str | Path,
+    *,
+    fit_model: str,
+    variant: str | None,
+    overrides: Sequence[str] = (),
+    fitted_yaml: str | Path | None = None,
+    data_dir: str | Path | None = None,
+    input_source: str = "auto",
+    belt_file: str | Path | None = None,
+    log: IO[str] | None = None,
+) -> dict[str, Any]:
+    """One run of a calibration experiment over its measurement's span, at the defaults or fitted.
+
+    Args:
+        experiment: the experiment.
+        out_dir: the run's directory (``signals.csv``, ``run.json``).
+        measured_csv: its measurement (the run stops at its last time, or at the experiment's end).
+        fit_model: the calibration's model (:func:`run_model` gives the run's).
+        variant: the vehicle variant.
+        overrides: the config's and the calibration's overrides.
+        fitted_yaml: the fitted values (None: the defaults), applied after ``overrides``.
+        data_dir, input_source, belt_file, log: as :func:`bunker.steps.simulate.simulate_experiment`.
+
+    Returns:
+        The run's metadata (``run.json``).
+    """
+    from bunker.spec import load_setup
+    from bunker.steps.simulate import simulate_experiment
+
+    ov = list(overrides) + (fitted_overrides(fitted_yaml) if fitted_yaml is not None else [])
+    end = load_setup(experiment, variant, ov).experiment.stop_time
+    return simulate_experiment(
+        experiment,
+        variant,
+        out_dir,
+        model=run_model(fit_model),
+        data_dir=data_dir,
+        input_source=input_source,
+        stop_time=min(float(end), measured_span(measured_csv)),
+        overrides=ov,
+        belt_file=belt_file,
+        log=log,
+    )
+
+
+def calibration_summary(
+    before_csvs: Sequence[str | Path],
+    after_csvs: Sequence[str | Path],
+    roles: Mapping[str, str],
+    calibration_json: str | Path | None,
+    out_csv: str | Path,
+    out_png: str | Path,
+) -> pd.DataFrame:
+    """TIC before and after the fit per experiment and signal, beside the paper's.
+
+    Args:
+        before_csvs: ``scores.csv`` of the runs at the defaults (:func:`bunker.steps.metrics.
+            score_experiment`), one per experiment.
+        after_csvs: the same of the runs with the fitted values.
+        roles: experiment -> ``fitted`` or ``held_out``.
+        calibration_json: the fit's ``calibration.json`` (its fitted values go into the figure's
+            title), or None.
+        out_csv, out_png: the table and its figure (written as one set).
+
+    Returns:
+        Columns experiment, role, signal, paper_tic (NaN where the paper gives none), tic_before,
+        tic_after, improvement (tic_before / tic_after), n, status (``ok`` or the scoring's reason).
+    """
+    from bunker.metrics import paper_tic_table
+    from bunker.steps.metrics import output_set, write_csv
+    from bunker.viz.figures import plot_metrics_table
+
+    before = pd.concat([pd.read_csv(p) for p in before_csvs], ignore_index=True)
+    after = pd.concat([pd.read_csv(p) for p in after_csvs], ignore_index=True)
+    paper = paper_tic_table()
+    paper_tic = {(r.figure, r.signal): float(r.tic) for r in paper.itertuples(index=False)}
+    rows = []
+    for b in before.itertuples(index=False):
+        hit = after[(after.experiment == b.experiment) & (after.signal == b.signal)]
+        a = hit.iloc[0] if len(hit) else None
+        ok = b.status == "ok" and a is not None and a["status"] == "ok"
+        tb = float(b.tic) if ok else float("nan")
+        ta = float(a["tic"]) if ok else float("nan")
+        rows.append(
+            {
+                "experiment": b.experiment,
+                "role": roles.get(b.experiment, "fitted"),
+                "signal": b.signal,
+                "paper_tic": paper_tic.get((b.experiment, b.signal), float("nan")),
+                "tic_before": tb,
+                "tic_after": ta,
+                "improvement": tb / ta if ok and ta > 0 else float("nan"),
+                "n": int(a["n"]) if ok else 0,
+                "status": "ok" if ok else (b.status if b.status != "ok" else "not scored after the fit"),
+            }
+        )
+    table = pd.DataFrame(
+        rows,
+        columns=[
+            "experiment",
+            "role",
+            "signal",
+            "paper_tic",
+            "tic_before",
+            "tic_after",
+            "improvement",
+            "n",
+            "status",
+        ],
+    )
+    title = "TIC before and after the calibration (paper beside)"
+    if calibration_json is not None and Path(calibration_json).is_file():
+        fitted = _fitted_values(Path(calibration_json))
+        if fitted:
+            title += "\n" + ", ".join(f"{k.rsplit('.', 1)[-1]} = {v:.4g}" for k, v in fitted.items())
+    shown = _display(table)
+    with output_set(out_csv, out_png) as (t_csv, t_png):
+        write_csv(table, t_csv)
+        plot_metrics_table(shown, t_png, title=title)
+    return table
+
+
+def _fitted_values(path: Path) -> dict[str, float]:
+    """The fitted values of a ``calibration.json`` (``{path: value}``), empty when it has none."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    best = doc.get("optimum") or doc.get("fitted") or {}
+    if isinstance(best, dict) and "values" in best:
+        best = best["values"]
+    if isinstance(best, dict):
+        return {str(k): float(v) for k, v in best.items() if isinstance(v, (int, float))}
+    return {}
+
+
+def _display(table: pd.DataFrame) -> pd.DataFrame:
+    """The summary as shown in the figure: one row per experiment and signal, TIC with 3 decimals."""
+    if table.empty:
+        return pd.DataFrame({"status": ["no calibration experiment was scored"]})
+
+    def fmt(v: float) -> str:
+        return "-" if pd.isna(v) else f"{v:.3f}"
+
+    return pd.DataFrame(
+        {
+            "role": table.role.str.replace("_", "-"),
+            "paper TIC": [fmt(v) for v in table.paper_tic],
+            "before": [fmt(v) for v in table.tic_before],
+            "after": [fmt(v) for v in table.tic_after],
+            "before / after": ["-" if pd.isna(v) else f"{v:.1f}x" for v in table.improvement],
+        },
+        index=[f"{e}: {s}" for e, s in zip(table.experiment, table.signal, strict=True)],
+    )
