@@ -33,7 +33,6 @@ __all__ = [
     "calibration_plan",
     "calibration_summary",
     "check_calibration",
-    "fitted_overrides",
     "measured_span",
     "run_model",
     "simulate_calibrated",
@@ -107,7 +106,9 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
         if measured.get(e) is None:
             notes.append(f"calibration: {e} has no measurement, so it is not fitted on")
     if not fitted:
-        notes.append("calibration: no experiment of calibration.experiments has a measurement; nothing fitted")
+        notes.append(
+            "calibration: no experiment of calibration.experiments has a measurement; nothing fitted"
+        )
         return CalibrationPlan((), (), tuple(notes))
     held_ok = tuple(e for e in held if measured.get(e) is not None)
     for e in held:
@@ -116,7 +117,9 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
     return CalibrationPlan(fitted, held_ok, tuple(notes))
 
 
-def check_calibration(config: Mapping[str, Any], params_dir: Path | None = None) -> tuple[list[str], list[str]]:
+def check_calibration(
+    config: Mapping[str, Any], params_dir: Path | None = None
+) -> tuple[list[str], list[str]]:
     """Check a (schema-validated) config's ``calibration:`` block against ``params/`` and the config.
 
     Every fitted and held-out experiment must be one of ``experiments``, the two lists disjoint, ``fit``
@@ -154,7 +157,9 @@ def check_calibration(config: Mapping[str, Any], params_dir: Path | None = None)
         problems.append(f"calibration.held_out: {both} are also fitted on (calibration.experiments)")
     fit = list(cal.get("fit") or [])
     if not fit:
-        problems.append("calibration.fit: no parameter to fit (give paths such as terrain.soils.sandy_loam.kphi)")
+        problems.append(
+            "calibration.fit: no parameter to fit (give paths such as terrain.soils.sandy_loam.kphi)"
+        )
     bounds = dict(cal.get("bounds") or {})
     for path, b in bounds.items():
         if path not in fit:
@@ -200,32 +205,6 @@ def measured_span(measured_csv: str | Path) -> float:
     return float(t[-1])
 
 
-def fitted_overrides(fitted_yaml: str | Path) -> list[str]:
-    """The ``path=value`` overrides of a ``fitted.yaml`` (flat ``{path: value}``, bunker calibrate's).
-
-    Raises:
-        ConfigError: the file is missing, not YAML or not a flat mapping of paths to numbers.
-    """
-    from bunker.errors import ConfigError
-    from bunker.yamlio import YamlError, read_yaml
-
-    path = Path(fitted_yaml)
-    if not path.is_file():
-        raise ConfigError(f"{path}: fitted parameter file not found")
-    try:
-        doc = read_yaml(path)
-    except YamlError as exc:
-        raise ConfigError(str(exc)) from None
-    if not isinstance(doc, dict) or not doc:
-        raise ConfigError(f"{path}: a fitted parameter file maps parameter paths to values, got {doc!r}")
-    out = []
-    for key, value in doc.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{path}: {key}: {value!r} is not a number")
-        out.append(f"{key}={float(value)!r}")
-    return out
-
-
 def simulate_calibrated(
     experiment: str,
     out_dir: str | Path,
@@ -249,16 +228,18 @@ def simulate_calibrated(
         fit_model: the calibration's model (:func:`run_model` gives the run's).
         variant: the vehicle variant.
         overrides: the config's and the calibration's overrides.
-        fitted_yaml: the fitted values (None: the defaults), applied after ``overrides``.
+        fitted_yaml: the fitted values (None: the defaults), an override file applied after
+            ``overrides`` (its ``@<file>`` entry: run.json records its path and checksum).
         data_dir, input_source, belt_file, log: as :func:`bunker.steps.simulate.simulate_experiment`.
 
     Returns:
         The run's metadata (``run.json``).
     """
     from bunker.spec import load_setup
+    from bunker.spec.paths import FILE_PREFIX
     from bunker.steps.simulate import simulate_experiment
 
-    ov = list(overrides) + (fitted_overrides(fitted_yaml) if fitted_yaml is not None else [])
+    ov = list(overrides) + ([f"{FILE_PREFIX}{fitted_yaml}"] if fitted_yaml is not None else [])
     end = load_setup(experiment, variant, ov).experiment.stop_time
     return simulate_experiment(
         experiment,
