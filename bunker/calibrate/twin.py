@@ -347,7 +347,9 @@ def _preprocess_options(
         )
     except ValueError as exc:
         raise ArgumentError(
-            f"make_twin {experiment}: the sprocket input has no motion onset ({exc})"
+            f"make_twin {experiment}: the sprocket speeds have no motion onset up to "
+            f"{float(sig['t'].iloc[-1]):g} s, so the recording's time origin cannot be aligned ({exc}); "
+            "simulate longer"
         ) from None
     return {
         "bag_topics": [_SENSOR_TOPICS[s] for s in _SENSOR_TOPICS if s in sensors],
