@@ -33,6 +33,7 @@ __all__ = [
     "calibration_plan",
     "calibration_summary",
     "check_calibration",
+    "fit_experiments",
     "measured_span",
     "run_model",
     "simulate_calibrated",
@@ -193,6 +194,62 @@ def check_calibration(
                     problems.append(f"calibration.bounds.{p}: {end} for {e}: {exc}")
         checked.append(f"calibration {e}")
     return problems, checked
+
+
+def fit_experiments(
+    experiments: Sequence[str],
+    measured_csvs: Sequence[str | Path],
+    out_dir: str | Path,
+    *,
+    fit: Sequence[str],
+    bounds: Mapping[str, Sequence[float]] | None = None,
+    model: str = "reduced",
+    variant: str | None = None,
+    signals: Sequence[str] | None = None,
+    overrides: Sequence[str] = (),
+    data_dir: str | Path | None = None,
+    workers: int | None = None,
+    log: IO[str] | None = None,
+) -> dict[str, Any]:
+    """The workflow's fit: :func:`bunker.calibrate.calibrate` on the preprocessed measurements.
+
+    Args:
+        experiments: the experiments fitted jointly; measured_csvs: their ``measured.csv`` (same order).
+        out_dir: ``fitted.yaml``, ``calibration.json``, ``calibration.png`` (and the fit's cache).
+        fit, bounds, model, variant, signals, overrides: the config's ``calibration`` block
+            (``bounds`` path -> [low, high]; ``overrides`` the global ones and the block's).
+        data_dir: the published files (the recorded sprocket inputs).
+        workers: processes for the evaluations (None: every core).
+        log: stream for a progress line per batch of evaluations (None: silent).
+
+    Returns:
+        The ``calibration.json`` content.
+    """
+    from bunker.calibrate import calibrate
+
+    def progress(p: dict) -> None:
+        print(
+            f"  {p.get('model')}: {p.get('evaluations')} evaluations, best {p.get('best')}, "
+            f"{float(p.get('elapsed_s', 0.0)):.1f} s",
+            file=log,
+            flush=True,
+        )
+
+    result = calibrate(
+        list(experiments),
+        [Path(m) for m in measured_csvs],
+        list(fit),
+        bounds={k: (float(v[0]), float(v[1])) for k, v in (bounds or {}).items()},
+        model=model,
+        signals=list(signals) if signals else None,
+        out=Path(out_dir),
+        variant=variant,
+        overrides=list(overrides),
+        data_dir=data_dir,
+        workers=workers,
+        progress=progress if log is not None else None,
+    )
+    return result.to_json()
 
 
 def measured_span(measured_csv: str | Path) -> float:
