@@ -267,7 +267,7 @@ def simulate_calibrated(
     out_dir: str | Path,
     measured_csv: str | Path,
     *,
-    fit_model: str,
+    model: str,
     variant: str | None,
     overrides: Sequence[str] = (),
     fitted_yaml: str | Path | None = None,
@@ -282,7 +282,7 @@ def simulate_calibrated(
         experiment: the experiment.
         out_dir: the run's directory (``signals.csv``, ``run.json``).
         measured_csv: its measurement (the run stops at its last time, or at the experiment's end).
-        fit_model: the calibration's model (:func:`run_model` gives the run's).
+        model: ``full`` or ``reduced`` (the workflow's: :func:`run_model` of the calibration's model).
         variant: the vehicle variant.
         overrides: the config's and the calibration's overrides.
         fitted_yaml: the fitted values (None: the defaults), an override file applied after
@@ -302,7 +302,7 @@ def simulate_calibrated(
         experiment,
         variant,
         out_dir,
-        model=run_model(fit_model),
+        model=model,
         data_dir=data_dir,
         input_source=input_source,
         stop_time=min(float(end), measured_span(measured_csv)),

@@ -100,7 +100,7 @@ rule calibration_run:
         mem_mb=3000,
     params:
         experiment=lambda wildcards: wildcards.experiment,
-        model=CALIBRATION["model"],
+        model=CALIBRATION_RUN_MODEL,
         variant=CALIBRATION["variant"],
         overrides=CALIBRATION_OVERRIDES,
         data_dir=lambda wildcards, input: os.path.dirname(input.published),

@@ -12,7 +12,7 @@ def main(smk) -> None:
             smk.params.experiment,
             os.path.dirname(smk.output.signals),
             smk.input.measured,
-            fit_model=smk.params.model,
+            model=smk.params.model,
             variant=smk.params.variant,
             overrides=list(smk.params.overrides),
             fitted_yaml=smk.input.get("fitted") or None,
