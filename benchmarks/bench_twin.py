@@ -39,6 +39,9 @@ MOVED = {
 }
 SIGNALS = ["yaw_rate", "speed", "vx", "vy"]  # what IMU + GNSS measure (no heading source: no yaw)
 RECOVERY = 0.15  # item 4: a determined parameter within 15 %
+FIT_OVERRIDES = ["reduced.min_step_size_s=1.25e-3"]
+"""Over bunker.calibrate's fixed 10 ms reduced step: the step may halve where Newton fails (on this soft
+soil the fixed step fails at kphi x 0.6 with the default K, so the truth itself would be a penalty)."""
 
 
 def _log(msg: str) -> None:
@@ -130,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
             list(MOVED),
             model=args.model,
             signals=SIGNALS,
+            overrides=FIT_OVERRIDES,
             out=fit_dir,
             data_dir=args.data_dir,
             workers=args.workers,

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from bunker import cli
+from bunker.calibrate import FIT_REDUCED_OVERRIDES, calibrate
 from bunker.calibrate.twin import TWIN_FILE, make_twin, parse_move, read_twin, resolve_moves
 from bunker.data.preprocess import load_options, preprocess
 from bunker.data.rosbag import bag_topics
@@ -18,20 +19,25 @@ from bunker.spec import SpecError
 
 KPHI = "terrain.soils.sandy_loam.kphi"
 K = "terrain.soils.sandy_loam.K"
+MU = "vehicle.roller_contact.friction.mu_k"
 LAYOUT = ["reduced.belt_path=layout"]  # no full-model settling of the belt path in the tests
+FIT_SETTINGS = ["reduced.min_step_size_s=1.25e-3"]  # the fit's 10 ms step may halve where Newton fails
+TWIN_SETTINGS = [*FIT_REDUCED_OVERRIDES, "reduced.step_size_s=5e-3", "reduced.min_step_size_s=1.25e-3"]
 
 
 @pytest.fixture(scope="module")
 def twin20(tmp_path_factory, data_dir):
-    """The reduced model's noisy twin of fig20, 0-8 s, at kphi x 0.6 and K = 0.045 m."""
+    """The reduced model's noisy twin of fig20, 0-8 s, at K = 0.045 m (x 1.8) and the roller friction
+    mu_k x 1.3 (which the reduced model, without rollers, does not feel); a fixed step of 5 ms, so that
+    the twin is not the fit's own numerical model (10 ms)."""
     out = tmp_path_factory.mktemp("twin")
     doc = make_twin(
         "fig20",
-        {KPHI: "x0.6", K: 0.045},
+        {K: 0.045, MU: "x1.3"},
         out_dir=out,
         model="reduced",
         stop_time=8.0,
-        overrides=LAYOUT,
+        overrides=TWIN_SETTINGS,
         data_dir=data_dir,
         seed=3,
     )
@@ -44,10 +50,10 @@ def test_twin_directory_holds_a_recording_its_options_and_the_truth(twin20):
     assert sorted(p.name for p in exp.iterdir()) == ["fig20_twin", "preprocess.yaml", TWIN_FILE]
     assert read_twin(exp) == doc == json.loads((exp / TWIN_FILE).read_text())
     moved = {m["path"]: m for m in doc["moved"]}
-    assert moved[KPHI]["default"] == 1127970.0 and moved[KPHI]["factor"] == 0.6
-    assert moved[KPHI]["value"] == pytest.approx(676782.0)
+    assert moved[MU]["default"] == 0.3 and moved[MU]["factor"] == 1.3
+    assert moved[MU]["value"] == pytest.approx(0.39)
     assert moved[K] == {"path": K, "default": 0.025, "value": 0.045, "factor": None}
-    assert doc["overrides"][-2:] == [f"{KPHI}={0.6 * 1127970.0!r}", f"{K}=0.045"]
+    assert doc["overrides"][-2:] == [f"{K}=0.045", f"{MU}={0.3 * 1.3!r}"]
     assert doc["model"] == "reduced" and doc["noise"] and doc["seed"] == 3 and doc["stop_time_s"] == 8.0
     # the run itself used the moved soil (run.json lists the applied overrides)
     run = json.loads((out / "truth" / "fig20" / "run.json").read_text())
@@ -152,3 +158,55 @@ def test_cli_twin_makes_the_directory_and_names_bad_moves(tmp_path, capsys, data
     assert cli.main([*short, "--out", str(tmp_path / "short"), "--move", f"{K}=x1.8"]) == 2
     assert "no motion onset up to 2 s" in capsys.readouterr().err
     assert not (tmp_path / "short" / "fig20").exists()
+
+
+def test_calibration_recovers_what_the_twin_determines(twin20, tmp_path, data_dir):
+    """Item 4, short: from the defaults, a fit of K and mu_k on the twin's recording (preprocessed as a
+    field recording) finds K within 15 %, reports mu_k (no rollers in the reduced model) as poorly
+    determined, brings the worst TIC of fig20 down by at least 3x, and improves the held-out fig18
+    (a turn on the spot on the same soil, its own twin) with the fitted values."""
+    from bunker.steps.calibration import simulate_calibrated
+    from bunker.steps.metrics import score_experiment
+
+    out, _ = twin20
+    pre = tmp_path / "fig20"
+    preprocess([out / "fig20" / "fig20_twin"], pre, load_options(out / "fig20" / "preprocess.yaml"))
+    signals = ["yaw_rate", "speed", "vx", "vy"]
+    res = calibrate(
+        ["fig20"],
+        [pre / "measured.csv"],
+        [K, MU],
+        model="reduced",
+        signals=signals,
+        overrides=FIT_SETTINGS,
+        out=tmp_path / "fit",
+        data_dir=data_dir,
+        workers=2,
+        max_evaluations=60,
+    )
+    assert res.optimum[K] == pytest.approx(0.045, rel=0.15), res.optimum
+    flagged = {w["parameter"] for w in res.uncertainty["reduced"]["warnings"]}
+    assert flagged == {MU}, res.uncertainty["reduced"]["warnings"]
+    before = res.tic_before["reduced"]["tic"]["fig20"]
+    after = res.tic_after["reduced"]["tic"]["fig20"]
+    assert max(before.values()) >= 3.0 * max(after.values()), (before, after)
+
+    make_twin(
+        "fig18", {K: 0.045, MU: "x1.3"}, out_dir=out, model="reduced", stop_time=8.0,
+        overrides=TWIN_SETTINGS, data_dir=data_dir, seed=4,
+    )  # fmt: skip
+    held = tmp_path / "fig18"
+    preprocess([out / "fig18" / "fig18_twin"], held, load_options(out / "fig18" / "preprocess.yaml"))
+    tic = {}
+    for stage, fitted in (("default", None), ("fitted", tmp_path / "fit" / "fitted.yaml")):
+        run = tmp_path / stage
+        simulate_calibrated(
+            "fig18", run, held / "measured.csv", model="reduced", variant=None,
+            overrides=TWIN_SETTINGS, fitted_yaml=fitted, data_dir=data_dir,
+        )  # fmt: skip
+        table = score_experiment(
+            run / "signals.csv", run / "scores.csv", "fig18", measured_csv=held / "measured.csv",
+            signals=["yaw_rate"],
+        )  # fmt: skip
+        tic[stage] = float(table.tic.iloc[0])
+    assert tic["fitted"] < 0.5 * tic["default"], tic  # fig18 turns on the spot: the yaw rate tells
