@@ -110,11 +110,11 @@ def _start_values(
 
 def _check_paths(experiments, params: Sequence[FitParameter], variant, overrides, params_dir) -> None:
     """Every experiment loads with the fitted paths set to their bounds (range checks before the fit)."""
-    from bunker.spec import SpecError, load_setup
+    from bunker.spec import SpecError, format_override, load_setup
 
     for e in experiments:
         for bound in ("lower", "upper"):
-            sets = [f"{p.path}={getattr(p, bound)!r}" for p in params]
+            sets = [format_override(p.path, float(getattr(p, bound))) for p in params]
             try:
                 load_setup(e, variant, [*overrides, *sets], params_dir)
             except SpecError as exc:
@@ -142,6 +142,7 @@ def calibrate(
     seed: int = 0,
     fit_settings: bool = True,
     fd_step: float = FD_STEP,
+    speculative: bool | None = None,
     progress: Callable[[dict], None] | None = None,
     figure: bool = True,
 ) -> CalibrationResult:
@@ -161,20 +162,24 @@ def calibrate(
             measurement has.
         out: output directory (``fitted.yaml``, ``calibration.json``, ``calibration.png``,
             ``cache.json``), written as a whole at the end; None: nothing written.
-        variant, overrides, params_dir: as :func:`bunker.spec.load_setup` (``overrides`` are applied
-            to every evaluation, before the fitted values).
+        variant, overrides, params_dir: as :func:`bunker.spec.load_setup` (``overrides``, strings
+            ``path=value`` or ``@file``, are applied to every evaluation before the fitted values).
         data_dir: the published files (recorded inputs), as :func:`bunker.sim.run.run`; None: as
             ``bunker simulate``, ``$BUNKER_DATA_DIR`` or ``raw_data/published``
             (:func:`bunker.published.default_data_dir`); without the recording a run uses the
             commanded profile.
         workers: processes for the evaluations (default ``os.cpu_count()``; 1: this process).
-        max_evaluations: evaluations of the reduced (or only) stage, cache hits included.
+        max_evaluations: evaluations of the reduced (or only) stage, cache hits included (and
+            besides them the ``p`` difference points at the optimum for the uncertainty, unless
+            already evaluated).
         full_evaluations: full-model evaluations of ``reduced-then-full`` (None: ``2 (p + 1) + 1``).
         global_starts: Latin-hypercube points evaluated with the start (0: start from the setup's
             values only).
         seed: seed of the Latin hypercube's generator.
         fit_settings: apply :data:`bunker.calibrate.fit.FIT_REDUCED_OVERRIDES` to the reduced model.
         fd_step: forward-difference step in the internal coordinates.
+        speculative: evaluate each trial point's difference points with it
+            (:func:`bunker.calibrate.fit.fit_stage`); None: when ``workers > 1``.
         progress: called after every batch of evaluations with ``{"model", "evaluations", "best",
             "best_rms_tic", "elapsed_s"}``.
         figure: write ``calibration.png``.
@@ -227,7 +232,10 @@ def calibrate(
 
         data_dir = default_data_dir()
     data_dir_s = str(data_dir)
-    user_overrides = [str(o) for o in overrides]
+    from bunker.spec import expand_overrides
+
+    # override files (@file) read once: their values enter the cache key and every evaluation
+    user_overrides = list(expand_overrides([str(o) for o in overrides])[0])
 
     meas = [load_measurement(e, m, signals) for e, m in zip(experiments, measured, strict=True)]
     paths = [str(p) for p in fit]
@@ -281,20 +289,16 @@ def calibrate(
     history: list[dict] = []
     checkpoint = outputs.Checkpoint(partial, history, cache, settings)
 
-    def record(ev: Evaluation, phase: str, objective: Objective) -> None:
-        history.append(outputs.history_row(len(history), ev, phase, params, objective, elapsed()))
-
-    best_so_far: dict[str, float] = {}
-
-    def on_batch(evs: list[Evaluation]) -> None:
+    def record(evs: list[Evaluation], phase: str, objective: Objective) -> None:
+        for ev in evs:
+            history.append(outputs.history_row(len(history), ev, phase, params, objective, elapsed()))
         checkpoint.maybe_write()
         if progress is not None and history:
             ok = [h for h in history if h["status"] == "ok"]
             best = min((h["merit"] for h in ok), default=math.nan)
-            best_so_far["merit"] = best
             progress(
                 {
-                    "model": evs[0].model if evs else "",
+                    "model": history[-1]["model"],
                     "evaluations": len(history),
                     "simulated": sum(1 for h in history if not h["cached"]),
                     "best": best,
@@ -321,10 +325,11 @@ def calibrate(
                 for m in meas
             ]
             objective = Objective(meas)
-            with Evaluator(cases, paths, base, params_dir_s, data_dir_s, workers, cache, on_batch) as ev:
+            with Evaluator(cases, paths, base, params_dir_s, data_dir_s, workers, cache) as ev:
                 stage = fit_stage(
                     stage_model, params, start, ev, objective, record, budgets[stage_model],
                     global_starts=int(global_starts) if not stages else 0, rng=rng, fd_step=fd_step,
+                    speculative=workers > 1 if speculative is None else bool(speculative),
                 )  # fmt: skip
             stages.append(stage)
             objectives[stage_model] = objective

@@ -22,7 +22,7 @@ import math
 import multiprocessing
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -231,7 +231,6 @@ class Evaluator:
         params_dir, data_dir: as :class:`Job`.
         workers: processes (1: in this process).
         cache: the cache to use.
-        on_batch: called after each batch with the new evaluations.
     """
 
     def __init__(
@@ -243,7 +242,6 @@ class Evaluator:
         data_dir: str | None,
         workers: int,
         cache: Cache,
-        on_batch: Callable[[list[Evaluation]], None] | None = None,
     ):
         self.cases = list(cases)
         self.paths = list(paths)
@@ -252,7 +250,6 @@ class Evaluator:
         self.data_dir = data_dir
         self.workers = max(1, int(workers))
         self.cache = cache
-        self.on_batch = on_batch
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def __enter__(self) -> Evaluator:
@@ -280,7 +277,10 @@ class Evaluator:
 
     def jobs(self, model: str, x: Sequence[float]) -> list[Job]:
         """The simulations of one parameter vector."""
-        fitted = tuple(f"{p}={float(v)!r}" for p, v in zip(self.paths, x, strict=True))
+        from bunker.spec import format_override
+
+        # format_override: a text that reads back as the same float (1e-05 would be a YAML 1.1 string)
+        fitted = tuple(format_override(p, float(v)) for p, v in zip(self.paths, x, strict=True))
         return [
             Job(
                 model,
@@ -326,6 +326,33 @@ class Evaluator:
             sims.append(vals)
         return Evaluation(model, x, True, "", sims, wall)
 
+    def _run(self, jobs: list[Job]) -> list[tuple]:
+        """The results of :func:`simulate_job` for ``jobs`` (in this process or the pool).
+
+        A worker process that dies (a crash, a signal) breaks the pool: the batch is then run again
+        one job at a time, each in a fresh pool, and a job that kills its worker again is a failed run
+        with that reason.
+        """
+        if self.workers == 1:
+            return [simulate_job(j) for j in jobs]
+        try:
+            return list(self._pool_of().map(simulate_job, jobs))
+        except cf.process.BrokenProcessPool:
+            self._reset()
+        out = []
+        for j in jobs:
+            try:
+                out.append(self._pool_of().submit(simulate_job, j).result())
+            except cf.process.BrokenProcessPool:
+                self._reset()
+                out.append((None, "the worker process died during the simulation (crash or signal)", 0.0))
+        return out
+
+    def _reset(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
     def evaluate(self, model: str, xs: Sequence[Sequence[float]]) -> list[Evaluation]:
         """The evaluations of parameter vectors (physical values, fit order), from the cache or simulated.
 
@@ -344,17 +371,11 @@ class Evaluator:
         if todo:
             vecs = list(todo.values())
             jobs = [j for x, _ in vecs for j in self.jobs(model, x)]
-            if self.workers == 1:
-                results = [simulate_job(j) for j in jobs]
-            else:
-                results = list(self._pool_of().map(simulate_job, jobs))
+            results = self._run(jobs)
             k = len(self.cases)
             for n, (x, idx) in enumerate(vecs):
                 ev = self._collect(model, x, results[n * k : (n + 1) * k])
                 self.cache.put(ev)
                 for i in idx:
                     out[i] = ev
-        new = [ev for ev in out if ev is not None]
-        if self.on_batch is not None:
-            self.on_batch(new)
-        return new
+        return [ev for ev in out if ev is not None]

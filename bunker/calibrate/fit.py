@@ -1,6 +1,6 @@
 """Fit model parameters to measurements: the objective of eq. 6, least squares, uncertainty.
 
-Objective (docs/calibration.md; TIC is eq. 6 of docs/model.md §14): for every experiment ``e`` and
+Objective (docs/calibration.md; TIC is eq. 6, docs/model.md §12.2): for every experiment ``e`` and
 fitted signal ``k``, on the measurement's grid (the alignment of scoring), the residuals
 
     r_ek,i = (s_ek,i - m_ek,i) / (||s_ek^ref|| + ||m_ek||)
@@ -55,12 +55,15 @@ __all__ = [
     "fit_stage",
 ]
 
-FD_STEP = 1.0e-3
-"""Forward-difference step in the internal coordinates: 0.1 % of a log-scale parameter, 0.1 % of the
+FD_STEP = 1.0e-2
+"""Forward-difference step in the internal coordinates: 1 % of a log-scale parameter, 1 % of the
 bounds' range of a linear one. Measured on fig20 (20 s, sandy loam, reduced model with
 :data:`FIT_REDUCED_OVERRIDES`): relative changes of kphi from 1e-4 to 1e-2 give the same derivative of
 the signals within 10 %, 1e-6 does not (noise ~1e-5 of the signal norm); with the production settings
-the signals jump by ~1 % at any step (the variable step's sequence changes), see docs/calibration.md."""
+the signals jump by ~1 % at any step (the variable step's sequence changes), see docs/calibration.md.
+Of the steps 1e-3 and 1e-2, 1e-2 fits kphi, K and phi_deg of a synthetic fig20 0-10 s recording in 47
+evaluations instead of 91 (the less noisy Jacobian; benchmarks/bench_calibrate.py --stop 10), with
+errors below 1e-4."""
 
 FIT_REDUCED_OVERRIDES = (
     "reduced.step_size_s=1e-2",
@@ -71,6 +74,19 @@ FIT_REDUCED_OVERRIDES = (
 """Reduced-model settings of a fit (applied before the user's overrides, which may change them): a
 fixed 10 ms step and Newton tolerances 1e-4 instead of 3e-2, so that the objective is smooth in the
 parameters (module docstring of :data:`FD_STEP`); about twice the cost of the production settings."""
+
+FTOL = 1.0e-4
+"""Relative decrease of the least-squares cost below which a run stops: the objective's noise with
+:data:`FIT_REDUCED_OVERRIDES` is ~1e-5 of the signals' norm, so smaller steps chase noise."""
+
+XTOL = 1.0e-6
+"""Relative step of the internal coordinates below which a run stops."""
+
+GTOL = 1.0e-8
+"""Gradient tolerance of a run."""
+
+X_SCALE: float | str = 1.0
+"""``x_scale`` of :func:`scipy.optimize.least_squares` (the internal coordinates are of order 1)."""
 
 PENALTY_TIC = 2.0
 """TIC given to every signal of a failed evaluation (a TIC is at most 1)."""
@@ -216,26 +232,51 @@ class Stage:
 
 
 class _Counter:
-    """The stage's evaluations through the evaluator, with the history and the limit."""
+    """The stage's evaluations through the evaluator, with the history and the limit.
+
+    A vector already evaluated in the stage is returned again without counting or recording it (the
+    optimiser asks for its last point again for the Jacobian); the limit and the history count the
+    distinct vectors of the stage, whether simulated or taken from the cache of an earlier run.
+    """
 
     def __init__(self, evaluator: Evaluator, objective: Objective, model: str, limit: int | None,
-                 record: Callable[[Evaluation, str, Objective], None]):  # fmt: skip
+                 record: Callable[[list[Evaluation], str, Objective], None]):  # fmt: skip
         self.evaluator = evaluator
         self.objective = objective
         self.model = model
         self.limit = limit
         self.record = record
         self.n = 0
+        self.seen: set[tuple] = set()
         self.best: Evaluation | None = None
         self.best_merit = math.inf
 
-    def __call__(self, xs: Sequence[np.ndarray], phase: str) -> list[Evaluation]:
-        if self.limit is not None and self.n + len(xs) > self.limit:
+    def fits(self, xs: Sequence[np.ndarray]) -> bool:
+        """Whether evaluating ``xs`` stays within the limit."""
+        from bunker.calibrate.evaluate import vector_key
+
+        new = {vector_key(self.model, x) for x in xs} - self.seen
+        return self.limit is None or self.n + len(new) <= self.limit
+
+    def __call__(self, xs: Sequence[np.ndarray], phase: str | Sequence[str]) -> list[Evaluation]:
+        from bunker.calibrate.evaluate import vector_key
+
+        phases = [phase] * len(xs) if isinstance(phase, str) else list(phase)
+        keys = [vector_key(self.model, x) for x in xs]
+        new = {k for k in keys if k not in self.seen}
+        if self.limit is not None and self.n + len(new) > self.limit:
             raise EvaluationLimit
         evs = self.evaluator.evaluate(self.model, xs)
-        self.n += len(evs)
-        for ev in evs:
-            self.record(ev, phase, self.objective)
+        fresh, done = [], set()
+        for k, ev, ph in zip(keys, evs, phases, strict=True):
+            if k in new and k not in done:
+                fresh.append((ev, ph))
+                done.add(k)
+        self.seen |= new
+        self.n += len(fresh)
+        for ph in dict.fromkeys(ph for _, ph in fresh):
+            self.record([ev for ev, q in fresh if q == ph], ph, self.objective)
+        for ev, _ in fresh:
             if ev.ok:
                 merit = self.objective.merit(ev)
                 if merit < self.best_merit:
@@ -260,12 +301,13 @@ def fit_stage(
     start: np.ndarray,
     evaluator: Evaluator,
     objective: Objective,
-    record: Callable[[Evaluation, str, Objective], None],
+    record: Callable[[list[Evaluation], str, Objective], None],
     max_evaluations: int | None,
     global_starts: int = 0,
     rng: np.random.Generator | None = None,
     fd_step: float = FD_STEP,
-    tolerance: float = 1.0e-6,
+    tolerance: float = FTOL,
+    speculative: bool = False,
 ) -> Stage:
     """Fit with one model from ``start`` (parameter units); see the module docstring.
 
@@ -273,14 +315,19 @@ def fit_stage(
         model: ``"reduced"`` or ``"full"``.
         params: the fitted parameters; start: their start values.
         evaluator: runs the simulations; objective: the measurements and weights.
-        record: called for every evaluation with its phase (``start``, ``global``, ``fit``,
+        record: called after every batch of evaluations with their phase (``start``, ``global``, ``fit``,
             ``jacobian``, ``uncertainty``) and the objective.
         max_evaluations: the stage's limit (None: none); reaching it ends the stage with status
             ``evaluation_limit`` at the best evaluation so far.
         global_starts: Latin-hypercube points evaluated with the start (0: none).
         rng: the generator of the Latin hypercube.
         fd_step: forward-difference step in the internal coordinates.
-        tolerance: ``ftol`` and ``xtol`` of :func:`scipy.optimize.least_squares`.
+        speculative: evaluate the forward-difference points of every trial point in the same batch as
+            the trial (the optimiser asks for them next unless it rejects the step): with more workers
+            than one a step takes one round of the pool instead of two or more, at the cost of ``p``
+            wasted evaluations per rejected step.
+        tolerance: ``ftol`` of :func:`scipy.optimize.least_squares` (relative decrease of the cost
+            below which a run stops; ``xtol`` and ``gtol`` are :data:`XTOL`, :data:`GTOL`).
 
     Raises:
         CalibrationError: the start and every global point fail (no weights, nothing to start
@@ -304,8 +351,15 @@ def fit_stage(
 
         sample = qmc.LatinHypercube(d=len(params), seed=rng if rng is not None else np.random.default_rng(0))
         starts += [to_x(lo + s * (hi - lo)) for s in sample.random(global_starts)]
+    more = (
+        []
+        if global_starts > 0 or not speculative
+        else [to_x(p) for p, _ in _fd_points(to_int(x0), lo, hi, fd_step)]
+    )
+    if more and not count.fits(starts + more):
+        more = []
     try:
-        first = count(starts, "start")
+        first = count(starts + more, ["start"] * len(starts) + ["jacobian"] * len(more))[: len(starts)]
     except EvaluationLimit:
         raise CalibrationError(
             f"calibrate ({model}): the evaluation limit {max_evaluations} is below the "
@@ -321,7 +375,12 @@ def fit_stage(
     u = to_int(begin.x)
 
     def fun(v: np.ndarray) -> np.ndarray:
-        return objective.residual(count([to_x(v)], "fit")[0])
+        xs = [to_x(v)]
+        if speculative:  # the difference points of the trial in the same batch (see the Args)
+            more = [to_x(p) for p, _ in _fd_points(v, lo, hi, fd_step)]
+            if count.fits(xs + more):
+                return objective.residual(count(xs + more, ["fit"] + ["jacobian"] * len(more))[0])
+        return objective.residual(count(xs, "fit")[0])
 
     def jac(v: np.ndarray) -> np.ndarray:
         r0 = objective.residual(count([to_x(v)], "fit")[0])
@@ -337,8 +396,8 @@ def fit_stage(
         for runs in range(1, MAX_OUTER + 1):  # noqa: B007 - the count is reported
             try:
                 res = least_squares(
-                    fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=tolerance,
-                    gtol=tolerance, x_scale=1.0,
+                    fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=XTOL,
+                    gtol=GTOL, x_scale=X_SCALE,
                 )  # fmt: skip
             except EvaluationLimit:
                 raise
@@ -371,8 +430,7 @@ def fit_stage(
         u_opt = np.array([p.to_internal(float(v)) for p, v in zip(params, x_opt, strict=True)])
         pts = _fd_points(u_opt, lo, hi, fd_step)
         evs = evaluator.evaluate(model, [to_x(p) for p, _ in pts])
-        for ev in evs:
-            record(ev, "uncertainty", objective)
+        record(evs, "uncertainty", objective)
         r0 = objective.residual(best)
         J = np.empty((r0.size, len(params)))
         for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):

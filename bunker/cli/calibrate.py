@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bunker.cli._args import add_data_dir, add_overrides
+from bunker.cli._args import add_data_dir, add_overrides, overrides_of
 
 EXIT_EVALUATION_LIMIT = 1
 """Exit status of a fit that stopped at its evaluation limit (outputs written)."""
@@ -74,14 +74,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--variant", default=None, help="vehicle variant (default: the experiment's)")
     add_overrides(p, "applied to every evaluation before the fitted values")
-    p.add_argument(
-        "--set-file",
-        dest="set_files",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="override file (path: value), applied before the --set overrides (repeatable)",
-    )
     add_data_dir(p, "the recorded inputs; default $BUNKER_DATA_DIR or raw_data/published")
     p.add_argument("--workers", type=int, default=None, help="processes for the evaluations (default: cores)")
     p.add_argument(
@@ -133,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         )
 
     signals = [s.strip() for s in args.signals.split(",") if s.strip()] if args.signals else None
-    overrides = [f"@{f}" for f in args.set_files] + list(args.overrides)
+    overrides = overrides_of(args)
     res = calibrate(
         args.experiment,
         args.measured,
