@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bunker.cli._args import add_data_dir, add_output, add_overrides
+from bunker.cli._args import add_data_dir, add_output, add_overrides, overrides_of
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             noise=args.noise == "on",
             stop_time=args.stop_time,
             variant=args.variant,
-            overrides=args.overrides,
+            overrides=overrides_of(args),
             data_dir=Path(args.data_dir) if args.data_dir else default_data_dir(),
             input_source=args.input,
             sensors=sensors,

@@ -175,7 +175,9 @@ def check_calibration(
             problems.append(f"calibration.signals: unknown column {s!r}; valid: {', '.join(COLUMNS)}")
     if problems:
         return problems, checked
-    overrides = list(config.get("overrides", [])) + list(cal.get("overrides") or [])
+    from bunker.steps.config import config_overrides
+
+    overrides = config_overrides(config) + list(cal.get("overrides") or [])
     for e in dict.fromkeys(fit_exps + held):
         try:
             values = {p: parameter_value(e, p, variant, overrides, params_dir) for p in fit}

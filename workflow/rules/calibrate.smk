@@ -9,7 +9,7 @@ CALIBRATION = config["calibration"]
 CALIBRATION_PLAN = calibration_plan(config, MEASURED)
 for line in CALIBRATION_PLAN.notes:
     print(line, file=sys.stderr)
-CALIBRATION_OVERRIDES = list(config["overrides"]) + list(CALIBRATION["overrides"])
+CALIBRATION_OVERRIDES = OVERRIDES + list(CALIBRATION["overrides"])  # override files, overrides, the block's
 CALIBRATION_RUN_MODEL = calibration_run_model(CALIBRATION["model"])
 
 
