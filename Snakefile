@@ -41,4 +41,4 @@ rule all:
     default_target: True
     input:
         all_targets(),
-        calibration_targets(),
+        CALIBRATION_TARGETS,

@@ -31,6 +31,8 @@ __all__ = [
     "STAGES",
     "CalibrationPlan",
     "calibration_plan",
+    "calibration_run_inputs",
+    "calibration_targets",
     "calibration_summary",
     "check_calibration",
     "fit_experiments",
@@ -101,21 +103,52 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
     held = list(cal.get("held_out") or [])
     if not fit_exps:
         return CalibrationPlan()
-    notes = []
     fitted = tuple(e for e in fit_exps if measured.get(e) is not None)
-    for e in fit_exps:
-        if measured.get(e) is None:
-            notes.append(f"calibration: {e} has no measurement, so it is not fitted on")
     if not fitted:
-        notes.append(
-            "calibration: no experiment of calibration.experiments has a measurement; nothing fitted"
-        )
-        return CalibrationPlan((), (), tuple(notes))
+        names = ", ".join(fit_exps)
+        note = f"calibration: no experiment of calibration.experiments ({names}) has a measurement"
+        note += "; nothing fitted"
+        return CalibrationPlan((), (), (note,))
+    notes = [
+        f"calibration: {e} has no measurement, so it is not fitted on" for e in fit_exps if e not in fitted
+    ]
     held_ok = tuple(e for e in held if measured.get(e) is not None)
     for e in held:
         if measured.get(e) is None:
             notes.append(f"calibration: held-out {e} has no measurement, so it is not scored")
     return CalibrationPlan(fitted, held_ok, tuple(notes))
+
+
+def calibration_targets(plan: CalibrationPlan, out: str = CALIBRATION_DIR) -> list[str]:
+    """The workflow's calibration outputs, none when the plan is not active."""
+    if not plan.active:
+        return []
+    return [f"{out}/fit/fitted.yaml", f"{out}/summary.csv", f"{out}/summary.png"]
+
+
+def calibration_run_inputs(
+    stage: str,
+    experiment: str,
+    params: Sequence[str],
+    published: str,
+    model: str,
+    reduced_params: str,
+    out: str = CALIBRATION_DIR,
+) -> dict[str, Any]:
+    """The inputs of one calibration run (rule ``calibration_run``): its parameter files, measurement,
+    the published inputs, the fitted values (stage ``fitted``) and, for the reduced model, its belt path
+    and settings."""
+    inputs: dict[str, Any] = {
+        "params": list(params),
+        "measured": f"results/measured/{experiment}/measured.csv",
+        "published": published,
+    }
+    if stage == "fitted":
+        inputs["fitted"] = f"{out}/fit/fitted.yaml"
+    if model == "reduced":
+        inputs["belt"] = "results/reduced/belt_path.npz"
+        inputs["reduced_params"] = reduced_params
+    return inputs
 
 
 def check_calibration(

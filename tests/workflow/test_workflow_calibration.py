@@ -102,7 +102,9 @@ def test_plan_takes_the_experiments_with_measurements():
     )
     plan = calibration_plan(cfg, {"fig20": None, "fig18": rec})
     assert not plan.active and plan.experiments == ()
-    assert "no experiment of calibration.experiments has a measurement" in plan.notes[-1]
+    assert plan.notes == (
+        "calibration: no experiment of calibration.experiments (fig20) has a measurement; nothing fitted",
+    )
     assert [run_model(m) for m in ("reduced", "full", "reduced-then-full")] == ["reduced", "full", "full"]
     with pytest.raises(ValueError, match="calibration model 'fast' unknown"):
         run_model("fast")
@@ -122,7 +124,7 @@ def test_dry_run_calibrates_only_with_measurements(tmp_path):
     assert res.returncode == 0, res.stdout + res.stderr
     counts = job_counts(res.stdout + res.stderr)
     assert not {"calibrate", "calibration_run", "calibration_score", "calibration_summary"} & set(counts)
-    assert "calibration: no experiment of calibration.experiments has a measurement" in res.stderr
+    assert "calibration: no experiment of calibration.experiments (fig20) has a measurement" in res.stderr
 
     for exp in ("fig20", "fig18"):
         write_vicon_csv(tmp_path / "measured" / exp / "vicon.csv")

@@ -3,7 +3,14 @@
 # with fitted.yaml, score both, and put TIC before / after beside the paper's. Nothing without them.
 import sys
 
-from bunker.steps.calibration import CALIBRATION_DIR, STAGES, calibration_plan, run_model as calibration_run_model
+from bunker.steps.calibration import (
+    CALIBRATION_DIR,
+    STAGES,
+    calibration_plan,
+    calibration_run_inputs,
+    calibration_targets,
+)
+from bunker.steps.calibration import run_model as calibration_run_model
 
 CALIBRATION = config["calibration"]
 CALIBRATION_PLAN = calibration_plan(config, MEASURED)
@@ -11,41 +18,12 @@ for line in CALIBRATION_PLAN.notes:
     print(line, file=sys.stderr)
 CALIBRATION_OVERRIDES = OVERRIDES + list(CALIBRATION["overrides"])  # override files, overrides, the block's
 CALIBRATION_RUN_MODEL = calibration_run_model(CALIBRATION["model"])
-
-
-def calibration_targets():
-    """The calibration's outputs, or none when no experiment to fit has a measurement."""
-    if not CALIBRATION_PLAN.active:
-        return []
-    return [
-        f"{CALIBRATION_DIR}/fit/fitted.yaml",
-        f"{CALIBRATION_DIR}/summary.csv",
-        f"{CALIBRATION_DIR}/summary.png",
-    ]
-
-
-def calibration_measured(experiments):
-    return [f"results/measured/{e}/measured.csv" for e in experiments]
-
-
-def calibration_run_inputs(wildcards):
-    """A calibration run's inputs: its params, measurement, the fitted values (after the fit), the belt."""
-    inputs = {
-        "params": param_files(wildcards.experiment, CALIBRATION["variant"]),
-        "measured": f"results/measured/{wildcards.experiment}/measured.csv",
-        "published": PUBLISHED,
-    }
-    if wildcards.stage == "fitted":
-        inputs["fitted"] = f"{CALIBRATION_DIR}/fit/fitted.yaml"
-    if CALIBRATION_RUN_MODEL == "reduced":
-        inputs["belt"] = "results/reduced/belt_path.npz"
-        inputs["reduced_params"] = REDUCED_PARAMS
-    return inputs
+CALIBRATION_TARGETS = calibration_targets(CALIBRATION_PLAN)
 
 
 rule calibrate:
     input:
-        measured=calibration_measured(CALIBRATION_PLAN.fitted),
+        measured=[f"results/measured/{e}/measured.csv" for e in CALIBRATION_PLAN.fitted],
         params=lambda wildcards: sorted(
             {p for e in CALIBRATION_PLAN.fitted for p in param_files(e, CALIBRATION["variant"])}
         ),
@@ -81,7 +59,16 @@ rule calibrate:
 
 rule calibration_run:
     input:
-        unpack(calibration_run_inputs),
+        unpack(
+            lambda wildcards: calibration_run_inputs(
+                wildcards.stage,
+                wildcards.experiment,
+                param_files(wildcards.experiment, CALIBRATION["variant"]),
+                PUBLISHED,
+                CALIBRATION_RUN_MODEL,
+                REDUCED_PARAMS,
+            )
+        ),
     output:
         signals=f"{CALIBRATION_DIR}/{{stage}}/{{experiment}}/signals.csv",
         run=f"{CALIBRATION_DIR}/{{stage}}/{{experiment}}/run.json",
