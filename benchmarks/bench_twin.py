@@ -192,12 +192,14 @@ def _report(cal: dict, truth: dict, table, args, wall: float, load0: float) -> i
     held = table[table.role == "held_out"]
     worst_before, worst_after = fitted.tic_before.max(), fitted.tic_after.max()
     ratio = worst_before / worst_after
+    # fig18 turns on the spot (0.02 m/s): its speed, vx, vy are the GNSS noise; the yaw rate is the signal
+    held = held[held.signal == "yaw_rate"]
     held_gain = held.tic_before.sum() > held.tic_after.sum()
     print(
         f"\nworst TIC of {FITTED}: {worst_before:.4f} -> {worst_after:.4f} ({ratio:.1f}x; item 4 asks >= 3x)"
     )
     print(
-        f"held-out {HELD_OUT}: sum of TIC {held.tic_before.sum():.4f} -> {held.tic_after.sum():.4f} "
+        f"held-out {HELD_OUT}: TIC of the yaw rate {held.tic_before.sum():.4f} -> {held.tic_after.sum():.4f} "
         f"({'improved' if held_gain else 'NOT improved'})"
     )
     print(f"determined parameters within {100 * RECOVERY:.0f} %: {'yes' if ok else 'NO'}")
