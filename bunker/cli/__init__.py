@@ -16,7 +16,7 @@ import argparse
 import os
 import sys
 
-from bunker.cli import calibrate, describe, fetch, init, preprocess, rigs, simulate
+from bunker.cli import calibrate, describe, fetch, init, preprocess, rigs, simulate, twin
 from bunker.cli._args import add_params_dir
 from bunker.errors import BunkerError
 
@@ -30,6 +30,7 @@ COMMANDS = {
     "rig": rigs,
     "init": init,
     "calibrate": calibrate,
+    "twin": twin,
 }
 """Command name -> its module."""
 
