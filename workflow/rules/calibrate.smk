@@ -82,7 +82,9 @@ rule calibration_run:
     threads: 1
     resources:
         runtime=lambda wildcards: (
-            10 if CALIBRATION_RUN_MODEL == "reduced" else steps.runtime_minutes(wildcards.experiment, STOP_TIME)
+            10
+            if CALIBRATION_RUN_MODEL == "reduced"
+            else steps.runtime_minutes(wildcards.experiment, STOP_TIME)
         ),
         mem_mb=3000,
     params:
@@ -120,8 +122,12 @@ rule calibration_score:
 
 rule calibration_summary:
     input:
-        before=expand(f"{CALIBRATION_DIR}/default/{{experiment}}/scores.csv", experiment=CALIBRATION_PLAN.experiments),
-        after=expand(f"{CALIBRATION_DIR}/fitted/{{experiment}}/scores.csv", experiment=CALIBRATION_PLAN.experiments),
+        before=expand(
+            f"{CALIBRATION_DIR}/default/{{experiment}}/scores.csv", experiment=CALIBRATION_PLAN.experiments
+        ),
+        after=expand(
+            f"{CALIBRATION_DIR}/fitted/{{experiment}}/scores.csv", experiment=CALIBRATION_PLAN.experiments
+        ),
         report=f"{CALIBRATION_DIR}/fit/calibration.json",
     output:
         table=report(
