@@ -78,7 +78,8 @@ def test_the_recording_reads_back_as_a_field_recording(twin20, tmp_path):
     assert set(summary["selection"]) == {"gnss", "imu", "motors"}  # no pose: the truth is not read
     measured = pd.read_csv(tmp_path / "measured.csv")
     assert {"x", "y", "vx", "vy", "speed", "yaw_rate", "imu_gz"} <= set(measured.columns)
-    assert "yaw" not in measured.columns
+    # no pose and no IMU orientation: the yaw is the GNSS course fused with the IMU rate (bunker.data.frames)
+    assert summary["frames"]["heading"]["source"] == "gnss_course" and summary["warnings"] == []
     assert (
         abs(summary["onset"]["t_onset_reference_clock"] - 1.7e9 - summary["onset"]["sim_onset_time"]) < 0.03
     )

@@ -195,7 +195,12 @@ def test_workflow_dry_run_takes_override_files_and_soil_sweeps(tmp_path):
         "rows": [{"terrain.soils.sandy_loam.phi_deg": 15}, {"terrain.soils.sandy_loam.phi_deg": 25}],
         "outputs": ["final_yaw"],
     }
-    cfg = _config(reduced={"experiments": []}, override_files=["fitted.yaml"], sweeps=[sweep])
+    cfg = _config(
+        reduced={"experiments": []},
+        calibration={"experiments": [], "held_out": []},
+        override_files=["fitted.yaml"],
+        sweeps=[sweep],
+    )
     (tmp_path / "cfg.yaml").write_text(json.dumps(cfg))
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(repo / "Snakefile"), "--directory"]
     res = subprocess.run(

@@ -42,7 +42,7 @@ rule calibrate:
         "logs/calibration/fit.log",
     conda:
         "../envs/bunker.yaml"
-    threads: workflow.cores
+    threads: os.cpu_count() or 1  # Snakemake scales a rule's threads down to --cores
     params:
         experiments=list(CALIBRATION_PLAN.fitted),
         fit=list(CALIBRATION["fit"]),
