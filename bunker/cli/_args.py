@@ -62,3 +62,13 @@ def add_params_dir(p: argparse.ArgumentParser, default=argparse.SUPPRESS) -> Non
         help="user parameter directory layered over the packaged defaults (a file there replaces or "
         "adds one; several separated by ':'); default $BUNKER_PARAMS_DIR",
     )
+
+
+def add_input(p: argparse.ArgumentParser) -> None:
+    """Add ``--input`` (the sprocket input: ``auto``, ``recorded`` or ``commanded``)."""
+    p.add_argument(
+        "--input",
+        default="auto",
+        choices=("auto", "recorded", "commanded"),
+        help="sprocket input: recorded file when available (auto), or force one",
+    )

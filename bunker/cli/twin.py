@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from bunker.cli._args import add_data_dir, add_output, add_overrides, overrides_of
+from bunker.cli._args import add_data_dir, add_input, add_output, add_overrides, overrides_of
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -42,12 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--stop-time", type=float, default=None, help="simulated time [s] (default: the experiment's)"
     )
     add_overrides(p, "further overrides of the twin's runs, before the moves")
-    p.add_argument(
-        "--input",
-        default="auto",
-        choices=("auto", "recorded", "commanded"),
-        help="sprocket input: recorded file when available (auto), or force one",
-    )
+    add_input(p)
     add_data_dir(p, "default $BUNKER_DATA_DIR or raw_data/published")
     p.add_argument(
         "--sensors",
