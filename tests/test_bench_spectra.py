@@ -1,0 +1,91 @@
+"""benchmarks/spectra.py (issue 14, item 2): the vehicle's frequencies and the spectrum helpers.
+
+The frequency calculator is checked against hand values of the published vehicle, the spectrum,
+band RMS, peak and sampling helpers on synthetic sines of known frequency and amplitude.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("bench_spectra", REPO / "benchmarks" / "spectra.py")
+spectra = importlib.util.module_from_spec(_spec)
+sys.modules["bench_spectra"] = spectra  # dataclasses look their module up
+_spec.loader.exec_module(spectra)
+
+
+def test_passing_frequencies_of_the_published_track():
+    # 5.728 rad/s (fig21) at the element centre line 0.086 m: 0.4926 m/s
+    v = 5.72846083117084 * 0.086
+    f = spectra.passing_frequencies(v, 2.2268, 80, 0.0586)
+    assert f["element"] == pytest.approx(v / (2.2268 / 80))
+    assert f["element"] == pytest.approx(17.70, abs=0.01)
+    assert f["grouser"] == pytest.approx(8.41, abs=0.01)
+    assert f["loop"] == pytest.approx(0.2212, abs=1e-4)
+    # a reversing track has the same frequencies
+    assert spectra.passing_frequencies(-v, 2.2268, 80, 0.0586) == f
+
+
+def test_suspension_modes_from_the_vehicle_file():
+    modes = {m.name: m for m in spectra.suspension_modes(spectra._vehicle())}
+    heave = modes["heave"]
+    # bogie: cart pivots 0.11355 m from the pivot, spring points 0.07623 m above it: (2 b / a)^2 per side
+    lever = (2 * 0.07623 / 0.11355) ** 2
+    assert heave.stiffness == pytest.approx(2 * 131389.9743 * lever)
+    assert 149.45 < heave.inertia < 170.0  # chassis plus the sprung rollers
+    assert heave.frequency == pytest.approx(math.sqrt(heave.stiffness / heave.inertia) / (2 * math.pi))
+    assert heave.damping_ratio > 1.0  # d = c / 10: overdamped, two real poles
+    assert len(heave.poles) == 2 and heave.poles[0] < heave.frequency < heave.poles[1]
+    assert heave.poles[0] * heave.poles[1] == pytest.approx(heave.frequency**2)
+    chain = modes["chain torsion"]
+    assert chain.stiffness == 1.0e5 and chain.damping_ratio < 1.0 and len(chain.poles) == 1
+
+
+def test_spectrum_finds_a_sine_and_its_rms():
+    dt, amp, f0 = 0.004, 0.3, 17.0
+    t = np.arange(0.0, 4.0, dt)
+    x = 2.0 + 0.5 * t + amp * np.sin(2 * np.pi * f0 * t)  # trend removed by the linear detrend
+    f, psd = spectra.spectrum(x, dt, segment_s=1.0)
+    assert f[1] - f[0] == pytest.approx(1.0)
+    assert spectra.band_rms(f, psd, 2.0, 125.0) == pytest.approx(amp / math.sqrt(2), rel=0.03)
+    assert spectra.band_rms(f, psd, 30.0, 125.0) < 0.01 * amp
+    (fp, a), *_ = spectra.peaks(f, psd, 2.0, 125.0)
+    assert fp == pytest.approx(f0)
+
+
+def test_peak_stays_or_moves():
+    dt = 0.004
+    t = np.arange(0.0, 4.0, dt)
+    rng = np.random.default_rng(1)
+    noise = 1e-3 * rng.standard_normal(t.size)
+    fine = spectra.spectrum(0.2 * np.sin(2 * np.pi * 10 * t) + noise, dt)
+    same = spectra.spectrum(0.25 * np.sin(2 * np.pi * 10 * t) + noise, dt)
+    moved = spectra.spectrum(0.2 * np.sin(2 * np.pi * 14 * t) + noise, dt)
+    weaker = spectra.spectrum(0.02 * np.sin(2 * np.pi * 10 * t) + noise, dt)
+    pk = spectra.peaks(*fine, 2.0, 125.0, n=1)[0]
+    assert spectra.peak_stays(pk, fine[0], [same])
+    assert not spectra.peak_stays(pk, fine[0], [moved])
+    assert not spectra.peak_stays(pk, fine[0], [same, weaker])
+
+
+def test_production_sampling_means_the_imu_and_picks_the_rest():
+    t = np.arange(0.0, 0.2 + 1e-9, 0.004)
+    df = pd.DataFrame({"t": t, "imu_ax": np.arange(t.size, dtype=float), "speed": t * 10})
+    ax = spectra.production_sampling(df, "imu_ax", 5)
+    # sample k of the mean column is the mean over ((k - 1) dt, k dt]: blocks 1..5, 6..10, ...
+    assert ax.tolist() == [3.0, 8.0, 13.0, 18.0, 23.0, 28.0, 33.0, 38.0, 43.0, 48.0]
+    assert spectra.production_sampling(df, "speed", 5) == pytest.approx(t[::5] * 10)
+
+
+def test_window_parsing_names_the_bad_value():
+    assert spectra._parse_window("fig21=7.5:9.5") == ("fig21", (7.5, 9.5))
+    with pytest.raises(Exception, match="fig21=7.5"):
+        spectra._parse_window("fig21=7.5")
