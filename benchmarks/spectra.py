@@ -355,10 +355,17 @@ def analyse(runs: Path, windows: dict[str, tuple[float, float]], figure: Path | 
                     f"{row['band_rms'][h]:.3g} (50 Hz output, 2-25 Hz: {row['band_rms_50Hz'][h]:.3g}); peaks "
                     + ", ".join(f"{fp:.0f} Hz ({a:.2g})" for fp, a in row["peaks"][h])
                 )
-            print(
-                f"    peaks of h {ref * 1e3:g} ms vs the coarser steps: "
-                + ", ".join(f"{p[0]:.0f} Hz {'stays' if s else 'MOVES'}" for p, s in row["stays"])
-            )
+            marks = {f"{k} {side}": v for side, fr in freqs.items() for k, v in fr.items() if k != "loop"}
+            marks.update({f"{m.name} pole": fp for m in modes for fp in m.poles})
+            marks.update({f"{m.name} undamped": m.frequency for m in modes})
+            df_bin = float(f_ref[1] - f_ref[0])
+            verdicts = []
+            for p, stays in row["stays"]:
+                near = [k for k, v in marks.items() if abs(v - p[0]) <= 1.5 * df_bin]
+                verdict = ("stays" if stays else "MOVES") if others else "one step only"
+                verdicts.append(f"{p[0]:.0f} Hz {verdict} ({', '.join(near) or 'no vehicle frequency'})")
+            row["verdicts"] = verdicts
+            print(f"    peaks of h {ref * 1e3:g} ms vs the coarser steps: " + "; ".join(verdicts))
         results[exp] = {"window": (t0, t1), "steps": steps, "freqs": freqs, "rows": rows}
     if figure is not None and results:
         _figure(results, modes, figure)
