@@ -356,6 +356,9 @@ def analyse(runs: Path, windows: dict[str, tuple[float, float]], figure: Path | 
                     + ", ".join(f"{fp:.0f} Hz ({a:.2g})" for fp, a in row["peaks"][h])
                 )
             marks = {f"{k} {side}": v for side, fr in freqs.items() for k, v in fr.items() if k != "loop"}
+            marks.update(
+                {f"{n} x element {side}": n * fr["element"] for side, fr in freqs.items() for n in (2, 3, 4)}
+            )
             marks.update({f"{m.name} pole": fp for m in modes for fp in m.poles})
             marks.update({f"{m.name} undamped": m.frequency for m in modes})
             df_bin = float(f_ref[1] - f_ref[0])
@@ -396,15 +399,17 @@ def _figure(results: dict, modes: list[Mode], path: Path) -> None:
             for side, fr in res["freqs"].items():
                 for k, (col, ls) in styles.items():
                     ax.axvline(fr[k], color=col, ls=ls, lw=0.8, label=f"{k} {side}" if j == 0 else None)
+                for n in (2, 3, 4):
+                    ax.axvline(n * fr["element"], color="tab:red", ls="--", lw=0.5, alpha=0.4)
             for m in modes:
-                for fp in m.poles:
+                for n, fp in enumerate(m.poles):
                     if fp < 125:
-                        ax.axvline(
-                            fp, color="0.5", ls="-.", lw=0.7, label=f"{m.name} pole" if j == 0 else None
-                        )
+                        label = f"{m.name} pole(s)" if j == 0 and n == 0 else None
+                        ax.axvline(fp, color="0.5", ls="-.", lw=0.7, label=label)
             ax.axvline(25.0, color="k", lw=0.6, alpha=0.4)
             ax.set_xlim(0, 125)
-            ax.set_title(f"{exp} {res['window'][0]:g}-{res['window'][1]:g} s: {c}", fontsize=9)
+            title = f"{exp} {res['window'][0]:g}-{res['window'][1]:g} s: {c} (light: element x 2-4)"
+            ax.set_title(title, fontsize=8)
             ax.set_xlabel("f [Hz]")
             if j == 0:
                 ax.set_ylabel("PSD [unit²/Hz]")
