@@ -3,7 +3,7 @@
 Usage:
     python benchmarks/spectra.py run --experiment fig15 --step 2e-3 --stop 7.5 --out DIR
     python benchmarks/spectra.py analyse --runs DIR [--figure spectra.png]
-        [--window fig15=5.5:7.5] [--window fig21=7.5:9.5]
+        [--window fig15=5.5:7.5] [--window fig21=3.6:4.6 --window fig21=7.5:9.5]
 
 ``run`` simulates the full model with the step ``--step`` [s] (``solver.step_size_s``) and the output
 interval :data:`OUTPUT_INTERVAL_S` (``experiment.output_interval_s``, a multiple of h, h/2 and h/4 of
@@ -45,8 +45,10 @@ SIGNALS = ("speed", "yaw_rate", "imu_ax", "pitch_rate")
 MEAN_COLUMNS = ("imu_ax",)
 """Columns that are means over the output interval (the integrating IMU); the others are point values."""
 
-DEFAULT_WINDOWS = {"fig15": (5.5, 7.5), "fig21": (7.5, 9.5)}
-"""Analysis windows [s]: fig15 driving after its input steps at 4.6 s, fig21 after the step is climbed."""
+DEFAULT_WINDOWS = {"fig15": [(5.5, 7.5)], "fig21": [(3.6, 4.6), (7.5, 9.5)]}
+"""Analysis windows [s]: fig15 driving after its input steps at 4.6 s; fig21 on the flat before the step
+(driving from 3 s, the front meets the step at about 4.7 s) and after it (pitch back to the flat value
+from about 7.1 s)."""
 
 ROLLER_RADIUS_M = 0.08
 """Sprocket radius at the track's inner surface [m] (params/vehicle ``rolling_bodies.sprocket``)."""
@@ -262,8 +264,9 @@ def _vehicle() -> dict:
     return read_yaml(Path(__file__).resolve().parents[1] / "params" / "vehicle" / "as_published.yaml")
 
 
-def analyse(runs: Path, windows: dict[str, tuple[float, float]], figure: Path | None) -> dict:
-    """Spectra of every run file in ``runs``; prints the tables and returns them per experiment."""
+def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: Path | None) -> dict:
+    """Spectra of every run file in ``runs`` in each of its experiment's windows (``windows``, default
+    :data:`DEFAULT_WINDOWS`); prints the tables and returns them per "<experiment> <t0>-<t1> s"."""
     import pandas as pd
 
     from bunker.metrics import tic
@@ -287,89 +290,104 @@ def analyse(runs: Path, windows: dict[str, tuple[float, float]], figure: Path | 
             files.setdefault(mt.group(1), {})[int(mt.group(2)) * 1e-6] = p
     results: dict = {}
     for exp, by_h in files.items():
-        t0, t1 = windows.get(exp, DEFAULT_WINDOWS.get(exp, (0.0, math.inf)))
-        steps = sorted(by_h, reverse=True)
-        data = {h: pd.read_csv(by_h[h]) for h in steps}
-        full = {h: d for h, d in data.items() if d["t"].iloc[-1] >= t1 - 1e-6}
-        steps = [h for h in steps if h in full]
-        if not steps:
-            print(f"\n{exp}: no run reaches the window end {t1} s")
-            continue
-        wins = {h: window(full[h], t0, t1) for h in steps}
-        dt = float(np.median(np.diff(wins[steps[0]]["t"])))
-        v_r = np.mean(np.abs(wins[steps[-1]]["sprocket_right"])) * pitch_r
-        v_l = np.mean(np.abs(wins[steps[-1]]["sprocket_left"])) * pitch_r
-        freqs = {
-            side: passing_frequencies(
-                v, track["total_length_m"], track["n_elements"], track["grousers"]["pitch_m"]
-            )
-            for side, v in (("right", v_r), ("left", v_l))
-        }
-        print(
-            f"\n{exp}: window {t0}-{t1} s, output {dt * 1e3:.0f} ms, steps "
-            + ", ".join(f"{h * 1e3:g} ms" for h in steps)
-        )
-        print(f"  track speed right {v_r:.3f} m/s, left {v_l:.3f} m/s (sprocket speed x {pitch_r} m)")
-        for side, fr in freqs.items():
-            print(f"  {side:5s}: " + ", ".join(f"{k} {v:.2f} Hz" for k, v in fr.items()))
-        ref = steps[-1]
-        print("  TIC against h = " + f"{ref * 1e3:g} ms (window): ", end="")
-        print(
-            "; ".join(
-                f"h {h * 1e3:g} ms: "
-                + ", ".join(
-                    f"{c} {tic(wins[h][c].to_numpy(), wins[ref][c].to_numpy()):.1e}"
-                    for c in ("yaw", "speed", "pitch")
+        for t0, t1 in windows.get(exp, DEFAULT_WINDOWS.get(exp, [(0.0, math.inf)])):
+            steps = sorted(by_h, reverse=True)
+            data = {h: pd.read_csv(by_h[h]) for h in steps}
+            full = {h: d for h, d in data.items() if d["t"].iloc[-1] >= t1 - 1e-6}
+            steps = [h for h in steps if h in full]
+            if not steps:
+                print(f"\n{exp}: no run reaches the window end {t1} s")
+                continue
+            wins = {h: window(full[h], t0, t1) for h in steps}
+            dt = float(np.median(np.diff(wins[steps[0]]["t"])))
+            v_r = np.mean(np.abs(wins[steps[-1]]["sprocket_right"])) * pitch_r
+            v_l = np.mean(np.abs(wins[steps[-1]]["sprocket_left"])) * pitch_r
+            freqs = {
+                side: passing_frequencies(
+                    v, track["total_length_m"], track["n_elements"], track["grousers"]["pitch_m"]
                 )
-                for h in steps[:-1]
-            )
-        )
-        rows = {}
-        n_prod = int(round(PRODUCTION_OUTPUT_S / dt))
-        for c in SIGNALS:
-            spec = {h: spectrum(wins[h][c].to_numpy(), dt) for h in steps}
-            f_ref, p_ref = spec[ref]
-            pk = peaks(f_ref, p_ref, *RIPPLE_BAND_HZ, n=4)
-            others = [spec[h] for h in steps[:-1]]
-            row = {
-                "band_rms": {h: band_rms(*spec[h], *RIPPLE_BAND_HZ) for h in steps},
-                "band_rms_50Hz": {
-                    h: band_rms(
-                        *spectrum(production_sampling(wins[h], c, n_prod), dt * n_prod),
-                        RIPPLE_BAND_HZ[0],
-                        25.0,
-                    )
-                    for h in steps
-                },
-                "std": {h: float(np.std(wins[h][c].to_numpy())) for h in steps},
-                "peaks": {h: peaks(*spec[h], *RIPPLE_BAND_HZ, n=4) for h in steps},
-                "stays": [(p, peak_stays(p, f_ref, others)) for p in pk],
-                "spec": spec,
+                for side, v in (("right", v_r), ("left", v_l))
             }
-            rows[c] = row
-            print(f"  {c}:")
-            for h in steps:
-                lo, hi = RIPPLE_BAND_HZ
-                print(
-                    f"    h {h * 1e3:5.2f} ms: std {row['std'][h]:.3g}, band {lo:g}-{hi:g} Hz RMS "
-                    f"{row['band_rms'][h]:.3g} (50 Hz output, 2-25 Hz: {row['band_rms_50Hz'][h]:.3g}); peaks "
-                    + ", ".join(f"{fp:.0f} Hz ({a:.2g})" for fp, a in row["peaks"][h])
-                )
-            marks = {f"{k} {side}": v for side, fr in freqs.items() for k, v in fr.items() if k != "loop"}
-            marks.update(
-                {f"{n} x element {side}": n * fr["element"] for side, fr in freqs.items() for n in (2, 3, 4)}
+            print(
+                f"\n{exp}: window {t0}-{t1} s, output {dt * 1e3:.0f} ms, steps "
+                + ", ".join(f"{h * 1e3:g} ms" for h in steps)
             )
-            marks.update({f"{m.name} pole": fp for m in modes for fp in m.poles})
-            marks.update({f"{m.name} undamped": m.frequency for m in modes})
-            df_bin = float(f_ref[1] - f_ref[0])
-            verdicts = []
-            for p, stays in row["stays"]:
-                near = [k for k, v in marks.items() if abs(v - p[0]) <= 1.5 * df_bin]
-                verdict = ("stays" if stays else "MOVES") if others else "one step only"
-                verdicts.append(f"{p[0]:.0f} Hz {verdict} ({', '.join(near) or 'no vehicle frequency'})")
-            row["verdicts"] = verdicts
-            print(f"    peaks of h {ref * 1e3:g} ms vs the coarser steps: " + "; ".join(verdicts))
-        results[exp] = {"window": (t0, t1), "steps": steps, "freqs": freqs, "rows": rows}
+            print(f"  track speed right {v_r:.3f} m/s, left {v_l:.3f} m/s (sprocket speed x {pitch_r} m)")
+            for side, fr in freqs.items():
+                print(f"  {side:5s}: " + ", ".join(f"{k} {v:.2f} Hz" for k, v in fr.items()))
+            ref = steps[-1]
+            if len(steps) == 1:
+                print("  TIC: one step only")
+            else:
+                print("  TIC against h = " + f"{ref * 1e3:g} ms (window): ", end="")
+                print(
+                    "; ".join(
+                        f"h {h * 1e3:g} ms: "
+                        + ", ".join(
+                            f"{c} {tic(wins[h][c].to_numpy(), wins[ref][c].to_numpy()):.1e}"
+                            for c in ("yaw", "speed", "pitch")
+                        )
+                        for h in steps[:-1]
+                    )
+                )
+            rows = {}
+            n_prod = int(round(PRODUCTION_OUTPUT_S / dt))
+            for c in SIGNALS:
+                spec = {h: spectrum(wins[h][c].to_numpy(), dt) for h in steps}
+                f_ref, p_ref = spec[ref]
+                pk = peaks(f_ref, p_ref, *RIPPLE_BAND_HZ, n=4)
+                others = [spec[h] for h in steps[:-1]]
+                row = {
+                    "band_rms": {h: band_rms(*spec[h], *RIPPLE_BAND_HZ) for h in steps},
+                    "band_rms_50Hz": {
+                        h: band_rms(
+                            *spectrum(production_sampling(wins[h], c, n_prod), dt * n_prod),
+                            RIPPLE_BAND_HZ[0],
+                            25.0,
+                        )
+                        for h in steps
+                    },
+                    "std": {h: float(np.std(wins[h][c].to_numpy())) for h in steps},
+                    "peaks": {h: peaks(*spec[h], *RIPPLE_BAND_HZ, n=4) for h in steps},
+                    "stays": [(p, peak_stays(p, f_ref, others)) for p in pk],
+                    "spec": spec,
+                }
+                rows[c] = row
+                print(f"  {c}:")
+                for h in steps:
+                    lo, hi = RIPPLE_BAND_HZ
+                    print(
+                        f"    h {h * 1e3:5.2f} ms: std {row['std'][h]:.3g}, band {lo:g}-{hi:g} Hz RMS "
+                        f"{row['band_rms'][h]:.3g} (50 Hz output, 2-25 Hz: {row['band_rms_50Hz'][h]:.3g}); "
+                        "peaks " + ", ".join(f"{fp:.0f} Hz ({a:.2g})" for fp, a in row["peaks"][h])
+                    )
+                marks = {f"{k} {side}": v for side, fr in freqs.items() for k, v in fr.items() if k != "loop"}
+                marks.update(
+                    {
+                        f"{n} x element {side}": n * fr["element"]
+                        for side, fr in freqs.items()
+                        for n in (2, 3, 4)
+                    }
+                )
+                marks.update(
+                    {f"{n} x grouser {side}": n * fr["grouser"] for side, fr in freqs.items() for n in (2, 3)}
+                )
+                marks.update({f"{m.name} pole": fp for m in modes for fp in m.poles})
+                marks.update({f"{m.name} undamped": m.frequency for m in modes})
+                df_bin = float(f_ref[1] - f_ref[0])
+                verdicts = []
+                for p, stays in row["stays"]:
+                    near = [k for k, v in marks.items() if abs(v - p[0]) <= 1.5 * df_bin]
+                    verdict = ("stays" if stays else "MOVES") if others else "one step only"
+                    verdicts.append(f"{p[0]:.0f} Hz {verdict} ({', '.join(near) or 'no vehicle frequency'})")
+                row["verdicts"] = verdicts
+                print(f"    peaks of h {ref * 1e3:g} ms vs the coarser steps: " + "; ".join(verdicts))
+            results[f"{exp} {t0:g}-{t1:g} s"] = {
+                "window": (t0, t1),
+                "steps": steps,
+                "freqs": freqs,
+                "rows": rows,
+            }
     if figure is not None and results:
         _figure(results, modes, figure)
         print(f"\nwrote {figure}")
@@ -408,7 +426,7 @@ def _figure(results: dict, modes: list[Mode], path: Path) -> None:
                         ax.axvline(fp, color="0.5", ls="-.", lw=0.7, label=label)
             ax.axvline(25.0, color="k", lw=0.6, alpha=0.4)
             ax.set_xlim(0, 125)
-            title = f"{exp} {res['window'][0]:g}-{res['window'][1]:g} s: {c} (light: element x 2-4)"
+            title = f"{exp}: {c} (light: element x 2-4)"
             ax.set_title(title, fontsize=8)
             ax.set_xlabel("f [Hz]")
             if j == 0:
@@ -446,7 +464,10 @@ def main() -> int:
     if args.cmd == "run":
         run_case(args.experiment, args.step, args.stop, Path(args.out), args.data_dir)
     else:
-        analyse(Path(args.runs), dict(args.window), Path(args.figure) if args.figure else None)
+        windows: dict[str, list[tuple[float, float]]] = {}
+        for name, span in args.window:
+            windows.setdefault(name, []).append(span)
+        analyse(Path(args.runs), windows, Path(args.figure) if args.figure else None)
     return 0
 
 
