@@ -434,7 +434,7 @@ def _figure(results: dict, modes: list[Mode], path: Path) -> None:
                 ax.legend(fontsize=6)
     fig.tight_layout()
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=80, format="png")
     plt.close(fig)
 
 
