@@ -69,12 +69,15 @@ def passing_frequencies(
         roller and at the sprocket (the polygon of the elements wrapping around it); ``grouser``:
         v / grouser_pitch, the grouser passing frequency, which is also the tooth frequency of a
         sprocket engaging one tooth per grouser pitch (the model's sprocket is a smooth no-slip
-        cylinder, docs/model.md §7: it has no teeth of its own); ``loop``: v / track_length, one
+        cylinder, docs/model.md §7: it has no teeth of its own); ``element_pair``: half the element
+        frequency (a grouser pitch is about two element pitches, 38 grousers on 80 elements: the
+        grouser pieces ride on element pairs); ``loop``: v / track_length, one
         revolution of the track loop.
     """
     v = abs(float(v_track))
     return {
         "element": v * n_elements / track_length,
+        "element_pair": v * n_elements / (2.0 * track_length),
         "grouser": v / grouser_pitch,
         "loop": v / track_length,
     }
@@ -370,6 +373,13 @@ def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: P
                     }
                 )
                 marks.update(
+                    {
+                        f"{n} x element_pair {side}": n * fr["element_pair"]
+                        for side, fr in freqs.items()
+                        for n in (3, 5)
+                    }
+                )
+                marks.update(
                     {f"{n} x grouser {side}": n * fr["grouser"] for side, fr in freqs.items() for n in (2, 3)}
                 )
                 marks.update({f"{m.name} pole": fp for m in modes for fp in m.poles})
@@ -413,7 +423,11 @@ def _figure(results: dict, modes: list[Mode], path: Path) -> None:
             for h in res["steps"]:
                 f, p = res["rows"][c]["spec"][h]
                 ax.semilogy(f[1:], p[1:], lw=0.9, label=f"h {h * 1e3:g} ms")
-            styles = {"element": ("tab:red", "--"), "grouser": ("tab:green", ":")}
+            styles = {
+                "element": ("tab:red", "--"),
+                "grouser": ("tab:green", ":"),
+                "element_pair": ("tab:purple", ":"),
+            }
             for side, fr in res["freqs"].items():
                 for k, (col, ls) in styles.items():
                     ax.axvline(fr[k], color=col, ls=ls, lw=0.8, label=f"{k} {side}" if j == 0 else None)

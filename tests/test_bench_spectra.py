@@ -29,6 +29,7 @@ def test_passing_frequencies_of_the_published_track():
     assert f["element"] == pytest.approx(v / (2.2268 / 80))
     assert f["element"] == pytest.approx(17.70, abs=0.01)
     assert f["grouser"] == pytest.approx(8.41, abs=0.01)
+    assert f["element_pair"] == pytest.approx(f["element"] / 2)
     assert f["loop"] == pytest.approx(0.2212, abs=1e-4)
     # a reversing track has the same frequencies
     assert spectra.passing_frequencies(-v, 2.2268, 80, 0.0586) == f
