@@ -50,9 +50,6 @@ DEFAULT_WINDOWS = {"fig15": [(5.5, 7.5)], "fig21": [(3.6, 4.6), (7.5, 9.5)]}
 (driving from 3 s, the front meets the step at about 4.7 s) and after it (pitch back to the flat value
 from about 7.1 s)."""
 
-ROLLER_RADIUS_M = 0.08
-"""Sprocket radius at the track's inner surface [m] (params/vehicle ``rolling_bodies.sprocket``)."""
-
 
 def passing_frequencies(
     v_track: float, track_length: float, n_elements: int, grouser_pitch: float
@@ -276,7 +273,8 @@ def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: P
 
     vehicle = _vehicle()
     track = vehicle["track"]
-    pitch_r = ROLLER_RADIUS_M + track["thickness_m"] / 2
+    # track speed = sprocket speed x the element centre line's radius (docs/model.md §10.1)
+    pitch_r = vehicle["rolling_bodies"]["sprocket"]["diameter_m"] / 2 + track["thickness_m"] / 2
     modes = suspension_modes(vehicle)
     print("suspension modes (sqrt(k/m) estimates, params/vehicle/as_published.yaml):")
     for m in modes:
@@ -291,11 +289,15 @@ def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: P
         mt = re.fullmatch(r"(.+)_h(\d+)us\.csv", p.name)
         if mt:
             files.setdefault(mt.group(1), {})[int(mt.group(2)) * 1e-6] = p
+    if not files:
+        raise SystemExit(f"{runs}: no <experiment>_h<step in us>us.csv (spectra.py run writes them)")
     results: dict = {}
     for exp, by_h in files.items():
         for t0, t1 in windows.get(exp, DEFAULT_WINDOWS.get(exp, [(0.0, math.inf)])):
             steps = sorted(by_h, reverse=True)
             data = {h: pd.read_csv(by_h[h]) for h in steps}
+            if math.isinf(t1):  # an experiment without a window: the common span of its runs
+                t1 = min(float(d["t"].iloc[-1]) for d in data.values())
             full = {h: d for h, d in data.items() if d["t"].iloc[-1] >= t1 - 1e-6}
             steps = [h for h in steps if h in full]
             if not steps:
@@ -315,7 +317,7 @@ def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: P
                 f"\n{exp}: window {t0}-{t1} s, output {dt * 1e3:.0f} ms, steps "
                 + ", ".join(f"{h * 1e3:g} ms" for h in steps)
             )
-            print(f"  track speed right {v_r:.3f} m/s, left {v_l:.3f} m/s (sprocket speed x {pitch_r} m)")
+            print(f"  track speed right {v_r:.3f} m/s, left {v_l:.3f} m/s (sprocket speed x {pitch_r:.4g} m)")
             for side, fr in freqs.items():
                 print(f"  {side:5s}: " + ", ".join(f"{k} {v:.2f} Hz" for k, v in fr.items()))
             ref = steps[-1]

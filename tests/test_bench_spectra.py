@@ -90,3 +90,46 @@ def test_window_parsing_names_the_bad_value():
     assert spectra._parse_window("fig21=7.5:9.5") == ("fig21", (7.5, 9.5))
     with pytest.raises(Exception, match="fig21=7.5"):
         spectra._parse_window("fig21=7.5")
+
+
+def _synthetic_run(path: Path, moving_hz: float) -> None:
+    """A signals table at 4 ms: a 0.5 m/s straight run with a 10 Hz line in speed, imu_ax and pitch rate
+    (the same in every run) and a line at ``moving_hz`` in the yaw rate (different per run)."""
+    t = np.arange(0.0, 3.0 + 1e-9, 0.004)
+    line = np.sin(2 * np.pi * 10.0 * t)
+    pd.DataFrame(
+        {
+            "t": t,
+            "speed": 0.5 + 0.01 * line,
+            "yaw": 0.1 + 0.0 * t,
+            "pitch": 0.02 + 0.0 * t,
+            "yaw_rate": 1e-3 * np.sin(2 * np.pi * moving_hz * t),
+            "imu_ax": 0.5 * line,
+            "pitch_rate": 0.05 * line,
+            "sprocket_right": np.full_like(t, 5.0),
+            "sprocket_left": np.full_like(t, 5.0),
+        }
+    ).to_csv(path, index=False)
+
+
+def test_analyse_tells_a_converged_line_from_one_that_moves(tmp_path, capsys):
+    _synthetic_run(tmp_path / "fig21_h2000us.csv", moving_hz=30.0)
+    _synthetic_run(tmp_path / "fig21_h1000us.csv", moving_hz=40.0)
+    res = spectra.analyse(tmp_path, {"fig21": [(1.0, 3.0)]}, tmp_path / "s.png")
+    rows = res["fig21 1-3 s"]["rows"]
+    assert res["fig21 1-3 s"]["steps"] == [2e-3, 1e-3]
+    for c in ("speed", "imu_ax", "pitch_rate"):
+        (f0, _), stays = rows[c]["stays"][0]
+        assert f0 == pytest.approx(10.0) and stays, c
+    (f0, _), stays = rows["yaw_rate"]["stays"][0]
+    assert f0 == pytest.approx(40.0) and not stays
+    assert rows["imu_ax"]["band_rms"][1e-3] == pytest.approx(0.5 / math.sqrt(2), rel=0.03)
+    # track speed 5 rad/s x 0.086 m = 0.43 m/s: element passing 0.43 x 80 / 2.2268
+    assert res["fig21 1-3 s"]["freqs"]["right"]["element"] == pytest.approx(0.43 * 80 / 2.2268, rel=1e-9)
+    assert (tmp_path / "s.png").stat().st_size > 0
+    assert "MOVES" in capsys.readouterr().out
+
+
+def test_analyse_without_runs_names_the_directory(tmp_path):
+    with pytest.raises(SystemExit, match=str(tmp_path)):
+        spectra.analyse(tmp_path, {}, None)
