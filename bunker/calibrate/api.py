@@ -162,8 +162,10 @@ def calibrate(
             measurement has.
         out: output directory (``fitted.yaml``, ``calibration.json``, ``calibration.png``,
             ``cache.json``), written as a whole at the end; None: nothing written.
-        variant, overrides, params_dir: as :func:`bunker.spec.load_setup` (``overrides``, strings
-            ``path=value`` or ``@file``, are applied to every evaluation before the fitted values).
+        variant: the vehicle variant, as :func:`bunker.spec.load_setup`.
+        overrides: strings ``path=value`` or ``@file``, as :func:`bunker.spec.load_setup`, applied to
+            every evaluation before the fitted values.
+        params_dir: the parameter layers, as :func:`bunker.spec.load_setup`.
         data_dir: the published files (recorded inputs), as :func:`bunker.sim.run.run`; None: as
             ``bunker simulate``, ``$BUNKER_DATA_DIR`` or ``raw_data/published``
             (:func:`bunker.published.default_data_dir`); without the recording a run uses the

@@ -568,7 +568,8 @@ def course_over_ground(
 
     Args:
         t: uniform times [s] (n,).
-        x, y: positions, world frame [m] (n,).
+        x: positions along the world frame's x axis [m] (n,).
+        y: positions along the world frame's y axis [m] (n,).
         window_s: chord length in time [s].
         min_chord_m: shortest chord that counts (against the position noise) [m].
         forward: +1 / -1 per sample for forward / reverse driving (the course is turned by pi where

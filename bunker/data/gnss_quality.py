@@ -122,7 +122,8 @@ def navsat_sigma_h(cov_ee: float, cov_nn: float, cov_type: int) -> float:
     """Horizontal standard deviation per axis from a NavSatFix covariance [m], NaN when unknown.
 
     Args:
-        cov_ee, cov_nn: ``position_covariance[0]`` and ``[4]`` (east, north variances) [m^2].
+        cov_ee: ``position_covariance[0]``, the east variance [m^2].
+        cov_nn: ``position_covariance[4]``, the north variance [m^2].
         cov_type: ``position_covariance_type`` (0 unknown, 1 approximated, 2 diagonal known, 3 known).
     """
     if cov_type == COVARIANCE_UNKNOWN or not (cov_ee > 0 and cov_nn > 0):
@@ -269,7 +270,9 @@ def derivative_noise_gain(
     Args:
         fix_rate_hz: fix rate [Hz].
         dt: grid spacing [s].
-        method, window, polyorder: the derivative's settings.
+        method: the derivative's method.
+        window: the derivative's window.
+        polyorder: the derivative's polynomial order.
     """
     from bunker.data.signals import derivative
 

@@ -168,7 +168,9 @@ def parameter_value(
     Args:
         experiment: an experiment name, or a loaded :class:`Setup` (its variant, overrides, layers).
         path: a parameter path (``terrain.soils.sandy_loam.phi_deg``, ``vehicle.chassis.com_m[1]``).
-        variant, overrides, params_dir: as :func:`parameter_paths`.
+        variant: the vehicle variant, as :func:`parameter_paths`.
+        overrides: the override strings, as :func:`parameter_paths`.
+        params_dir: the parameter layers, as :func:`parameter_paths`.
 
     Returns:
         The value as the file gives it (a number for the paths of :func:`parameter_paths`; a list or a
