@@ -166,13 +166,16 @@ class Commands:
 
 
 class _Msgs:
+    """Message builders on a typestore's types (ROS 2, or ROS 1 whose headers carry ``seq``)."""
+
     def __init__(self, store):
         self.T = store.types
+        self.ros1 = "seq" in self.T["std_msgs/msg/Header"].__dataclass_fields__
 
     def header(self, t: float, frame: str):
         ns = int(round(t * 1e9))
         stamp = self.T["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        return self.T["std_msgs/msg/Header"](stamp=stamp, frame_id=frame)
+        return self.T["std_msgs/msg/Header"](stamp=stamp, frame_id=frame, **({"seq": 0} if self.ros1 else {}))
 
     def vec(self, v):
         return self.T["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))

@@ -24,6 +24,7 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.spatial.transform import Rotation
 
 from bunker.conventions import G_N
+from bunker.data import bag_out
 from bunker.data.frames import mount_rotation
 from bunker.data.rosbag import make_typestore
 
@@ -98,29 +99,7 @@ class ImuCase:
     tf_topic: str = "/tf_static"
 
 
-class _Msgs:
-    def __init__(self, store):
-        self.T = store.types
-        self.ros1 = "seq" in self.T["std_msgs/msg/Header"].__dataclass_fields__
-
-    def header(self, t: float, frame: str):
-        sec = int(np.floor(t))
-        stamp = self.T["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9)) % 10**9)
-        return self.T["std_msgs/msg/Header"](stamp=stamp, frame_id=frame, **({"seq": 0} if self.ros1 else {}))
-
-    def vec(self, v):
-        return self.T["geometry_msgs/msg/Vector3"](x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-    def quat(self, q):
-        return self.T["geometry_msgs/msg/Quaternion"](
-            x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])
-        )
-
-    def transform(self, t, parent, child, p, q):
-        tr = self.T["geometry_msgs/msg/Transform"](translation=self.vec(p), rotation=self.quat(q))
-        return self.T["geometry_msgs/msg/TransformStamped"](
-            header=self.header(t, parent), child_frame_id=child, transform=tr
-        )
+_Msgs = bag_out._Msgs  # the simulator's message builders (ROS 1 and ROS 2 typestores)
 
 
 def messages(drive: Drive, case: ImuCase, rng: np.random.Generator):
