@@ -576,3 +576,23 @@ def test_compare_reduced_table_and_figure(tmp_path):
     assert yr.tic == pytest.approx(0.09 / 1.89, rel=1e-5)  # the table keeps 6 digits
     assert yr.speed_up == pytest.approx(600.0)
     assert table[table.signal == "speed"].iloc[0].tic == pytest.approx(0.0, abs=1e-12)
+
+
+def test_run_parameter_files_follow_the_overrides(tmp_path):
+    base = steps.run_parameter_files("fig20", "as_published")
+    assert any(p.endswith("terrain/sandy_loam.yaml") for p in base)
+    assert base == [str(p) for p in load_setup("fig20", "as_published").files]
+    moved = steps.run_parameter_files("fig20", "as_published", ["experiment.terrain=linoleum"])
+    assert any(p.endswith("terrain/linoleum.yaml") for p in moved)
+    assert not any(p.endswith("terrain/sandy_loam.yaml") for p in moved)
+    ref = steps.run_parameter_files("fig20", None, ["experiment.solver=reference"])
+    assert any(p.endswith("solver/reference.yaml") for p in ref)
+    assert not any(p.endswith("solver/default.yaml") for p in ref)
+    # an override file is an input too, after the setup's files
+    ov = tmp_path / "fitted.yaml"
+    ov.write_text("terrain.soils.sandy_loam.kphi: 1.0e6\n")
+    with_file = steps.run_parameter_files("fig20", None, [f"@{ov}"])
+    assert with_file[-1] == str(ov)
+    assert with_file[:-1] == base
+    with pytest.raises(BunkerError, match="step_size"):
+        steps.run_parameter_files("fig20", None, ["solver.step_size=1e-3"])

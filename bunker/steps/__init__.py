@@ -8,7 +8,8 @@ module          step                                        functions
 ==============  ==========================================  ==========================================
 ``config``      parse time                                  :func:`check_config`, :func:`measured_spec`,
                                                             :func:`sweep_table`, :func:`runtime_minutes`,
-                                                            :func:`sinkage_experiments`
+                                                            :func:`sinkage_experiments`,
+                                                            :func:`run_parameter_files`
 ``inputs``      published inputs, preprocessing             :func:`provide_published`,
                                                             :func:`preprocess_experiment`
 ``simulate``    one run (full or reduced), the belt path    :func:`simulate_experiment`,
@@ -35,6 +36,7 @@ from bunker.steps.config import (
     SWEEP_STATS,
     check_config,
     measured_spec,
+    run_parameter_files,
     runtime_minutes,
     sinkage_experiments,
     sweep_overrides,
@@ -69,6 +71,7 @@ __all__ = [
     "provide_published",
     "record_experiment",
     "reduced_belt_path",
+    "run_parameter_files",
     "run_summary",
     "runtime_minutes",
     "score_experiment",

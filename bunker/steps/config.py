@@ -6,6 +6,7 @@ anything runs, with a message naming the key and the valid choices.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ __all__ = [
     "input_plans",
     "measured_spec",
     "read_config",
+    "run_parameter_files",
     "runtime_minutes",
     "sinkage_experiments",
     "sweep_overrides",
@@ -292,6 +294,47 @@ def runtime_minutes(experiment: str, stop_time: float | None, seconds_per_second
 
     t = stop_time if stop_time is not None else load_setup(experiment).experiment.stop_time
     return int(math.ceil(5.0 + seconds_per_second * float(t) / 60.0))
+
+
+@functools.cache
+def _run_parameter_files(
+    experiment: str, variant: str | None, overrides: tuple[str, ...], params_dir: str | None
+) -> tuple[str, ...]:
+    from bunker.spec import load_setup
+
+    setup = load_setup(experiment, variant, list(overrides), params_dir)
+    files = [str(p) for p in setup.files]
+    files += [str(f.path) for f in setup.override_files if str(f.path) not in files]
+    return tuple(files)
+
+
+def run_parameter_files(
+    experiment: str,
+    variant: str | None,
+    overrides: Sequence[str] = (),
+    params_dir: Path | str | None = None,
+) -> list[str]:
+    """Every parameter file a run reads, after its overrides: a workflow job's inputs.
+
+    The overrides may name other files than the experiment's own (``experiment.terrain=concrete_step``,
+    ``vehicle.track.layout_file=...``, ``experiment.solver=reference``): the list follows them, so an
+    edit of the file a run really reads reruns it, and an edit of the one it no longer reads does not.
+    The override files (``@<file>`` entries) are listed too.
+
+    Args:
+        experiment: the experiment's name.
+        variant: the vehicle variant (None: the experiment's).
+        overrides: ``path=value`` and ``@<file>`` entries, in the order the run applies them.
+        params_dir: user parameter directories over the packaged defaults (None: the packaged ones).
+
+    Returns:
+        The files' paths (the setup's files, sorted, then the override files in order).
+
+    Raises:
+        SpecError: an override or a file the setup rejects (naming the file, key and value).
+    """
+    pdir = None if params_dir is None else str(params_dir)
+    return list(_run_parameter_files(experiment, variant, tuple(overrides), pdir))
 
 
 def sinkage_experiments(experiments: list[str], params_dir: Path | None = None) -> list[str]:

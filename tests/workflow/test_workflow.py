@@ -318,3 +318,38 @@ def test_tiny_run_figures_recordings_sweep_report(tiny_run):
     assert len(html) > 100_000
     for needle in ("no measurement", "sprocket input used", "Parameter sweep"):
         assert needle in html or needle.replace(" ", "&#32;") in html, needle
+
+
+def test_run_inputs_follow_a_file_naming_override(tmp_path):
+    """A config override that names another terrain file makes that file the run's input (editing it
+    reruns the run), not the experiment's own terrain file."""
+    copy_repo_config(tmp_path)
+    ov = tmp_path / "ov.yaml"
+    ov.write_text(
+        yaml.safe_dump(
+            {
+                "experiments": ["fig20"],
+                "variants": ["as_published"],
+                "overrides": ["experiment.terrain=linoleum"],
+                "sweeps": [],
+                "reduced": {"experiments": []},
+                "calibration": {"experiments": [], "held_out": []},
+            }
+        )
+    )
+    res = snakemake(
+        tmp_path,
+        "-n",
+        "--configfile",
+        str(tmp_path / "config" / "config.yaml"),
+        str(ov),
+        "--",
+        "results/as_published/fig20/signals.csv",
+    )
+    assert res.returncode == 0, res.stdout + res.stderr
+    lines = (res.stdout + res.stderr).splitlines()
+    i = lines.index("rule simulate:")
+    inputs = next(line for line in lines[i:] if line.strip().startswith("input:"))
+    assert "params/terrain/linoleum.yaml" in inputs
+    assert "params/terrain/sandy_loam.yaml" not in inputs
+    assert "params/experiments/fig20.yaml" in inputs

@@ -2,7 +2,7 @@
 import sys
 
 from bunker import steps
-from bunker.spec import experiment_files, find_param_file, load_reduced
+from bunker.spec import find_param_file, load_reduced
 from bunker.steps.config import config_overrides, input_notice, input_plans
 
 steps.check_config(config)
@@ -47,9 +47,10 @@ wildcard_constraints:
     run="[A-Za-z0-9_.-]+",
 
 
-def param_files(experiment, variant):
-    """Every params/ file the run reads and the config's override files (its inputs: editing one reruns it)."""
-    return [str(p) for p in experiment_files(experiment, variant)] + OVERRIDE_FILES
+def param_files(experiment, variant, overrides=None):
+    """Every params/ file the run reads after its overrides (default: the config's), and the override
+    files (its inputs: editing one reruns it)."""
+    return steps.run_parameter_files(experiment, variant, OVERRIDES if overrides is None else overrides)
 
 
 def run_model(wildcards):
@@ -70,7 +71,7 @@ def run_overrides(wildcards):
 
 def run_params(wildcards):
     """Every params/ file a run reads (the reduced settings too for a reduced run)."""
-    files = param_files(wildcards.experiment, run_variant(wildcards))
+    files = param_files(wildcards.experiment, run_variant(wildcards), run_overrides(wildcards))
     return files + [REDUCED_PARAMS] if run_model(wildcards) == "reduced" else files
 
 

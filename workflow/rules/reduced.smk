@@ -5,7 +5,8 @@
 
 rule reduced_belt_path:
     input:
-        params=lambda wildcards: param_files(SETTLE_EXPERIMENT, REDUCED_VARIANT) + [REDUCED_PARAMS],
+        params=lambda wildcards: param_files(SETTLE_EXPERIMENT, REDUCED_VARIANT, REDUCED_OVERRIDES)
+        + [REDUCED_PARAMS],
     output:
         belt="results/reduced/belt_path.npz",
     log:

@@ -4,7 +4,9 @@
 rule sweep_run:
     input:
         params=lambda wildcards: param_files(
-            SWEEPS[wildcards.sweep]["experiment"], SWEEPS[wildcards.sweep]["variant"]
+            SWEEPS[wildcards.sweep]["experiment"],
+            SWEEPS[wildcards.sweep]["variant"],
+            OVERRIDES + steps.sweep_overrides(SWEEP_TABLES[wildcards.sweep], wildcards.run),
         ),
         published=PUBLISHED,
     output:
