@@ -9,7 +9,8 @@ For each experiment it runs the full model with 80 elements per track and with `
 per-length properties kept; docs/model.md §6.7), both on the recorded input over the experiment's
 window (fig15 and fig18 0-12 s, fig20 0-8 s: each turn's first 4-8 s), and prints the TIC of the
 finer run against the 80-element one for yaw, yaw rate, speed, vx, vy, the sensor grouser's sinkage
-(the sensor element follows its grouser: :func:`bunker.spec.vehicle.equivalent_element`) and the
+(the run maps the experiment's sensor element to the one carrying its grouser:
+:func:`bunker.sim.run.sinkage_element`) and the
 per-track mean sinkage. Runs are
 kept as ``DIR/<experiment>_<variant>_<n>/signals.csv`` (default ``/tmp/bunker_element_count``) and
 read back when present, so the table can be re-printed without simulating.
@@ -51,15 +52,10 @@ def data_dir(arg: str | None) -> Path:
 
 
 def overrides_for(experiment: str, variant: str, n: int) -> list[str]:
-    """The ``--set`` overrides of an n-element run: the count and the sensor element following its grouser."""
-    if n == 80:
-        return []
-    from bunker.spec import load_setup
-    from bunker.spec.vehicle import equivalent_element
-
-    setup = load_setup(experiment, variant=variant)
-    sensor = equivalent_element(setup.vehicle.track, setup.experiment.sinkage_sensor, n)
-    return [f"vehicle.track.n_elements={n}", f"experiment.sinkage_sensor_element={sensor}"]
+    """The ``--set`` overrides of an n-element run: the count. The sensor element follows its grouser
+    by itself (the experiment's index counts on the published 80 elements,
+    :func:`bunker.sim.run.sinkage_element`)."""
+    return [] if n == 80 else [f"vehicle.track.n_elements={n}"]
 
 
 def signals_of(

@@ -74,16 +74,57 @@ def stop_time_of(setup: Setup, stop_time: float | None) -> float:
 def sinkage_element(setup: Setup) -> int:
     """The element whose grouser sinkage the signals record (``sinkage_sensor_element``, 0-based).
 
+    The experiment's index counts on the published layout of
+    :data:`~bunker.spec.world.SENSOR_LAYOUT_ELEMENTS` (80) elements. On a track of that count it is the
+    element itself; on another count (``vehicle.track.n_elements``) the element carrying the same
+    piece of the belt, the same grouser (:func:`bunker.spec.vehicle.equivalent_element`, docs/model.md
+    §6.7: element 12 of 80 is element 18 of 120), found on the setup loaded again at the published count.
+
     Raises:
-        SpecError: the index is not an element of the vehicle's track.
+        SpecError: the index is not an element of the published layout.
     """
+    from bunker.spec.world import SENSOR_LAYOUT_ELEMENTS
+
     i, n = setup.experiment.sinkage_sensor, setup.vehicle.track.n
-    if not 0 <= i < n:
+    if not 0 <= i < SENSOR_LAYOUT_ELEMENTS:
         raise SpecError(
             f"{setup.experiment.source}: sinkage_sensor_element = {i} is not an element of the "
-            f"{n}-element track (0 ... {n - 1})"
+            f"{SENSOR_LAYOUT_ELEMENTS}-element track (0 ... {SENSOR_LAYOUT_ELEMENTS - 1}; the index counts "
+            "on the published layout whatever vehicle.track.n_elements)"
         )
-    return i
+    if n == SENSOR_LAYOUT_ELEMENTS:
+        return i
+    from bunker.spec import load_setup
+    from bunker.spec.vehicle import equivalent_element
+
+    published = load_setup(
+        setup.experiment.name,
+        variant=setup.vehicle.variant,
+        overrides=[*setup.overrides, f"vehicle.track.n_elements={SENSOR_LAYOUT_ELEMENTS}"],
+        params_dir=setup.layers,
+    )
+    return equivalent_element(published.vehicle.track, i, n)
+
+
+def sinkage_sensor_info(setup: Setup, element: int) -> dict:
+    """run.json's ``sinkage_sensor`` block.
+
+    Args:
+        setup: the run's setup.
+        element: the simulated track's sensor element, :func:`sinkage_element` of ``setup`` (0-based).
+
+    Returns:
+        ``experiment_element`` (the experiment's index on the published layout), ``layout_elements``
+        (that layout's count), ``element`` and ``n_elements`` (the simulated track's count).
+    """
+    from bunker.spec.world import SENSOR_LAYOUT_ELEMENTS
+
+    return {
+        "experiment_element": setup.experiment.sinkage_sensor,
+        "layout_elements": SENSOR_LAYOUT_ELEMENTS,
+        "element": int(element),
+        "n_elements": setup.vehicle.track.n,
+    }
 
 
 def prepare(
@@ -578,6 +619,7 @@ class Integration:
             "time_split_s": time_split(solver.timer, k_solve, self.state["t_post"], wall_solve),
             "total_mass_kg": mass,
             "terrain_area_margin_m": extent,
+            "sinkage_sensor": sinkage_sensor_info(setup, self._sensor),
             "initial_state": model.start["initial_state"],
             "settled_start": model.start,
             "overrides": list(setup.overrides),

@@ -208,7 +208,10 @@ class ExperimentSpec:
         commanded: the commanded profile (always present, the fallback when the file is absent).
         files: every parameter file the experiment reads (for workflow dependencies).
         sinkage_sensor: 0-based index of the track element whose grouser sinkage is recorded (both
-            tracks; ``signals.csv`` columns ``sinkage_grouser13_left/right`` for the paper's element 13).
+            tracks; ``signals.csv`` columns ``sinkage_grouser13_left/right`` for the paper's element 13),
+            on the published layout of :data:`SENSOR_LAYOUT_ELEMENTS` elements whatever the simulated
+            ``vehicle.track.n_elements``: a run maps it to the element carrying the same piece of the
+            belt (:func:`bunker.sim.run.sinkage_element`, docs/model.md §6.7).
         report: how the report shows the run (figure layout, sinkage plot, the paper's TIC values).
         initial_state: how a run starts (:data:`INITIAL_STATES`): ``settled`` (default: in static
             equilibrium on its terrain at the start pose, from a pre-roll at zero input,
@@ -232,6 +235,10 @@ class ExperimentSpec:
     report: ReportSpec
     initial_state: str = "settled"
 
+
+SENSOR_LAYOUT_ELEMENTS = 80
+"""Elements per track of the published layout, on which ``sinkage_sensor_element`` counts (docs/model.md
+§6.7)."""
 
 INITIAL_STATES = ("settled", "layout")
 """Valid ``initial_state`` of an experiment: ``settled`` (static equilibrium on the terrain at the start

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bunker.model.describe import describe
-from bunker.sim.run import run
+from bunker.sim.run import run, sinkage_element
 from bunker.spec import SpecError, load_setup, load_vehicle
 from bunker.spec.vehicle import element_at_arc, equivalent_element
 
@@ -63,8 +63,15 @@ def test_120_elements_settle_like_80():
     last = {}
     for n in (80, 120):
         over = [f"vehicle.track.n_elements={n}", "experiment.initial_state=layout"]
-        sig = run(load_setup("fig15", "corrected", overrides=over), None, "commanded", stop_time=0.4).signals
-        last[n] = sig.iloc[-1]
+        res = run(load_setup("fig15", "corrected", overrides=over), None, "commanded", stop_time=0.4)
+        last[n] = res.signals.iloc[-1]
+        # run.json says which element the sinkage columns come from (experiment element 12 of 80)
+        assert res.info["sinkage_sensor"] == {
+            "experiment_element": 12,
+            "layout_elements": 80,
+            "element": {80: 12, 120: 18}[n],
+            "n_elements": n,
+        }
     assert abs(last[120].z - last[80].z) < 1.5e-3  # m
     assert abs(last[120].pitch - last[80].pitch) < 5e-3  # rad
     assert abs(last[120].x - last[80].x) < 2e-3  # m
@@ -85,3 +92,29 @@ def test_element_at_arc_and_equivalent_element():
         assert i * tn.element_length <= 0.0586 * 6 < (i + 1) * tn.element_length
     with pytest.raises(SpecError, match="80-element track"):
         equivalent_element(t80, 80, 120)
+
+
+def test_run_maps_the_sensor_element_of_the_published_layout():
+    """``sinkage_sensor_element`` counts on the published 80 elements: at another count the run records
+    the element at the same arc position (the same grouser); at 80 the index itself."""
+    t80 = load_vehicle().track
+    for i in (0, 12, 40, 79):
+        assert sinkage_element(load_setup("fig21", overrides=[f"experiment.sinkage_sensor_element={i}"])) == i
+    for n in (100, 120):
+        for i in (0, 5, 12, 41, 79):
+            over = [f"vehicle.track.n_elements={n}", f"experiment.sinkage_sensor_element={i}"]
+            setup = load_setup("fig21", overrides=over)
+            j = sinkage_element(setup)
+            assert j == equivalent_element(t80, i, n)
+            tn = setup.vehicle.track
+            # the centre of element i's grouser piece (or of the element) lies in element j's span
+            s = i * t80.element_length + (
+                t80.grouser_cm2[i] if t80.grouser_has[i] else t80.element_length / 2
+            )
+            assert j * tn.element_length <= s < (j + 1) * tn.element_length
+            assert bool(tn.grouser_has[j]) == bool(t80.grouser_has[i])
+    assert sinkage_element(load_setup("fig21", overrides=["vehicle.track.n_elements=120"])) == 18
+    # the index is checked against the published layout, not the simulated count
+    over = ["vehicle.track.n_elements=120", "experiment.sinkage_sensor_element=100"]
+    with pytest.raises(SpecError, match="sinkage_sensor_element = 100 is not an element of the 80-element"):
+        sinkage_element(load_setup("fig21", overrides=over))
