@@ -35,6 +35,7 @@ include: "workflow/rules/visualize.smk"
 include: "workflow/rules/sweeps.smk"
 include: "workflow/rules/reduced.smk"
 include: "workflow/rules/calibrate.smk"
+include: "workflow/rules/fidelity.smk"
 
 
 rule all:
@@ -42,3 +43,4 @@ rule all:
     input:
         all_targets(),
         CALIBRATION_TARGETS,
+        FIDELITY_TARGETS,

@@ -4,6 +4,8 @@ Usage:
     python benchmarks/spectra.py run --experiment fig15 --step 2e-3 --stop 7.5 --out DIR
     python benchmarks/spectra.py analyse --runs DIR [--figure spectra.png]
         [--window fig15=5.5:7.5] [--window fig21=3.6:4.6 --window fig21=7.5:9.5]
+    python benchmarks/spectra.py transient --runs DIR [--experiment fig21] [--window 4.6:7.2]
+        [--case NAME=FILE ...] [--figure climb.png]
 
 ``run`` simulates the full model with the step ``--step`` [s] (``solver.step_size_s``) and the output
 interval :data:`OUTPUT_INTERVAL_S` (``experiment.output_interval_s``, a multiple of h, h/2 and h/4 of
@@ -16,6 +18,14 @@ at the same frequency and level with the coarser steps ("stays") or not ("moves"
 vehicle's frequencies (:func:`passing_frequencies`, :func:`suspension_modes`), prints the TIC of
 yaw, speed and pitch of each step against the finest one, repeats the band RMS at the production
 output interval (0.02 s: point samples, the IMU as the mean over the interval) and draws the spectra.
+
+``transient`` compares the steps on a transient (fig21's climb, :data:`CLIMB_WINDOW`), where a
+stationary spectrum means nothing: the TIC of every step (and of every ``--case``, a run with a lever
+under test) against the finest step for :data:`TRANSIENT_SIGNALS` at the 4 ms output and at the
+production 20 ms, the largest extremes of each signal with their times (an impact that is physics
+keeps its size and its instant as h falls; a numerical spike grows or moves), the band RMS of the
+transient's spectrum (one Hann window over the whole window) and a figure of the time series and the
+spectra.
 """
 
 from __future__ import annotations
@@ -28,6 +38,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from bunker.metrics.spectra import band_rms, passing_frequencies, peaks, spectrum
 
 OUTPUT_INTERVAL_S = 0.004
 """Output interval of the spectra runs [s]: a multiple of h, h/2 and h/4 (h = 2 ms): 250 Hz."""
@@ -42,42 +54,13 @@ filter, the vehicle's response within about 0.5 s), up to the 250 Hz output's Ny
 SIGNALS = ("speed", "yaw_rate", "imu_ax", "pitch_rate")
 """The signals.csv columns analysed."""
 
-MEAN_COLUMNS = ("imu_ax",)
+MEAN_COLUMNS = ("imu_ax", "imu_ay", "imu_az", "imu_gx", "imu_gy", "imu_gz")
 """Columns that are means over the output interval (the integrating IMU); the others are point values."""
 
 DEFAULT_WINDOWS = {"fig15": [(5.5, 7.5)], "fig21": [(3.6, 4.6), (7.5, 9.5)]}
 """Analysis windows [s]: fig15 driving after its input steps at 4.6 s; fig21 on the flat before the step
 (driving from 3 s, the front meets the step at about 4.7 s) and after it (pitch back to the flat value
 from about 7.1 s)."""
-
-
-def passing_frequencies(
-    v_track: float, track_length: float, n_elements: int, grouser_pitch: float
-) -> dict[str, float]:
-    """Frequencies the track produces at the track speed ``v_track`` relative to the chassis [Hz].
-
-    Args:
-        v_track: track speed along the loop [m/s] (sprocket speed x pitch radius).
-        track_length: loop length [m]; n_elements: elements per track [-].
-        grouser_pitch: distance between grousers along the track [m].
-
-    Returns:
-        ``element``: v / (track_length / n_elements), the element (bushing) passing frequency at every
-        roller and at the sprocket (the polygon of the elements wrapping around it); ``grouser``:
-        v / grouser_pitch, the grouser passing frequency, which is also the tooth frequency of a
-        sprocket engaging one tooth per grouser pitch (the model's sprocket is a smooth no-slip
-        cylinder, docs/model.md §7: it has no teeth of its own); ``element_pair``: half the element
-        frequency (a grouser pitch is about two element pitches, 38 grousers on 80 elements: the
-        grouser pieces ride on element pairs); ``loop``: v / track_length, one
-        revolution of the track loop.
-    """
-    v = abs(float(v_track))
-    return {
-        "element": v * n_elements / track_length,
-        "element_pair": v * n_elements / (2.0 * track_length),
-        "grouser": v / grouser_pitch,
-        "loop": v / track_length,
-    }
 
 
 @dataclass(frozen=True)
@@ -170,38 +153,6 @@ def suspension_modes(vehicle: dict) -> list[Mode]:
     return modes
 
 
-def spectrum(x: np.ndarray, dt: float, segment_s: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided Welch power spectral density of ``x`` sampled at ``dt`` [s] (linear detrend, Hann
-    segments of ``segment_s`` [s], half overlap): frequencies [Hz] and PSD [unit^2/Hz]."""
-    from scipy.signal import welch
-
-    x = np.asarray(x, dtype=float)
-    nper = min(len(x), max(8, int(round(segment_s / dt))))
-    return welch(x, fs=1.0 / dt, nperseg=nper, detrend="linear", scaling="density")
-
-
-def band_rms(f: np.ndarray, psd: np.ndarray, lo: float, hi: float) -> float:
-    """RMS of the part of a signal in [lo, hi] Hz from its one-sided PSD (rectangle rule) [unit]."""
-    sel = (f >= lo) & (f <= hi)
-    if not np.any(sel):
-        return 0.0
-    df = float(f[1] - f[0])
-    return float(math.sqrt(np.sum(psd[sel]) * df))
-
-
-def peaks(f: np.ndarray, psd: np.ndarray, lo: float, hi: float, n: int = 3) -> list[tuple[float, float]]:
-    """The ``n`` largest local maxima of the PSD in [lo, hi] Hz, as (frequency [Hz], amplitude
-    sqrt(psd df) [unit]), largest first."""
-    df = float(f[1] - f[0])
-    idx = [
-        i
-        for i in range(1, len(f) - 1)
-        if lo <= f[i] <= hi and psd[i] >= psd[i - 1] and psd[i] >= psd[i + 1] and psd[i] > 0
-    ]
-    idx.sort(key=lambda i: -psd[i])
-    return [(float(f[i]), float(math.sqrt(psd[i] * df))) for i in idx[:n]]
-
-
 def peak_stays(peak: tuple[float, float], f: np.ndarray, others: list[tuple[np.ndarray, np.ndarray]]) -> bool:
     """Whether a peak (frequency, amplitude) of the finest step is at the same frequency (within 1.5
     bins) and level (within a factor 2) in every coarser step's spectrum."""
@@ -232,9 +183,20 @@ def production_sampling(df, column: str, n: int) -> np.ndarray:
     return x[::n]
 
 
-def run_case(experiment: str, step: float, stop: float, out: Path, data_dir: str | None) -> Path:
+def run_case(
+    experiment: str, step: float, stop: float, out: Path, data_dir: str | None, extra: tuple[str, ...] = ()
+) -> Path:
     """Run the full model with step ``step`` [s] to ``stop`` [s] at :data:`OUTPUT_INTERVAL_S`; write
-    ``<out>/<experiment>_h<step in us>us.csv`` and return its path."""
+    ``<out>/<experiment>_h<step in us>us.csv`` and return its path.
+
+    Args:
+        experiment: the experiment's name.
+        step: ``solver.step_size_s`` [s].
+        stop: simulated time [s].
+        out: the directory of the runs.
+        data_dir: the published inputs (None: the default).
+        extra: further ``--set`` overrides (a lever under test; write such runs to their own ``out``).
+    """
     sys.exudynFast = True
     import time
 
@@ -243,7 +205,11 @@ def run_case(experiment: str, step: float, stop: float, out: Path, data_dir: str
     from bunker.sim.run import run
     from bunker.spec import load_setup
 
-    overrides = [f"solver.step_size_s={step!r}", f"experiment.output_interval_s={OUTPUT_INTERVAL_S!r}"]
+    overrides = [
+        f"solver.step_size_s={step!r}",
+        f"experiment.output_interval_s={OUTPUT_INTERVAL_S!r}",
+        *extra,
+    ]
     setup = load_setup(experiment, overrides=overrides)
     ddir = Path(data_dir) if data_dir else default_data_dir()
 
@@ -321,17 +287,20 @@ def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: P
             for side, fr in freqs.items():
                 print(f"  {side:5s}: " + ", ".join(f"{k} {v:.2f} Hz" for k, v in fr.items()))
             ref = steps[-1]
+            tics = {
+                h: {
+                    c: float(tic(wins[h][c].to_numpy(), wins[ref][c].to_numpy()))
+                    for c in ("yaw", "speed", "pitch")
+                }
+                for h in steps[:-1]
+            }
             if len(steps) == 1:
                 print("  TIC: one step only")
             else:
-                print("  TIC against h = " + f"{ref * 1e3:g} ms (window): ", end="")
                 print(
-                    "; ".join(
-                        f"h {h * 1e3:g} ms: "
-                        + ", ".join(
-                            f"{c} {tic(wins[h][c].to_numpy(), wins[ref][c].to_numpy()):.1e}"
-                            for c in ("yaw", "speed", "pitch")
-                        )
+                    f"  TIC against h = {ref * 1e3:g} ms (window): "
+                    + "; ".join(
+                        f"h {h * 1e3:g} ms: " + ", ".join(f"{c} {v:.1e}" for c, v in tics[h].items())
                         for h in steps[:-1]
                     )
                 )
@@ -399,6 +368,7 @@ def analyse(runs: Path, windows: dict[str, list[tuple[float, float]]], figure: P
                 "steps": steps,
                 "freqs": freqs,
                 "rows": rows,
+                "tic": tics,
             }
     if figure is not None and results:
         _figure(results, modes, figure)
@@ -454,6 +424,231 @@ def _figure(results: dict, modes: list[Mode], path: Path) -> None:
     plt.close(fig)
 
 
+CLIMB_WINDOW = (4.6, 7.2)
+"""fig21's climb [s]: the front meets the step at about 4.7 s, the pitch is back at its flat value from
+about 7.1 s."""
+
+TRANSIENT_SIGNALS = ("pitch", "pitch_rate", "speed", "yaw", "imu_ax", "imu_az")
+"""The signals.csv columns compared on a transient."""
+
+
+def extremes(t: np.ndarray, x: np.ndarray, n: int = 3, separation: float = 0.15) -> list[tuple[float, float]]:
+    """The ``n`` largest local extremes of ``x`` (by |x - median|), at least ``separation`` [s] apart.
+
+    Args:
+        t: sample times [s].
+        x: the signal [unit].
+        n: how many.
+        separation: the shortest time between two reported extremes [s].
+
+    Returns:
+        (time [s], value [unit]) pairs, in time order.
+    """
+    dev = np.abs(x - np.median(x))
+    chosen: list[int] = []
+    for i in np.argsort(-dev):
+        if all(abs(t[i] - t[j]) >= separation for j in chosen):
+            chosen.append(int(i))
+        if len(chosen) == n:
+            break
+    return [(float(t[i]), float(x[i])) for i in sorted(chosen)]
+
+
+def _downsample(df, n: int):
+    """A signals window at n times its output interval: point columns every n-th sample, the IMU as the
+    mean of each block of n (:func:`production_sampling`), on the blocks' end times."""
+    import pandas as pd
+
+    m = (len(df) - 1) // n
+    out = {"t": df["t"].to_numpy()[n : 1 + m * n : n]}
+    for c in TRANSIENT_SIGNALS:
+        x = production_sampling(df, c, n)
+        out[c] = x if c in MEAN_COLUMNS else x[1 : m + 1]
+    return pd.DataFrame(out)
+
+
+def transient(
+    runs: Path,
+    experiment: str,
+    span: tuple[float, float],
+    cases: dict[str, Path],
+    figure: Path | None,
+) -> dict:
+    """Compare the steps of ``experiment``'s runs in ``runs`` (and the ``cases``) on a transient.
+
+    Args:
+        runs: directory of ``<experiment>_h<step in us>us.csv`` files (:func:`run_case`).
+        experiment: the experiment.
+        span: the window (t0, t1) [s].
+        cases: name -> signals file of a further run (a lever under test), compared like the steps.
+        figure: where to draw the figure (None: no figure).
+
+    Returns:
+        ``{"window", "reference", "tic": {case: {output: {signal: TIC}}}, "extremes": {case: {signal:
+        [(t, value)]}}, "band_rms": {case: {signal: RMS}}}``; cases are ``"h <ms> ms"`` and the names.
+    """
+    import pandas as pd
+
+    from bunker.metrics import tic
+
+    by_h = {}
+    for p in sorted(runs.glob(f"{experiment}_h*us.csv")):
+        mt = re.fullmatch(re.escape(experiment) + r"_h(\d+)us\.csv", p.name)
+        if mt:
+            by_h[int(mt.group(1)) * 1e-6] = p
+    if not by_h:
+        raise SystemExit(f"{runs}: no {experiment}_h<step in us>us.csv (spectra.py run writes them)")
+    t0, t1 = span
+    steps = sorted(by_h, reverse=True)
+    files = {f"h {h * 1e3:g} ms": by_h[h] for h in steps} | dict(cases)
+    wins = {}
+    for name, path in files.items():
+        df = pd.read_csv(path)
+        if df["t"].iloc[-1] < t1 - 1e-6:
+            raise SystemExit(f"{path}: ends at {df['t'].iloc[-1]:g} s, before the window's end {t1:g} s")
+        wins[name] = window(df, t0, t1)
+    ref = f"h {steps[-1] * 1e3:g} ms"
+    dt = float(np.median(np.diff(wins[ref]["t"])))
+    n_prod = int(round(PRODUCTION_OUTPUT_S / dt))
+    prod = {name: _downsample(w, n_prod) for name, w in wins.items()}
+    out: dict = {"window": span, "reference": ref, "tic": {}, "extremes": {}, "band_rms": {}}
+    print(f"{experiment}: window {t0:g}-{t1:g} s, output {dt * 1e3:.0f} ms; TIC against {ref}")
+    for name in files:
+        out["tic"][name] = {
+            f"{dt * 1e3:.0f} ms": {
+                c: float(tic(wins[name][c].to_numpy(), wins[ref][c].to_numpy())) for c in TRANSIENT_SIGNALS
+            },
+            f"{dt * n_prod * 1e3:.0f} ms": {
+                c: float(tic(prod[name][c].to_numpy(), prod[ref][c].to_numpy())) for c in TRANSIENT_SIGNALS
+            },
+        }
+        out["extremes"][name] = {
+            c: extremes(wins[name]["t"].to_numpy(), wins[name][c].to_numpy()) for c in TRANSIENT_SIGNALS
+        }
+        out["band_rms"][name] = {
+            c: band_rms(*spectrum(wins[name][c].to_numpy(), dt, segment_s=t1 - t0), *RIPPLE_BAND_HZ)
+            for c in TRANSIENT_SIGNALS
+        }
+    for name in files:
+        if name == ref:
+            continue
+        for o, row in out["tic"][name].items():
+            print(f"  {name:>14s} ({o} output): " + ", ".join(f"{c} {v:.2g}" for c, v in row.items()))
+    print("  largest extremes (t [s], value), 4 ms output:")
+    for c in TRANSIENT_SIGNALS:
+        for name in files:
+            ex = out["extremes"][name][c]
+            print(f"    {c:10s} {name:>14s}: " + ", ".join(f"{tt:.3f} s {v:+.3g}" for tt, v in ex))
+    print(f"  band RMS {RIPPLE_BAND_HZ[0]:g}-{RIPPLE_BAND_HZ[1]:g} Hz of the window (one Hann window):")
+    for name in files:
+        print(f"    {name:>14s}: " + ", ".join(f"{c} {v:.3g}" for c, v in out["band_rms"][name].items()))
+    if figure is not None:
+        _transient_figure(experiment, wins, prod, dt, t1 - t0, figure)
+        print(f"wrote {figure}")
+    return out
+
+
+def _transient_figure(experiment: str, wins: dict, prod: dict, dt: float, length: float, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bunker.atomic import atomic_path
+
+    shown = ("pitch", "pitch_rate", "speed", "imu_ax", "imu_az")
+    fig, axes = plt.subplots(3, len(shown), figsize=(4.0 * len(shown), 8.5), squeeze=False)
+    for j, c in enumerate(shown):
+        for name, w in wins.items():
+            axes[0][j].plot(w["t"], w[c], lw=0.8, label=name)
+            axes[1][j].plot(prod[name]["t"], prod[name][c], lw=0.8, label=name)
+            f, p = spectrum(w[c].to_numpy(), dt, segment_s=length)
+            axes[2][j].semilogy(f[1:], p[1:], lw=0.8, label=name)
+        axes[0][j].set_title(f"{experiment} {c}: {dt * 1e3:.0f} ms output", fontsize=8)
+        axes[1][j].set_title(f"{c}: 20 ms output (IMU: 20 ms mean)", fontsize=8)
+        axes[2][j].set_title(f"{c}: spectrum of the window", fontsize=8)
+        axes[2][j].set_xlim(0, 125)
+        axes[2][j].set_xlabel("f [Hz]")
+        for i in (0, 1):
+            axes[i][j].set_xlabel("t [s]")
+    axes[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=80, format="png")
+    plt.close(fig)
+
+
+def record_analysis(results: dict, conditions: str, path: Path | None = None) -> Path:
+    """Write the h-convergence of :func:`analyse` into the fidelity file (``fidelity_data.py``,
+    section ``h_convergence``): per window and coarser step, the TIC of yaw, speed and pitch against the
+    finest step and the band RMS of imu_ax at every step.
+
+    Args:
+        results: :func:`analyse`'s return value.
+        conditions: how the runs were made.
+        path: the fidelity file (default ``benchmarks/fidelity.json``).
+    """
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import fidelity_data
+
+    rows = []
+    for name, res in results.items():
+        ref = res["steps"][-1]
+        rms = res["rows"]["imu_ax"]["band_rms"]
+        for h, t in res["tic"].items():
+            rows.append(
+                [name, f"{h * 1e3:g} vs {ref * 1e3:g} ms", t["speed"], t["pitch"], t["yaw"], rms[h], rms[ref]]
+            )
+    cols = ["window", "h", "TIC speed", "TIC pitch", "TIC yaw", "imu_ax ripple RMS at h", "at finest h"]
+    note = (
+        "The ripple windows (stationary driving): TIC < 0.01 at the production h = 2 ms; the ripple's RMS "
+        "(2-125 Hz, 4 ms output, m/s^2) the same at every h. fig21's yaw is a numerical zero (a straight "
+        "run of a symmetric vehicle, 1e-4 rad): its TIC measures nothing."
+    )
+    return fidelity_data.record(
+        "h_convergence",
+        "h-convergence of the ripple windows",
+        cols,
+        rows,
+        conditions,
+        note,
+        **({"path": path} if path else {}),
+    )
+
+
+def record_transient(out: dict, conditions: str, path: Path | None = None) -> Path:
+    """Write :func:`transient`'s TIC table into the fidelity file (section ``climb``).
+
+    Args:
+        out: :func:`transient`'s return value.
+        conditions: how the runs were made.
+        path: the fidelity file (default ``benchmarks/fidelity.json``).
+    """
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import fidelity_data
+
+    rows = []
+    for name, by_output in out["tic"].items():
+        if name == out["reference"]:
+            continue
+        for o, row in by_output.items():
+            rows.append([f"{name} vs {out['reference']}", o, *(row[c] for c in TRANSIENT_SIGNALS)])
+    t0, t1 = out["window"]
+    note = (
+        f"fig21's climb, {t0:g}-{t1:g} s. The impacts (imu_ax, imu_az +-20-30 m/s^2) keep their size at "
+        "every h; benchmarks/README.md 'The climb' says which are physics and what the production step does."
+    )
+    return fidelity_data.record(
+        "climb",
+        "h-convergence of fig21's climb (TIC against the finest step)",
+        ["case", "output", *(f"TIC {c}" for c in TRANSIENT_SIGNALS)],
+        rows,
+        conditions,
+        note,
+        **({"path": path} if path else {}),
+    )
+
+
 def _parse_window(text: str) -> tuple[str, tuple[float, float]]:
     try:
         name, span = text.split("=")
@@ -472,18 +667,46 @@ def main() -> int:
     r.add_argument("--stop", type=float, required=True, help="stop time [s]")
     r.add_argument("--out", required=True)
     r.add_argument("--data-dir", default=None)
+    r.add_argument("--set", action="append", default=[], help="a further override PATH=VALUE")
     a = sub.add_parser("analyse", help="spectra of the runs in a directory")
     a.add_argument("--runs", required=True)
     a.add_argument("--figure", default=None)
     a.add_argument("--window", action="append", type=_parse_window, default=[])
+    a.add_argument("--fidelity", default=None, help="write the TIC table into this fidelity file")
+    a.add_argument("--conditions", default="", help="how the runs were made (for --fidelity)")
+    tr = sub.add_parser("transient", help="the steps compared on a transient (fig21's climb)")
+    tr.add_argument("--runs", required=True)
+    tr.add_argument("--experiment", default="fig21")
+    tr.add_argument("--window", default=f"{CLIMB_WINDOW[0]}:{CLIMB_WINDOW[1]}", help="T0:T1 [s]")
+    tr.add_argument("--case", action="append", default=[], help="NAME=FILE: a further run to compare")
+    tr.add_argument("--figure", default=None)
+    tr.add_argument("--fidelity", default=None, help="write the TIC table into this fidelity file")
+    tr.add_argument("--conditions", default="", help="how the runs were made (for --fidelity)")
     args = ap.parse_args()
-    if args.cmd == "run":
-        run_case(args.experiment, args.step, args.stop, Path(args.out), args.data_dir)
+    if args.cmd == "transient":
+        try:
+            span = tuple(float(v) for v in args.window.split(":"))
+            cases = dict(c.split("=", 1) for c in args.case)
+        except ValueError:
+            raise SystemExit(f"--window {args.window!r} (T0:T1) or --case {args.case} (NAME=FILE)") from None
+        out = transient(
+            Path(args.runs),
+            args.experiment,
+            span,
+            {k: Path(v) for k, v in cases.items()},
+            Path(args.figure) if args.figure else None,
+        )
+        if args.fidelity:
+            print(f"wrote {record_transient(out, args.conditions, Path(args.fidelity))}")
+    elif args.cmd == "run":
+        run_case(args.experiment, args.step, args.stop, Path(args.out), args.data_dir, tuple(args.set))
     else:
         windows: dict[str, list[tuple[float, float]]] = {}
         for name, span in args.window:
             windows.setdefault(name, []).append(span)
-        analyse(Path(args.runs), windows, Path(args.figure) if args.figure else None)
+        results = analyse(Path(args.runs), windows, Path(args.figure) if args.figure else None)
+        if args.fidelity:
+            print(f"wrote {record_analysis(results, args.conditions, Path(args.fidelity))}")
     return 0
 
 
