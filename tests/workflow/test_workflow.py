@@ -151,6 +151,7 @@ def test_dry_run_lists_the_whole_reproduction(tmp_path):
         "summary": 1,
         "sweep_run": n_sweep_runs,
         "sweep_summary": len(cfg["sweeps"]),
+        "fidelity": 1,  # the report's fidelity section over every full-model run
         "all": 1,
         "total": sum(counts.values()) - counts["total"],
     }
@@ -226,7 +227,7 @@ def test_tiny_run_jobs(tiny_run):
     # 2 full-model runs + 1 reduced run, one rule; the same for the recordings
     assert counts["simulate"] == 3 and counts["sweep_run"] == 2 and counts["preprocess"] == 1
     assert counts["reduced_belt_path"] == 1 and counts["reduced_vs_full"] == 1
-    assert counts["rerun_recording"] == 3
+    assert counts["rerun_recording"] == 3 and counts["fidelity"] == 1
     assert "variant_tic" not in counts and "sinkage" not in counts
 
 
@@ -296,6 +297,8 @@ def test_tiny_run_figures_recordings_sweep_report(tiny_run):
         res / "metrics" / "summary.png",
         res / "sweeps" / "bushing" / "summary.png",
         res / "metrics" / "reduced_vs_full.png",
+        res / "metrics" / "fidelity_spectra.png",
+        res / "metrics" / "fidelity_benchmarks.png",
     ]:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
     for exp in ("fig15", "fig21"):
@@ -316,5 +319,15 @@ def test_tiny_run_figures_recordings_sweep_report(tiny_run):
     assert sweep[["final_pitch", "mean_speed", "absmax_imu_ax"]].notna().all().all()
     html = (work / "report.html").read_text(errors="replace")
     assert len(html) > 100_000
-    for needle in ("no measurement", "sprocket input used", "Parameter sweep"):
+    start = pd.read_csv(res / "metrics" / "fidelity_start.csv").set_index("experiment")
+    assert list(start.index) == ["fig15", "fig21"] and (start["initial_state"] == "settled").all()
+    assert (start["sinkage_left_mm"] > 0).all() and (start["max_speed_0_5s_mm_s"] < 5).all()  # at rest
+    peaks = pd.read_csv(res / "metrics" / "fidelity_spectra.csv")
+    assert set(peaks[peaks["experiment"] == "fig21"]["signal"]) == {
+        "speed",
+        "yaw_rate",
+        "imu_ax",
+        "pitch_rate",
+    }
+    for needle in ("no measurement", "sprocket input used", "Parameter sweep", "not this run"):
         assert needle in html or needle.replace(" ", "&#32;") in html, needle

@@ -1,6 +1,8 @@
 # How far to trust the signals (issue 14): the settled start and the spectra of the pipeline's own
 # full-model runs, and the benchmark tables (benchmarks/fidelity.json, measured by the benchmark scripts).
 
+FIDELITY_BENCHMARKS = os.path.join(workflow.basedir, "benchmarks", "fidelity.json")  # beside the Snakefile
+
 FIDELITY_TARGETS = [
     "results/metrics/fidelity_start.csv",
     "results/metrics/fidelity_spectra.png",
@@ -13,7 +15,7 @@ rule fidelity:
     input:
         signals=run_targets("signals.csv"),
         runs=run_targets("run.json"),
-        benchmarks="benchmarks/fidelity.json",
+        benchmarks=FIDELITY_BENCHMARKS,
     output:
         start=report(
             "results/metrics/fidelity_start.csv",
