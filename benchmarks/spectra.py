@@ -31,6 +31,7 @@ spectra.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -187,7 +188,8 @@ def run_case(
     experiment: str, step: float, stop: float, out: Path, data_dir: str | None, extra: tuple[str, ...] = ()
 ) -> Path:
     """Run the full model with step ``step`` [s] to ``stop`` [s] at :data:`OUTPUT_INTERVAL_S`; write
-    ``<out>/<experiment>_h<step in us>us.csv`` and return its path.
+    ``<out>/<experiment>_h<step in us>us.csv`` (and beside it ``.json``: steps, Newton iterations,
+    Jacobians, RTF, overrides of the run) and return its path.
 
     Args:
         experiment: the experiment's name.
@@ -220,6 +222,8 @@ def run_case(
     res = run(setup, ddir, "auto", stop, progress=progress)
     path = out / f"{experiment}_h{round(step * 1e6)}us.csv"
     atomic_write_text(path, res.signals.to_csv(index=False, float_format="%.9g"))
+    keep = ("steps", "newton_iterations", "jacobians", "real_time_factor", "wall_time_solve_s", "overrides")
+    atomic_write_text(path.with_suffix(".json"), json.dumps({k: res.info.get(k) for k in keep}, indent=1))
     print(f"wrote {path}: wall {time.perf_counter() - w0:.0f} s, RTF {res.info['real_time_factor']:.2f}")
     return path
 

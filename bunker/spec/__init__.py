@@ -483,7 +483,7 @@ def load_setup(
     vdata, vtop, ldata, layout, chain = _vehicle_data(layers, variant or exp.vehicle, ov["vehicle"])
     veh = build_vehicle(vdata, str(vtop), ldata, str(layout.path))
     ter = load_terrain(exp.terrain, layers, ov["terrain"])
-    sol = load_solver(exp.solver, layers, ov["solver"])
+    sol = load_solver(exp.solver, layers, [*exp.solver_overrides, *ov["solver"]])  # --set wins
     # the files as the overrides name them (experiment.terrain, vehicle.track.layout_file, ...)
     sources = tuple(_sources(layers, source_of(epath, layers), chain, layout, ter, exp.solver))
     red_file = find_named("reduced", "default", layers)

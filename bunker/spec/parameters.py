@@ -69,7 +69,12 @@ def _raw_setup(
         "terrain": (tdata, source_of(tpath, layers)),
         "terrain.soils": (soils, source_of(soils_path, layers)),
         "solver": (
-            _apply(load_yaml(spath), ov["solver"], f"{spath} (override)", "solver."),
+            _apply(
+                load_yaml(spath),
+                [*(edata.get("solver_overrides") or {}).items(), *ov["solver"]],  # as load_setup
+                f"{spath} (override)",
+                "solver.",
+            ),
             source_of(spath, layers),
         ),
         "reduced": (

@@ -217,6 +217,9 @@ class ExperimentSpec:
             equilibrium on its terrain at the start pose, from a pre-roll at zero input,
             :mod:`bunker.sim.settle`, docs/model.md §11.1) or ``layout`` (the initial layout, released
             1.5 mm above the ground, docs/model.md §11).
+        solver_overrides: (key, value) pairs of the solver file this experiment changes (its
+            ``solver_overrides`` mapping, e.g. ``step_size_s`` for the step climb), applied before the
+            ``solver.`` overrides of a run, which win (docs/model.md §14.14).
     """
 
     name: str
@@ -234,6 +237,7 @@ class ExperimentSpec:
     sinkage_sensor: int
     report: ReportSpec
     initial_state: str = "settled"
+    solver_overrides: tuple = ()
 
 
 SENSOR_LAYOUT_ELEMENTS = 80
@@ -692,6 +696,23 @@ def _breakpoints(sec: Section, key: str) -> np.ndarray | None:
     return a
 
 
+def _solver_overrides(e: Section, source: str) -> tuple:
+    """The optional ``solver_overrides`` mapping of an experiment file as (key, value) pairs.
+
+    Raises:
+        SpecError: not a mapping of solver keys to numbers, booleans or strings.
+    """
+    raw = e.raw("solver_overrides", {})
+    if not isinstance(raw, dict) or not all(
+        isinstance(k, str) and isinstance(v, int | float | bool | str) for k, v in raw.items()
+    ):
+        raise SpecError(
+            f"{source}: solver_overrides must map keys of the solver file (e.g. step_size_s) to values, "
+            f"got {raw!r}"
+        )
+    return tuple(raw.items())
+
+
 def build_experiment(data: dict, source: str, firmware: dict, firmware_source: str) -> ExperimentSpec:
     from bunker.conventions import from_authors, yaw_from_authors
 
@@ -747,6 +768,7 @@ def build_experiment(data: dict, source: str, firmware: dict, firmware_source: s
         sinkage_sensor=e.int("sinkage_sensor_element", min=0),
         report=report,
         initial_state=e.str("initial_state", "settled", choices=INITIAL_STATES),
+        solver_overrides=_solver_overrides(e, source),
     )
     e.done()
     if Path(source).stem != spec.name:

@@ -5,6 +5,8 @@ description: "step climbing, 0.153 m step at x = 0.3 m, concrete, both sprockets
 vehicle: as_published
 terrain: concrete_step
 solver: default
+solver_overrides:                     # the climb's grouser impacts on the 0.2 mm step edge need h <= 1 ms: at 2 ms the
+  step_size_s: 1.0e-3                 # tip-over comes 40-70 ms early (TIC pitch 0.036, speed 0.063 against h = 0.5 ms; 1 ms: 0.002, 0.007), benchmarks/README.md "The climb"
 frame: authors_y_up
 start_rp_m: [-1.0601, 0.45838, 0.0]
 yaw_rad: 0.0

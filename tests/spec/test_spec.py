@@ -208,3 +208,27 @@ def test_link_stand_in_masses_must_leave_a_chassis():
     ok = load_vehicle(overrides=[("suspension.massless_links.mass_kg", 0.5)])
     assert ok.mass_properties()[0] == pytest.approx(load_vehicle().mass_properties()[0], rel=1e-13)
     assert ok.chassis.mass == pytest.approx(load_vehicle().chassis.mass - 12 * (0.5 - 0.01), rel=1e-13)
+
+
+def test_experiment_solver_overrides():
+    """fig21's climb runs at h = 1 ms (its ``solver_overrides``); a run's ``solver.`` override wins; the
+    other experiments keep the solver file's 2 ms."""
+    from bunker.spec import SpecError, load_setup
+
+    assert load_setup("fig21").solver.step_size == 1e-3
+    assert load_setup("fig21").experiment.solver_overrides == (("step_size_s", 1e-3),)
+    assert load_setup("fig21", overrides=["solver.step_size_s=2e-3"]).solver.step_size == 2e-3
+    for name in ("fig15", "fig16", "fig18", "fig20"):
+        assert load_setup(name).solver.step_size == 2e-3
+    from bunker.spec import find_param_file
+    from bunker.spec._reader import load_yaml
+    from bunker.spec.world import build_experiment
+
+    path = find_param_file("experiments/fig21.yaml").path
+    fw_path = find_param_file("firmware.yaml").path
+    data, fw = load_yaml(path), load_yaml(fw_path)
+    for bad in (3, {"newton": {"relative_tolerance": 1e-3}}):
+        with pytest.raises(SpecError, match=r"fig21.yaml: solver_overrides must map keys of the solver file"):
+            build_experiment({**data, "solver_overrides": bad}, str(path), fw, str(fw_path))
+    with pytest.raises(SpecError, match="step_sise_s"):
+        load_setup("fig15", overrides=["experiment.solver_overrides.step_sise_s=1e-3"])
