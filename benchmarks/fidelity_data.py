@@ -24,7 +24,8 @@ SECTIONS = ("element_count", "pivot_drift", "h_convergence", "climb")
 
 
 def commit() -> str:
-    """The checkout's commit (with ``+dirty`` when the work tree has changes), or ``unknown``."""
+    """The checkout's commit (with ``+dirty`` when tracked files other than this file and the figures
+    have changes), or ``unknown``."""
     repo = Path(__file__).resolve().parents[1]
     try:
         head = subprocess.run(
@@ -41,7 +42,8 @@ def commit() -> str:
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
-    return head + ("+dirty" if dirty else "")
+    changed = [line for line in dirty.splitlines() if not line.endswith(("fidelity.json", ".png"))]
+    return head + ("+dirty" if changed else "")
 
 
 def _command() -> str:
