@@ -458,6 +458,14 @@ def extremes(t: np.ndarray, x: np.ndarray, n: int = 3, separation: float = 0.15)
     return [(float(t[i]), float(x[i])) for i in sorted(chosen)]
 
 
+def _tic(a, b) -> float:
+    """TIC of two series (:func:`bunker.metrics.tic`), NaN where both are identically zero."""
+    from bunker.metrics import tic
+
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return math.nan if not (np.any(a) or np.any(b)) else float(tic(a, b))
+
+
 def _downsample(df, n: int):
     """A signals window at n times its output interval: point columns every n-th sample, the IMU as the
     mean of each block of n (:func:`production_sampling`), on the blocks' end times."""
@@ -493,8 +501,6 @@ def transient(
     """
     import pandas as pd
 
-    from bunker.metrics import tic
-
     by_h = {}
     for p in sorted(runs.glob(f"{experiment}_h*us.csv")):
         mt = re.fullmatch(re.escape(experiment) + r"_h(\d+)us\.csv", p.name)
@@ -519,12 +525,8 @@ def transient(
     print(f"{experiment}: window {t0:g}-{t1:g} s, output {dt * 1e3:.0f} ms; TIC against {ref}")
     for name in files:
         out["tic"][name] = {
-            f"{dt * 1e3:.0f} ms": {
-                c: float(tic(wins[name][c].to_numpy(), wins[ref][c].to_numpy())) for c in TRANSIENT_SIGNALS
-            },
-            f"{dt * n_prod * 1e3:.0f} ms": {
-                c: float(tic(prod[name][c].to_numpy(), prod[ref][c].to_numpy())) for c in TRANSIENT_SIGNALS
-            },
+            f"{dt * 1e3:.0f} ms": {c: _tic(wins[name][c], wins[ref][c]) for c in TRANSIENT_SIGNALS},
+            f"{dt * n_prod * 1e3:.0f} ms": {c: _tic(prod[name][c], prod[ref][c]) for c in TRANSIENT_SIGNALS},
         }
         out["extremes"][name] = {
             c: extremes(wins[name]["t"].to_numpy(), wins[name][c].to_numpy()) for c in TRANSIENT_SIGNALS
@@ -567,7 +569,7 @@ def _transient_figure(experiment: str, wins: dict, prod: dict, dt: float, length
             axes[0][j].plot(w["t"], w[c], lw=0.8, label=name)
             axes[1][j].plot(prod[name]["t"], prod[name][c], lw=0.8, label=name)
             f, p = spectrum(w[c].to_numpy(), dt, segment_s=length)
-            axes[2][j].semilogy(f[1:], p[1:], lw=0.8, label=name)
+            axes[2][j].semilogy(f[1:], np.maximum(p[1:], 1e-30), lw=0.8, label=name)
         axes[0][j].set_title(f"{experiment} {c}: {dt * 1e3:.0f} ms output", fontsize=8)
         axes[1][j].set_title(f"{c}: 20 ms output (IMU: 20 ms mean)", fontsize=8)
         axes[2][j].set_title(f"{c}: spectrum of the window", fontsize=8)

@@ -7,6 +7,7 @@ band RMS, peak and sampling helpers on synthetic sines of known frequency and am
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 import sys
 from pathlib import Path
@@ -133,3 +134,40 @@ def test_analyse_tells_a_converged_line_from_one_that_moves(tmp_path, capsys):
 def test_analyse_without_runs_names_the_directory(tmp_path):
     with pytest.raises(SystemExit, match=str(tmp_path)):
         spectra.analyse(tmp_path, {}, None)
+
+
+def _climb_run(path: Path, spike_at: float, size: float = 20.0) -> None:
+    """A 4 ms signals table with one impact: a 20 ms imu_az pulse and a pitch step at ``spike_at``."""
+    t = np.arange(0.0, 3.0 + 1e-9, 0.004)
+    cols = {c: np.zeros_like(t) for c in spectra.TRANSIENT_SIGNALS}
+    cols["imu_az"] = 9.8 + np.where(np.abs(t - spike_at) < 0.01, size, 0.0)
+    cols["pitch"] = np.where(t > spike_at, -0.3, 0.0) + 0.01 * np.sin(2 * np.pi * t)
+    cols["speed"] = 0.5 + 0.2 * np.tanh((t - spike_at) / 0.05)
+    pd.DataFrame({"t": t, **cols}).to_csv(path, index=False)
+
+
+def test_transient_tells_a_converged_impact_from_one_that_moves(tmp_path, capsys):
+    _climb_run(tmp_path / "fig21_h2000us.csv", 1.6)  # the coarse step: the impact comes late
+    _climb_run(tmp_path / "fig21_h1000us.csv", 1.5)
+    _climb_run(tmp_path / "fig21_h500us.csv", 1.5)
+    _climb_run(tmp_path / "lever.csv", 1.5, size=30.0)
+    out = spectra.transient(
+        tmp_path, "fig21", (1.0, 2.5), {"lever": tmp_path / "lever.csv"}, tmp_path / "c.png"
+    )
+    assert out["reference"] == "h 0.5 ms"
+    tic = out["tic"]
+    assert tic["h 1 ms"]["4 ms"]["pitch"] == 0.0 and tic["h 1 ms"]["20 ms"]["speed"] == 0.0
+    assert tic["h 2 ms"]["4 ms"]["pitch"] > 0.1 and tic["h 2 ms"]["20 ms"]["pitch"] > 0.1
+    assert tic["lever"]["4 ms"]["pitch"] == 0.0 and tic["lever"]["4 ms"]["imu_az"] > 0.01
+    assert math.isnan(tic["h 2 ms"]["4 ms"]["yaw"])  # both identically zero: undefined
+    t_peak, v_peak = max(out["extremes"]["h 2 ms"]["imu_az"], key=lambda e: e[1])
+    assert t_peak == pytest.approx(1.6, abs=0.01) and v_peak == pytest.approx(29.8)
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
+    assert "TIC against h 0.5 ms" in capsys.readouterr().out
+    # the fidelity file gets the table, one row per case and output
+    path = spectra.record_transient(out, "synthetic", tmp_path / "fidelity.json")
+    sec = json.loads(path.read_text())["climb"]
+    assert sec["columns"][:2] == ["case", "output"] and len(sec["rows"]) == 3 * 2
+    assert sec["conditions"] == "synthetic" and sec["commit"]
+    with pytest.raises(SystemExit, match="ends at"):
+        spectra.transient(tmp_path, "fig21", (1.0, 3.5), {}, None)
