@@ -208,12 +208,18 @@ class ExperimentSpec:
         commanded: the commanded profile (always present, the fallback when the file is absent).
         files: every parameter file the experiment reads (for workflow dependencies).
         sinkage_sensor: 0-based index of the track element whose grouser sinkage is recorded (both
-            tracks; ``signals.csv`` columns ``sinkage_grouser13_left/right`` for the paper's element 13).
+            tracks; ``signals.csv`` columns ``sinkage_grouser13_left/right`` for the paper's element 13),
+            on the published layout of :data:`SENSOR_LAYOUT_ELEMENTS` elements whatever the simulated
+            ``vehicle.track.n_elements``: a run maps it to the element carrying the same piece of the
+            belt (:func:`bunker.sim.run.sinkage_element`, docs/model.md §6.7).
         report: how the report shows the run (figure layout, sinkage plot, the paper's TIC values).
         initial_state: how a run starts (:data:`INITIAL_STATES`): ``settled`` (default: in static
             equilibrium on its terrain at the start pose, from a pre-roll at zero input,
             :mod:`bunker.sim.settle`, docs/model.md §11.1) or ``layout`` (the initial layout, released
             1.5 mm above the ground, docs/model.md §11).
+        solver_overrides: (key, value) pairs of the solver file this experiment changes (its
+            ``solver_overrides`` mapping, e.g. ``step_size_s`` for the step climb), applied before the
+            ``solver.`` overrides of a run, which win (docs/model.md §14.14).
     """
 
     name: str
@@ -231,7 +237,12 @@ class ExperimentSpec:
     sinkage_sensor: int
     report: ReportSpec
     initial_state: str = "settled"
+    solver_overrides: tuple = ()
 
+
+SENSOR_LAYOUT_ELEMENTS = 80
+"""Elements per track of the published layout, on which ``sinkage_sensor_element`` counts (docs/model.md
+§6.7)."""
 
 INITIAL_STATES = ("settled", "layout")
 """Valid ``initial_state`` of an experiment: ``settled`` (static equilibrium on the terrain at the start
@@ -685,6 +696,23 @@ def _breakpoints(sec: Section, key: str) -> np.ndarray | None:
     return a
 
 
+def _solver_overrides(e: Section, source: str) -> tuple:
+    """The optional ``solver_overrides`` mapping of an experiment file as (key, value) pairs.
+
+    Raises:
+        SpecError: not a mapping of solver keys to numbers, booleans or strings.
+    """
+    raw = e.raw("solver_overrides", {})
+    if not isinstance(raw, dict) or not all(
+        isinstance(k, str) and isinstance(v, int | float | bool | str) for k, v in raw.items()
+    ):
+        raise SpecError(
+            f"{source}: solver_overrides must map keys of the solver file (e.g. step_size_s) to values, "
+            f"got {raw!r}"
+        )
+    return tuple(raw.items())
+
+
 def build_experiment(data: dict, source: str, firmware: dict, firmware_source: str) -> ExperimentSpec:
     from bunker.conventions import from_authors, yaw_from_authors
 
@@ -740,6 +768,7 @@ def build_experiment(data: dict, source: str, firmware: dict, firmware_source: s
         sinkage_sensor=e.int("sinkage_sensor_element", min=0),
         report=report,
         initial_state=e.str("initial_state", "settled", choices=INITIAL_STATES),
+        solver_overrides=_solver_overrides(e, source),
     )
     e.done()
     if Path(source).stem != spec.name:
