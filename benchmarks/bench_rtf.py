@@ -4,17 +4,20 @@ Usage:
     python benchmarks/bench_rtf.py                      # fig15 0-39 s and fig20 0-37.5 s (full runs)
     python benchmarks/bench_rtf.py --quick              # the same two experiments, 6 s windows
     python benchmarks/bench_rtf.py --experiment fig15 --window 8 [--experiment fig20 --window 6]
-        [--set section.key=value ...] [--exudyn-timers] [--json OUT.json]
+        [--variant corrected] [--set section.key=value ...] [--exudyn-timers] [--json OUT.json]
 
 Each run is a fresh subprocess (one at a time, so timings stay comparable and the peak resident memory
 is the run's own) on the experiment's recorded input (commanded if the published files are not found).
 Per run it prints wall time, real-time factor, steps, Newton iterations and Jacobians (also per step),
-contact-kernel calls, the time split of ``run.json`` (``time_split_s``: force laws, Exudyn residual,
-Jacobian, factorisation, Python overhead, other; :func:`bunker.sim.run.time_split`) and the peak memory.
+the unknowns (ODE2 and algebraic), contact-kernel calls, the time split of ``run.json``
+(``time_split_s``: force laws, Exudyn residual, Jacobian, factorisation, Python overhead, other;
+:func:`bunker.sim.run.time_split`), the peak memory and the ceiling the split implies (issue 15): the
+RTF the sparse LU alone costs (its time per step over h), and with Exudyn's Jacobian and the compiled
+kernels added (:func:`ceiling`).
 
 Exudyn's own timers exist only in its standard module: ``--exudyn-timers`` runs with
 ``solver.exudyn_fast=false`` to fill the residual / Jacobian / factorisation columns (the fast module
-reports everything inside Exudyn as "other").
+reports everything inside Exudyn as "other", and no ceiling is printed).
 
 ``--window`` given once applies to every experiment; given as often as ``--experiment``, pairwise.
 Without it: fig15 39 s, fig20 37.5 s, other experiments 12 s. ``--set`` applies to every run.
@@ -43,24 +46,30 @@ def _child(args) -> int:
     """One run in this process; the report goes to ``args.child_out`` (JSON)."""
     from bunker.spec import load_setup
 
-    setup = load_setup(args.experiment[0], overrides=args.overrides)
+    setup = load_setup(args.experiment[0], args.variant, overrides=args.overrides)
     if setup.solver.exudyn_fast:
         sys.exudynFast = True
     with contextlib.redirect_stdout(sys.stderr):  # exudyn announces its module on stdout
         import exudyn  # noqa: F401
 
-    from bunker.published import default_data_dir
-    from bunker.sim.run import run
+    from bunker.published import default_data_dir, recorded_input_path, verify_published
+    from bunker.sim.run import prepare, simulate
 
     data_dir = Path(args.data_dir) if args.data_dir else default_data_dir()
     window = args.window[0]
     t0 = time.perf_counter()
-    res = run(setup, data_dir, "auto", window)
+    rec = recorded_input_path(setup.experiment, data_dir, "auto")  # as bunker.sim.run.run does
+    if rec is not None:
+        verify_published(rec)
+    built, sin, _, t_end = prepare(setup, data_dir, "auto", window)
+    res = simulate(built, setup, sin, t_end, wall0=t0)
     wall = time.perf_counter() - t0
     info = res.info
     steps = max(info["steps"], 1)
+    sizes = built.mbs.systemData
     report = {
         "experiment": args.experiment[0],
+        "variant": info["variant"],
         "window_s": window,
         "input": info["input_source"],
         "overrides": args.overrides,
@@ -71,6 +80,7 @@ def _child(args) -> int:
         "solve_cpu_s": round(info["cpu_time_solve_s"], 2),
         "cpu_real_time_factor": round(info["cpu_time_solve_s"] / window, 3),
         "steps": info["steps"],
+        "unknowns": {"ode2": sizes.ODE2Size(), "ae": sizes.AEsize()},
         "newton_iterations": info["newton_iterations"],
         "jacobians": info["jacobians"],
         "newton_per_step": round(info["newton_iterations"] / steps, 3),
@@ -82,6 +92,35 @@ def _child(args) -> int:
     }
     Path(args.child_out).write_text(json.dumps(report))
     return 0
+
+
+def ceiling(r: dict) -> dict | None:
+    """The real-time factors the measured time split implies as lower bounds (issue 15).
+
+    ``lu``: the sparse LU factorisations and back-substitutions alone, per simulated second (the LU
+    time per step over h at one factorisation per step); ``lu_jacobian``: those plus Exudyn's system
+    Jacobian and the compiled kernels (residuals and Jacobians), the work that stays whatever the Python
+    side costs. Each by wall time and, scaled by the run's CPU/wall ratio of the solve, by CPU time
+    (the figure to compare under load). None without Exudyn's timers (the fast module).
+
+    Args:
+        r: a run's report (the child's JSON).
+    """
+    sp = r["time_split_s"]
+    if sp.get("factorisation") is None:
+        return None
+    w, wall = r["window_s"], r["solve_wall_s"]
+    cpu_per_wall = r["solve_cpu_s"] / wall if wall > 0 else 1.0
+    jacobians = max(r["jacobians"], 1)
+    lu = sp["factorisation"]
+    rest = lu + sp["jacobian"] + sp["force_laws"]
+    return {
+        "lu_ms_per_factorisation": round(1e3 * lu / jacobians, 3),
+        "rtf_bound_lu": round(lu / w, 3),
+        "rtf_bound_lu_cpu": round(cpu_per_wall * lu / w, 3),
+        "rtf_bound_lu_jacobian": round(rest / w, 3),
+        "rtf_bound_lu_jacobian_cpu": round(cpu_per_wall * rest / w, 3),
+    }
 
 
 def _runs(args) -> list[tuple[str, float]]:
@@ -111,13 +150,19 @@ def _one(exp: str, window: float, args) -> dict:
             cmd += ["--set", o]
         if args.data_dir:
             cmd += ["--data-dir", args.data_dir]
+        if args.variant:
+            cmd += ["--variant", args.variant]
         env = dict(os.environ)
         root = str(Path(__file__).resolve().parents[1])
         env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
         proc = subprocess.run(cmd, env=env)
         if proc.returncode != 0:
             return dict(experiment=exp, window_s=window, overrides=args.overrides, error=proc.returncode)
-        return json.loads(out.read_text())
+        report = json.loads(out.read_text())
+        bound = ceiling(report)
+        if bound is not None:
+            report["ceiling"] = bound
+        return report
 
 
 def _fmt_split(r: dict) -> str:
@@ -135,6 +180,7 @@ def main() -> int:
     ap.add_argument("--window", type=float, action="append", default=[], help="simulated seconds from t = 0")
     ap.add_argument("--quick", action="store_true", help=f"{QUICK_WINDOW_S:g} s windows")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--variant", default=None, help="vehicle variant (default: the experiment's)")
     ap.add_argument("--exudyn-timers", action="store_true", help="standard Exudyn module: full time split")
     ap.add_argument("--data-dir", default=None)
     ap.add_argument("--json", default=None, help="also write the reports (list) to this file")
@@ -151,7 +197,8 @@ def main() -> int:
         print(json.dumps(r, indent=2), flush=True)
     print()
     for r in reports:
-        head = f"{r['experiment']} 0-{r['window_s']:g} s"
+        variant = f" ({r['variant']})" if r.get("variant") else ""
+        head = f"{r['experiment']}{variant} 0-{r['window_s']:g} s"
         if "error" in r:
             print(f"{head}: FAILED (exit {r['error']})")
             continue
@@ -159,8 +206,19 @@ def main() -> int:
             f"{head}: RTF {r['real_time_factor']:.2f} (by CPU time {r['cpu_real_time_factor']:.2f}), "
             f"{r['steps']} steps, "
             f"{r['newton_per_step']:.2f} Newton it/step, {r['jacobians_per_step']:.2f} Jacobians/step, "
-            f"peak memory {r['peak_rss_MB']:.0f} MB\n    {_fmt_split(r)}"
+            f"{r['unknowns']['ode2'] + r['unknowns']['ae']} unknowns, peak memory {r['peak_rss_MB']:.0f} MB\n"
+            f"    {_fmt_split(r)}"
         )
+        c = r.get("ceiling")
+        if c is None:
+            print("    ceiling: run with --exudyn-timers for the LU's share and the RTF bound it implies")
+        else:
+            print(
+                f"    ceiling: LU {c['lu_ms_per_factorisation']:.2f} ms per factorisation -> RTF >= "
+                f"{c['rtf_bound_lu']:.2f} from the LU alone (by CPU time {c['rtf_bound_lu_cpu']:.2f}); "
+                f"with Exudyn's Jacobian and the kernels RTF >= {c['rtf_bound_lu_jacobian']:.2f} "
+                f"(by CPU time {c['rtf_bound_lu_jacobian_cpu']:.2f})"
+            )
     if args.json:
         Path(args.json).write_text(json.dumps(reports, indent=2) + "\n")
     return 1 if any("error" in r for r in reports) else 0

@@ -2,7 +2,7 @@
 
 Usage:
     python benchmarks/levers.py [--lever NAME ...] [--window fig15=8 --window fig20=6] [--out DIR]
-        [--base-set section.key=value ...] [--json OUT.json]
+        [--base-set section.key=value ...] [--variant corrected] [--json OUT.json]
     python benchmarks/levers.py --list
 
 Every lever is a set of ``--set`` overrides on the production settings (``params/solver/default.yaml``
@@ -12,7 +12,8 @@ fresh subprocess, one at a time. The reference is ``params/solver/reference.yaml
 physics (neither the lever's nor the base overrides are applied to it), run once per experiment and
 window and kept in ``--out`` (reused by later calls). Per lever and experiment the table gives RTF,
 Newton iterations and Jacobians per step, the time split and the worst TIC over yaw, yaw rate, vx, vy
-and speed (the issue's acceptance: worst TIC < 0.01).
+and speed (the issue's acceptance: worst TIC < 0.01). ``--variant`` runs every lever and the reference
+with that vehicle variant (its reference is cached apart from the default variant's).
 """
 
 from __future__ import annotations
@@ -56,10 +57,12 @@ LEVERS: dict[str, list[str]] = {
 }
 
 
-def _child(exp: str, window: float, prefix: str, overrides: list[str], data_dir: str | None) -> int:
+def _child(
+    exp: str, window: float, prefix: str, overrides: list[str], data_dir: str | None, variant: str | None
+) -> int:
     from bunker.spec import load_setup
 
-    setup = load_setup(exp, overrides=overrides)
+    setup = load_setup(exp, variant, overrides=overrides)
     if setup.solver.exudyn_fast:
         sys.exudynFast = True
     with contextlib.redirect_stdout(sys.stderr):  # exudyn announces its module on stdout
@@ -75,13 +78,21 @@ def _child(exp: str, window: float, prefix: str, overrides: list[str], data_dir:
 
 
 def _run(
-    exp: str, window: float, prefix: Path, overrides: list[str], data_dir: str | None, timeout: float | None
+    exp: str,
+    window: float,
+    prefix: Path,
+    overrides: list[str],
+    data_dir: str | None,
+    timeout: float | None,
+    variant: str | None = None,
 ) -> dict:
     cmd = [sys.executable, __file__, "--child", exp, str(window), str(prefix)]
     for o in overrides:
         cmd += ["--set", o]
     if data_dir:
         cmd += ["--data-dir", data_dir]
+    if variant:
+        cmd += ["--variant", variant]
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
@@ -129,6 +140,7 @@ def main() -> int:
     ap.add_argument("--out", default="/tmp/bunker_levers", help="runs and cached reference runs")
     ap.add_argument("--json", default=None, help="also write the rows to this file")
     ap.add_argument("--data-dir", default=None)
+    ap.add_argument("--variant", default=None, help="vehicle variant of every run and the reference")
     ap.add_argument("--base-set", action="append", default=[], help="k=v for every lever, not the reference")
     ap.add_argument("--timeout", type=float, default=900.0, help="wall seconds per run before it is stopped")
     ap.add_argument("--list", action="store_true", help="print the levers and their overrides")
@@ -137,7 +149,7 @@ def main() -> int:
     args = ap.parse_args()
     if args.child:
         exp, window, prefix = args.child
-        return _child(exp, float(window), prefix, args.overrides, args.data_dir)
+        return _child(exp, float(window), prefix, args.overrides, args.data_dir, args.variant)
     if args.list:
         for name, ov in LEVERS.items():
             print(f"{name:16s} {' '.join(ov) or '(production settings)'}")
@@ -152,16 +164,17 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for exp, window in windows.items():
-        ref = out / f"reference_{exp}_{window:g}s"
+        tag = f"_{args.variant}" if args.variant else ""
+        ref = out / f"reference{tag}_{exp}_{window:g}s"
         if not Path(f"{ref}.csv").is_file():
-            info = _run(exp, window, ref, REFERENCE, args.data_dir, None)
+            info = _run(exp, window, ref, REFERENCE, args.data_dir, None, args.variant)
             if "error" in info:
                 print(f"reference {exp}: {info['error']}", file=sys.stderr)
                 return 1
         for name in args.lever or list(LEVERS):
-            prefix = out / f"{name.replace('/', '_')}_{exp}_{window:g}s"
+            prefix = out / f"{name.replace('/', '_')}{tag}_{exp}_{window:g}s"
             overrides = [*args.base_set, *LEVERS[name]]
-            info = _run(exp, window, prefix, overrides, args.data_dir, args.timeout)
+            info = _run(exp, window, prefix, overrides, args.data_dir, args.timeout, args.variant)
             info["_signals"] = f"{prefix}.csv"
             row = _row(name, overrides, exp, window, info, Path(f"{ref}.csv"))
             rows.append(row)
