@@ -16,11 +16,11 @@ algebraic rows); per iteration the contraction ||r_k|| / ||r_k-1|| of the whole 
 group shows which coordinates Newton converges slowly on.
 
 ``--jacobian-at T``: at the first step end at or after T the Newton iteration matrix (Exudyn's scaled
-form: ODE2 rows M (1-alpha_m)/(1-alpha_f) + beta h^2 K + gamma h D, algebraic rows divided by beta h^2)
+form: ODE2 rows M (1-alpha_m)/(1-alpha_f) + beta h^2 K + gamma h D, the constraints as Exudyn scales them)
 is formed and analysed densely: per coordinate group the median |diagonal| and row 2-norm, the 2-norm
-condition number before and after row-and-column equilibration (Ruiz), and the smallest singular
-values' groups. The hooks' Python time is in the run's CPU time: the timings here are not comparable
-with ``bench_rtf.py``'s.
+condition number before and after row-and-column equilibration (Ruiz), and the coordinate groups of
+the weakest directions; ``--save-jacobian`` keeps the matrix for ``lu_scaling.py``. The hooks' Python
+time is in the run's CPU time: the timings here are not comparable with ``bench_rtf.py``'s.
 """
 
 from __future__ import annotations
@@ -34,7 +34,21 @@ from pathlib import Path
 
 import numpy as np
 
-GROUPS = ("element_pos", "element_rot", "roller_pos", "roller_rot", "link_pos", "link_rot", "chassis", "ae")
+GROUPS = (
+    "element_pos",
+    "element_rot",
+    "roller_pos",
+    "roller_rot",
+    "link_pos",
+    "link_rot",
+    "link_ae",
+    "chassis",
+    "ae",
+)
+"""Coordinate groups: ODE2 positions and Euler parameters of the track elements, rollers and link
+stand-ins, the chassis' seven; ``link_ae``: each stand-in's Euler-parameter constraint and the five
+multipliers of its revolute joint to its parent (the unknowns a link carries of its own); ``ae``: the
+other algebraic rows (Euler-parameter constraints, revolute joints of the rollers)."""
 
 
 def coordinate_groups(model) -> np.ndarray:
@@ -57,13 +71,41 @@ def coordinate_groups(model) -> np.ndarray:
             g[i : i + 3] = GROUPS.index(f"{name}_pos")
             g[i + 3 : i + 7] = GROUPS.index(f"{name}_rot")
 
-    for side in model.sides.values():
+    for side_name, side in model.sides.items():
         mark(side.element_nodes, "element")
         mark(side.roller_nodes, "roller")
-        mark([mbs.GetObject(b)["nodeNumber"] for b in side.links.values()], "link")
+        link_nodes = [mbs.GetObject(b)["nodeNumber"] for b in side.links.values()]
+        mark(link_nodes, "link")
+        for n in link_nodes:
+            g[n2 + np.asarray(mbs.systemData.GetNodeLTGAE(n), dtype=int)] = GROUPS.index("link_ae")
+        for name in side.links:
+            joint = mbs.GetObjectNumber(f"{side_name}_{name}_joint")
+            g[n2 + np.asarray(mbs.systemData.GetObjectLTGAE(joint), dtype=int)] = GROUPS.index("link_ae")
     i = mbs.GetNodeODE2Index(model.chassis_node)
     g[i : i + 7] = GROUPS.index("chassis")
     return g
+
+
+def coordinate_bodies(model) -> list[str]:
+    """The body each ODE2 coordinate belongs to (``left_element_12``, ``right_sprocket``, ``chassis``, ...;
+    element numbers 0-based in the track's index order) and ``ae`` for the algebraic rows."""
+    mbs = model.mbs
+    n2 = mbs.systemData.ODE2Size()
+    names = ["ae"] * (n2 + mbs.systemData.AEsize())
+
+    def mark(node, name):
+        i = mbs.GetNodeODE2Index(node)
+        names[i : i + 7] = [name] * 7
+
+    for side_name, side in model.sides.items():
+        for k, n in enumerate(side.element_nodes):
+            mark(n, f"{side_name}_element_{k}")
+        for r, n in zip(model.vehicle.rollers, side.roller_nodes, strict=True):
+            mark(n, f"{side_name}_{r.name}")
+        for name, b in side.links.items():
+            mark(mbs.GetObject(b)["nodeNumber"], f"{side_name}_{name}")
+    mark(model.chassis_node, "chassis")
+    return names
 
 
 def group_norms(r: np.ndarray, groups: np.ndarray) -> dict[str, float]:
@@ -132,15 +174,23 @@ def analyse_jacobian(J: np.ndarray, groups: np.ndarray) -> dict:
 class Tracer:
     """The post-step and pre-Newton hooks around a :class:`bunker.sim.run.Integration`."""
 
-    def __init__(self, integ, trace: tuple[float, float] | None, jacobian_at: float | None):
+    def __init__(
+        self,
+        integ,
+        trace: tuple[float, float] | None,
+        jacobian_at: float | None,
+        save_jacobian: Path | None = None,
+    ):
         self.integ = integ
+        self.save_jacobian = save_jacobian
         self.trace = trace
         self.jacobian_at = jacobian_at
-        self.steps: list[tuple[float, float, int, int]] = []  # t, h, Newton it, Jacobians of the step
+        self.steps: list[tuple[float, float, int, int, float]] = []  # t, h, Newton it, Jacobians, CPU [s]
         self.iterations: list[dict] = []
         self.jacobian: dict | None = None
         self._jac_prev = 0
         self._groups = coordinate_groups(integ.model)
+        self._bodies = coordinate_bodies(integ.model)
         self._n2 = integ.model.mbs.systemData.ODE2Size()
         inner = integ._post_step
 
@@ -160,12 +210,21 @@ class Tracer:
             return  # the solver's call at its start time, or a repeated one
         if self.trace is not None and self.trace[0] <= t <= self.trace[1]:
             self._record_residual(t, int(it.newtonSteps) + 1)  # the converged iterate's residual
-        self.steps.append((float(t), float(it.currentStepSize), int(it.newtonSteps), jac - self._jac_prev))
+        cpu = time.process_time()
+        self.steps.append(
+            (float(t), float(it.currentStepSize), int(it.newtonSteps), jac - self._jac_prev, cpu)
+        )
         self._jac_prev = jac
         if self.jacobian_at is not None and self.jacobian is None and t >= self.jacobian_at:
             s = self.integ.solver
             s.ComputeNewtonJacobian(mbs, self.integ.ss)
             J = np.asarray(s.GetSystemJacobian())
+            if self.save_jacobian is not None:
+                i, j = np.nonzero(J)
+                np.savez_compressed(
+                    self.save_jacobian, rows=i, cols=j, values=J[i, j], n=J.shape[0], groups=self._groups,
+                    group_names=np.array(GROUPS), t=t, h=float(it.currentStepSize),
+                )  # fmt: skip
             t0 = time.perf_counter()
             self.jacobian = {
                 "t": float(t),
@@ -185,15 +244,24 @@ class Tracer:
         r = np.array(s.GetSystemResidual())
         h = float(s.it.currentStepSize)
         r[: self._n2] /= s.newmarkBeta * h * h  # the norm Exudyn tests is taken before this scaling
+        k = int(np.argmax(np.abs(r)))
         self.iterations.append(
-            {"t": float(t), "it": index, "norm": float(np.linalg.norm(r)), **group_norms(r, self._groups)}
+            {
+                "t": float(t),
+                "it": index,
+                "norm": float(np.linalg.norm(r)),
+                **group_norms(r, self._groups),
+                "largest": {"body": self._bodies[k], "coordinate": k, "value": float(r[k])},
+            }
         )
 
 
-def summarise(steps: list[tuple[float, float, int, int]], h_nominal: float) -> dict:
-    """Per-step statistics: iterations histogram, reduced steps, it/step and Jacobians/step per second."""
-    a = np.array(steps, dtype=float).reshape(-1, 4)
-    t, h, nit, njac = a.T
+def summarise(steps: list[tuple[float, float, int, int, float]], h_nominal: float) -> dict:
+    """Per-step statistics: iterations histogram, reduced steps; it/step, Jacobians/step and the CPU
+    time per simulated second (``cpu_rtf``, from the process time at each step's end) per second."""
+    a = np.array(steps, dtype=float).reshape(-1, 5)
+    t, h, nit, njac, cpu = a.T
+    dcpu = np.diff(cpu, prepend=cpu[0] if len(cpu) else 0.0)
     reduced = h < 0.999 * h_nominal
     hist = {int(k): int(v) for k, v in zip(*np.unique(nit.astype(int), return_counts=True), strict=True)}
     per_s = []
@@ -207,6 +275,7 @@ def summarise(steps: list[tuple[float, float, int, int]], h_nominal: float) -> d
                     "newton_per_step": round(float(nit[m].mean()), 2),
                     "jacobians_per_step": round(float(njac[m].mean()), 3),
                     "reduced_steps": int(reduced[m].sum()),
+                    "cpu_rtf": round(float(dcpu[m].sum()), 2),
                 }
             )
     return {
@@ -246,6 +315,7 @@ def main() -> int:
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--trace", default=None, help="T0:T1, per-iteration residuals in this interval [s]")
     ap.add_argument("--jacobian-at", type=float, default=None, help="analyse the iteration matrix here [s]")
+    ap.add_argument("--save-jacobian", default=None, help="also keep that matrix here (.npz, sparse)")
     ap.add_argument("--data-dir", default=None)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -262,7 +332,8 @@ def main() -> int:
     trace = tuple(float(x) for x in args.trace.split(":")) if args.trace else None
     model, sin, _, t_end = prepare(setup, data_dir, "auto", args.window)
     integ = Integration(model, setup, t_end)
-    tracer = Tracer(integ, trace, args.jacobian_at)
+    save = Path(args.save_jacobian) if args.save_jacobian else None
+    tracer = Tracer(integ, trace, args.jacobian_at, save)
     with contextlib.redirect_stdout(sys.stderr):
         integ.solve_all()
     res = integ.result(sin)

@@ -49,15 +49,16 @@ def test_no_ceiling_without_exudyn_timers():
 
 def test_summary_of_steps():
     h = 2e-3
-    steps = [(h * (k + 1), h, 1, 1) for k in range(500)]  # 0-1 s: one iteration, one Jacobian
-    steps += [(1.0 + h * (k + 1), h, 3, 1) for k in range(250)]  # 1-1.5 s: three iterations
-    steps += [(1.5 + 1e-3 * (k + 1), 1e-3, 2, 2) for k in range(10)]  # reduced steps
+    steps = [(h * (k + 1), h, 1, 1, 0.01 * k) for k in range(500)]  # 0-1 s: one iteration, 10 ms CPU each
+    steps += [(1.0 + h * (k + 1), h, 3, 1, 5.0 + 0.02 * k) for k in range(250)]  # 1-1.5 s: three iterations
+    steps += [(1.5 + 1e-3 * (k + 1), 1e-3, 2, 2, 10.0 + 0.02 * k) for k in range(10)]  # reduced steps
     s = trace.summarise(steps, h)
     assert s["steps"] == 760
     assert s["iterations_histogram"] == {1: 500, 2: 10, 3: 250}
     assert s["reduced_steps"] == 10 and s["smallest_step_s"] == pytest.approx(1e-3)
     first, second = s["per_second"]
     assert first["newton_per_step"] == pytest.approx(1.0) and first["steps"] == 500
+    assert first["cpu_rtf"] == pytest.approx(4.99)  # 499 steps of 10 ms after the first
     assert second["steps"] == 260 and second["reduced_steps"] == 10
     assert second["jacobians_per_step"] == pytest.approx((250 + 20) / 260, abs=1e-3)
 
