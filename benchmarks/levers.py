@@ -54,6 +54,10 @@ LEVERS: dict[str, list[str]] = {
     "connectors=kernel+threads=2": ["solver.connectors=kernel", "solver.threads=2"],
     "connectors=kernel+h=3ms": ["solver.connectors=kernel", "solver.step_size_s=3e-3"],
     "connectors=kernel+h=4ms": ["solver.connectors=kernel", "solver.step_size_s=4e-3"],
+    # issue 15 lever 4: the corrected variant's Newton failures (run with --variant corrected)
+    "rho=0.3": ["solver.spectral_radius=0.3"],
+    "terrain_chord=1e-3": ["vehicle.terrain_contact.jacobian_velocity_chord_m_s=1e-3"],
+    "reuse_pattern=off": ["solver.reuse_pattern=false"],
 }
 
 
