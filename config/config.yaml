@@ -29,6 +29,7 @@ calibration:                      # fit parameters to the measurements (bunker.c
   variant: as_published
   signals: null                   # null = the paper's TIC signals the measurement provides
   overrides: []                   # extra "section.key=value" for the fit and its runs
+  max_evaluations: 200            # a fit that reaches it unconverged fails and keeps the previous fit
 
 outputs:
   rrd: true

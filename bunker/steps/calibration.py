@@ -26,10 +26,14 @@ from typing import IO, Any
 
 import pandas as pd
 
+from bunker.errors import ConfigError
+
 __all__ = [
     "CALIBRATION_DIR",
+    "FIT_FILES",
     "STAGES",
     "CalibrationPlan",
+    "attempt_dir",
     "calibration_plan",
     "calibration_run_inputs",
     "calibration_targets",
@@ -49,6 +53,12 @@ STAGES = ("default", "fitted")
 
 MODELS = ("reduced", "full", "reduced-then-full")
 """Models of the fit (``calibration.model``)."""
+
+FIT_FILES = ("fitted.yaml", "calibration.json", "calibration.png")
+"""The fit's outputs in ``results/calibration/fit/`` (rule ``calibrate``)."""
+
+ATTEMPT_SUFFIX = "_attempt"
+"""The fit runs in ``<fit dir>_attempt/`` (:func:`attempt_dir`); a failed fit leaves the fit dir as it was."""
 
 
 def run_model(fit_model: str) -> str:
@@ -97,6 +107,10 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
     Returns:
         The plan; not :attr:`CalibrationPlan.active` when ``calibration.experiments`` is empty or none
         of them has a measurement (then nothing is run and the notes say why).
+
+    Raises:
+        ConfigError: some but not all of ``calibration.experiments`` have a measurement (a joint fit
+            that silently left one out would answer another question).
     """
     cal = config.get("calibration") or {}
     fit_exps = list(cal.get("experiments") or [])
@@ -109,9 +123,16 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
         note = f"calibration: no experiment of calibration.experiments ({names}) has a measurement"
         note += "; nothing fitted"
         return CalibrationPlan((), (), (note,))
-    notes = [
-        f"calibration: {e} has no measurement, so it is not fitted on" for e in fit_exps if e not in fitted
-    ]
+    missing = [e for e in fit_exps if e not in fitted]
+    if missing:
+        where = (config.get("data") or {}).get("measured_dir", "raw_data/measured")
+        raise ConfigError(
+            f"calibration.experiments: {missing} have no measurement (no recording in "
+            f"data.measured_dir/<experiment>/ = {', '.join(f'{where}/{e}/' for e in missing)}, none in "
+            f"measured); {list(fitted)} have one. A joint fit needs all: record them or remove them "
+            "from calibration.experiments"
+        )
+    notes: list[str] = []
     held_ok = tuple(e for e in held if measured.get(e) is not None)
     for e in held:
         if measured.get(e) is None:
@@ -211,16 +232,30 @@ def check_calibration(
     from bunker.steps.config import config_overrides
 
     overrides = config_overrides(config) + list(cal.get("overrides") or [])
+    starts: dict[str, dict[str, Any]] = {}  # path -> experiment -> its value
     for e in dict.fromkeys(fit_exps + held):
         try:
-            values = {p: parameter_value(e, p, variant, overrides, params_dir) for p in fit}
+            load_setup(e, variant, overrides, params_dir)
         except SpecError as exc:
-            problems.append(f"calibration, experiment {e}: {exc}")
+            problems.append(
+                f"calibration.overrides {list(cal.get('overrides') or [])} (experiment {e}): {exc}"
+            )
+            continue
+        values: dict[str, Any] = {}
+        for p in fit:
+            try:
+                values[p] = parameter_value(e, p, variant, overrides, params_dir)
+            except SpecError as exc:
+                problems.append(f"calibration.fit: {p!r} (experiment {e}): {exc}")
+        if len(values) < len(fit):
             continue
         bad = [p for p, v in values.items() if isinstance(v, bool) or not isinstance(v, (int, float))]
         if bad:
             problems.append(f"calibration.fit: {bad} of {e} are not numbers ({[values[p] for p in bad]})")
             continue
+        for p, v in values.items():
+            starts.setdefault(p, {})[e] = v
+        problems += _bounds_problems(e, values, bounds)
         for p, (lo, hi) in bounds.items():
             for end in (lo, hi):
                 try:
@@ -228,7 +263,41 @@ def check_calibration(
                 except SpecError as exc:
                     problems.append(f"calibration.bounds.{p}: {end} for {e}: {exc}")
         checked.append(f"calibration {e}")
+    for p, by_exp in starts.items():
+        fitted = {e: v for e, v in by_exp.items() if e in fit_exps}
+        if len(set(fitted.values())) > 1:
+            problems.append(
+                f"calibration.fit: {p!r} starts at different values in the fitted experiments ({fitted}); "
+                "a joint fit needs one start value (set it in calibration.overrides)"
+            )
     return problems, checked
+
+
+def _bounds_problems(
+    experiment: str, values: Mapping[str, Any], bounds: Mapping[str, Sequence[float]]
+) -> list[str]:
+    """The problems of ``calibration.bounds`` with the start values of one experiment, as the fit finds
+    them (:func:`bunker.calibrate.parameters.resolve_parameters`: bounds that exclude the start, a
+    log-scale parameter with a bound <= 0), one line per path naming the key and the values."""
+    from bunker.calibrate.parameters import resolve_parameters
+    from bunker.errors import ArgumentError
+
+    problems = []
+    for p, v in values.items():
+        b = {p: (float(bounds[p][0]), float(bounds[p][1]))} if p in bounds else {}
+        try:
+            resolve_parameters([p], {p: v}, b)
+        except ArgumentError as exc:
+            key = f"calibration.bounds.{p}" if p in bounds else f"calibration.fit: {p!r}"
+            given = f" {list(bounds[p])}" if p in bounds else ""
+            problems.append(f"{key}{given} with the start value {v!r} of {experiment}: {exc}")
+    return problems
+
+
+def attempt_dir(out_dir: str | Path) -> Path:
+    """Where the workflow's fit runs (``<out_dir>_attempt/``): the last attempt's outputs and cache."""
+    out_dir = Path(out_dir)
+    return out_dir.with_name(out_dir.name + ATTEMPT_SUFFIX)
 
 
 def fit_experiments(
@@ -244,23 +313,44 @@ def fit_experiments(
     overrides: Sequence[str] = (),
     data_dir: str | Path | None = None,
     workers: int | None = None,
+    max_evaluations: int | None = None,
     log: IO[str] | None = None,
 ) -> dict[str, Any]:
     """The workflow's fit: :func:`bunker.calibrate.calibrate` on the preprocessed measurements.
 
+    The fit runs in :func:`attempt_dir` (its outputs and ``cache.json``: a re-run resumes from it).
+    Only a fit that converged replaces ``fitted.yaml``, ``calibration.json`` and ``calibration.png``
+    in ``out_dir`` (as one set); a fit that fails or stops at its evaluation limit raises and leaves
+    ``out_dir`` as it was.
+
     Args:
-        experiments: the experiments fitted jointly; measured_csvs: their ``measured.csv`` (same order).
-        out_dir: ``fitted.yaml``, ``calibration.json``, ``calibration.png`` (and the fit's cache).
-        fit, bounds, model, variant, signals, overrides: the config's ``calibration`` block
-            (``bounds`` path -> [low, high]; ``overrides`` the global ones and the block's).
+        experiments: the experiments fitted jointly.
+        measured_csvs: their ``measured.csv``, in the same order.
+        out_dir: where the fit's outputs go (``fitted.yaml``, ``calibration.json``, ``calibration.png``).
+        fit: the parameter paths fitted (``calibration.fit``).
+        bounds: path -> [low, high] (``calibration.bounds``; missing: the fit's defaults).
+        model: ``reduced``, ``full`` or ``reduced-then-full`` (``calibration.model``).
+        variant: the vehicle variant (``calibration.variant``).
+        signals: the signals compared (None: those the measurements provide of the paper's TIC).
+        overrides: the config's overrides, then the block's (``calibration.overrides``).
         data_dir: the published files (the recorded sprocket inputs).
         workers: processes for the evaluations (None: every core).
+        max_evaluations: the fit's evaluation limit (``calibration.max_evaluations``; None: the
+            default of :func:`bunker.calibrate.calibrate`).
         log: stream for a progress line per batch of evaluations (None: silent).
 
     Returns:
         The ``calibration.json`` content.
+
+    Raises:
+        CalibrationError: the fit stopped at its evaluation limit without converging (naming the
+            limit and the attempt's record), or could not proceed (:func:`bunker.calibrate.calibrate`).
     """
+    import shutil
+
+    from bunker.atomic import atomic_dir
     from bunker.calibrate import calibrate
+    from bunker.calibrate.fit import CalibrationError
 
     def progress(p: dict) -> None:
         print(
@@ -270,6 +360,8 @@ def fit_experiments(
             flush=True,
         )
 
+    attempt = attempt_dir(out_dir)
+    limits = {} if max_evaluations is None else {"max_evaluations": int(max_evaluations)}
     result = calibrate(
         list(experiments),
         [Path(m) for m in measured_csvs],
@@ -277,14 +369,32 @@ def fit_experiments(
         bounds={k: (float(v[0]), float(v[1])) for k, v in (bounds or {}).items()},
         model=model,
         signals=list(signals) if signals else None,
-        out=Path(out_dir),
+        out=attempt,
         variant=variant,
         overrides=list(overrides),
         data_dir=data_dir,
         workers=workers,
         progress=progress if log is not None else None,
+        **limits,
     )
-    return result.to_json()
+    doc = result.to_json()
+    if result.status != "converged":
+        limit = max_evaluations if max_evaluations is not None else "default"
+        what = (
+            f"stopped at its evaluation limit (calibration.max_evaluations = {limit}) without converging"
+            if result.status == "evaluation_limit"
+            else f"ended with status {result.status!r}"
+        )
+        raise CalibrationError(
+            f"calibration: the fit of {list(fit)} on {list(experiments)} {what}; {out_dir} is left as it "
+            f"was. This attempt's record: {attempt / 'calibration.json'}; a re-run with a higher "
+            "calibration.max_evaluations resumes from its cache"
+        )
+    with atomic_dir(out_dir, owns=FIT_FILES) as tmp:
+        for name in FIT_FILES:
+            if (attempt / name).is_file():
+                shutil.copy2(attempt / name, tmp / name)
+    return doc
 
 
 def measured_span(measured_csv: str | Path) -> float:
@@ -322,7 +432,10 @@ def simulate_calibrated(
         overrides: the config's and the calibration's overrides.
         fitted_yaml: the fitted values (None: the defaults), an override file applied after
             ``overrides`` (its ``@<file>`` entry: run.json records its path and checksum).
-        data_dir, input_source, belt_file, log: as :func:`bunker.steps.simulate.simulate_experiment`.
+        data_dir: the published files (:func:`bunker.steps.simulate.simulate_experiment`).
+        input_source: ``auto``, ``recorded`` or ``commanded`` (the config's ``input``).
+        belt_file: the reduced model's belt path (None: the user cache).
+        log: stream for the run's progress (None: silent).
 
     Returns:
         The run's metadata (``run.json``).
@@ -364,7 +477,8 @@ def calibration_summary(
         roles: experiment -> ``fitted`` or ``held_out``.
         calibration_json: the fit's ``calibration.json`` (its fitted values go into the figure's
             title), or None.
-        out_csv, out_png: the table and its figure (written as one set).
+        out_csv: the table (written with the figure as one set).
+        out_png: its figure.
 
     Returns:
         Columns experiment, role, signal, paper_tic (NaN where the paper gives none), tic_before,

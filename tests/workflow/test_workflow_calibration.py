@@ -46,6 +46,7 @@ def test_schema_defaults_turn_the_calibration_off():
         "variant": "as_published",
         "signals": None,
         "overrides": [],
+        "max_evaluations": 200,
     }
     assert not calibration_plan(_validated({}), {"fig20": {"sources": ["x"]}}).active
 
@@ -58,6 +59,8 @@ def test_schema_defaults_turn_the_calibration_off():
         {"fit": ["kphi"]},  # not a section.key path
         {"overrides": ["reduced.step_size_s"]},  # no value
         {"held_outt": ["fig18"]},
+        {"max_evaluations": 0},
+        {"max_evaluations": 2.5},
     ],
 )
 def test_schema_rejects(bad):
@@ -74,7 +77,30 @@ def test_schema_rejects(bad):
         ({"bounds": {"terrain.soils.sandy_loam.c": [0, 1]}}, "is not one of calibration.fit"),
         ({"bounds": {K: [0.05, 0.01]}}, f"calibration.bounds.{K}: low 0.05 must be below high 0.01"),
         ({"bounds": {K: [-1.0, 0.05]}}, f"calibration.bounds.{K}: -1.0 for fig20"),
-        ({"fit": ["terrain.soils.sandy_loam.kphee"]}, "calibration, experiment fig20: .*kphee"),
+        (
+            {"fit": ["terrain.soils.sandy_loam.kphee"]},
+            r"calibration.fit: '\S+kphee' \(experiment fig20\): .*kphee",
+        ),
+        (
+            {"fit": ["terrain.soils.sand.kphi"]},
+            "calibration.fit: 'terrain.soils.sand.kphi' .*no key 'sand'.*valid: .*sandy_loam",
+        ),
+        (
+            {"fit": ["vehicle.description"]},
+            r"calibration.fit: \['vehicle.description'\] of fig20 are not numbers",
+        ),
+        (
+            {"bounds": {K: [0.05, 0.1]}},  # K = 0.025 m
+            rf"calibration.bounds.{K} \[0.05, 0.1\] with the start value 0.025 of fig20: .*exclude its start",
+        ),
+        (
+            {"bounds": {KPHI: [0.0, 2e6]}},  # a log-scale parameter
+            rf"calibration.bounds.{KPHI} \[0.0, 2000000.0\] .*needs positive bounds",
+        ),
+        (
+            {"overrides": ["terrain.soils.sandy_loam.phi_deg=-5"]},
+            r"calibration.overrides \['\S+phi_deg=-5'\] \(experiment fig20\): .*phi_deg",
+        ),
         ({"variant": "corrected"}, "calibration.variant: 'corrected' is not one of variants"),
         ({"signals": ["yaw_rat"]}, "calibration.signals: unknown column 'yaw_rat'"),
         ({"experiments": [], "held_out": ["fig18"]}, "calibration.experiments is empty"),
@@ -105,6 +131,12 @@ def test_plan_takes_the_experiments_with_measurements():
     assert plan.notes == (
         "calibration: no experiment of calibration.experiments (fig20) has a measurement; nothing fitted",
     )
+    joint = _validated(_config(experiments=["fig20", "fig18"], held_out=[]))
+    with pytest.raises(
+        ConfigError, match=r"calibration.experiments: \['fig18'\] have no measurement .*measured/fig18/"
+    ):
+        calibration_plan(joint, {"fig20": rec, "fig18": None})  # a joint fit that would drop one
+    assert calibration_plan(joint, {"fig20": None, "fig18": None}).notes  # none: off, with a note
     assert [run_model(m) for m in ("reduced", "full", "reduced-then-full")] == ["reduced", "full", "full"]
     with pytest.raises(ValueError, match="calibration model 'fast' unknown"):
         run_model("fast")
@@ -139,6 +171,17 @@ def test_dry_run_calibrates_only_with_measurements(tmp_path):
         for exp in ("fig20", "fig18"):
             assert f"results/calibration/{stage}/{exp}/scores.csv" in out
     assert "results/calibration/fit/fitted.yaml" in out and "results/calibration/summary.png" in out
+    assert not (tmp_path / "results").exists()
+
+
+def test_a_joint_fit_missing_a_measurement_fails_at_parse_time(tmp_path):
+    """Fitting fig20 and fig18 jointly with a recording of fig20 only is an error naming the key and
+    the experiment, before any job runs (fitting fig20 alone would answer another question)."""
+    write_vicon_csv(tmp_path / "measured" / "fig20" / "vicon.csv")
+    cfg = _config(experiments=["fig20", "fig18"], held_out=[])
+    res = snakemake(tmp_path, "-n", "--cores", "2", "--configfile", _write_config(tmp_path, cfg))
+    assert res.returncode != 0
+    assert "calibration.experiments: ['fig18'] have no measurement" in res.stdout + res.stderr
     assert not (tmp_path / "results").exists()
 
 

@@ -29,14 +29,16 @@ rule calibrate:
         ),
         published=PUBLISHED,
         belt="results/reduced/belt_path.npz" if CALIBRATION["model"] != "full" else [],
-    output:
-        fitted=f"{CALIBRATION_DIR}/fit/fitted.yaml",
-        report=f"{CALIBRATION_DIR}/fit/calibration.json",
-        figure=report(
-            f"{CALIBRATION_DIR}/fit/calibration.png",
-            caption="../report/calibration.rst",
-            category="Calibration",
-            labels={"output": "fit"},
+    output:  # update(): kept while the fit runs, restored if it fails (bunker keeps them too)
+        fitted=update(f"{CALIBRATION_DIR}/fit/fitted.yaml"),
+        report=update(f"{CALIBRATION_DIR}/fit/calibration.json"),
+        figure=update(
+            report(
+                f"{CALIBRATION_DIR}/fit/calibration.png",
+                caption="../report/calibration.rst",
+                category="Calibration",
+                labels={"output": "fit"},
+            )
         ),
     log:
         "logs/calibration/fit.log",
@@ -51,6 +53,7 @@ rule calibrate:
         variant=CALIBRATION["variant"],
         signals=CALIBRATION["signals"],
         overrides=CALIBRATION_OVERRIDES,
+        max_evaluations=CALIBRATION["max_evaluations"],
         data_dir=lambda wildcards, input: os.path.dirname(input.published),
         input_source=config["input"],
     script:

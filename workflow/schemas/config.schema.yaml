@@ -200,6 +200,15 @@ properties:
         type: array
         items: {type: string, pattern: "^[a-z_]+\\..+=.+$"}
         default: []
+      max_evaluations:
+        description: >-
+          Evaluation limit of the fit (model runs of every fitted experiment, cache hits included).
+          A fit that reaches it without converging fails the rule and leaves
+          results/calibration/fit/ as it was (the attempt is in results/calibration/fit_attempt/;
+          a re-run with a higher limit resumes from its cache).
+        type: integer
+        minimum: 1
+        default: 200
   outputs:
     description: Which optional outputs to make.
     type: object

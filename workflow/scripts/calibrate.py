@@ -21,8 +21,12 @@ def main(smk) -> None:
             overrides=list(smk.params.overrides),
             data_dir=smk.params.data_dir,
             workers=smk.threads,
+            max_evaluations=smk.params.max_evaluations,
             log=log,
         )
 
 
-main(snakemake)  # noqa: F821
+# The fit's worker processes are spawned: each re-imports this script as __mp_main__, which must not
+# start the fit again (without the guard every worker died at its start).
+if __name__ == "__main__":
+    main(snakemake)  # noqa: F821
