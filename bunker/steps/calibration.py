@@ -385,11 +385,14 @@ def fit_experiments(
             if result.status == "evaluation_limit"
             else f"ended with status {result.status!r}"
         )
-        raise CalibrationError(
+        message = (
             f"calibration: the fit of {list(fit)} on {list(experiments)} {what}; {out_dir} is left as it "
             f"was. This attempt's record: {attempt / 'calibration.json'}; a re-run with a higher "
             "calibration.max_evaluations resumes from its cache"
         )
+        if log is not None:
+            print(message, file=log, flush=True)
+        raise CalibrationError(message)
     with atomic_dir(out_dir, owns=FIT_FILES) as tmp:
         for name in FIT_FILES:
             if (attempt / name).is_file():

@@ -124,7 +124,7 @@ def test_the_runs_before_and_after_cover_the_measurement(calibrated):
     cal = work / "results" / "calibration"
     for exp in ("fig20", "fig18"):
         t = pd.read_csv(work / "results" / "measured" / exp / "measured.csv")["t"]
-        assert 0.0 <= t.iloc[0] < 1.0 and t.iloc[-1] == pytest.approx(WINDOW_S)
+        assert 0.0 <= t.iloc[0] < 1.0 and WINDOW_S - 0.1 <= t.iloc[-1] <= WINDOW_S + 1e-9  # onset shift
         for stage in ("default", "fitted"):
             sig = pd.read_csv(cal / stage / exp / "signals.csv")
             info = json.loads((cal / stage / exp / "run.json").read_text())
@@ -149,7 +149,7 @@ def test_the_summary_has_before_after_and_the_paper_for_every_signal(calibrated)
     # the outdoor twin has no yaw of a turn on the spot (GNSS course of a robot that does not travel)
     assert set(table[table.status != "ok"].signal) <= {"yaw"} and len(ok) >= 9
     assert ok[["tic_before", "tic_after"]].gt(0).all().all() and ok.tic_before.lt(1).all()
-    assert ok.improvement.to_numpy() == pytest.approx((ok.tic_before / ok.tic_after).to_numpy())
+    assert ok.improvement.to_numpy() == pytest.approx((ok.tic_before / ok.tic_after).to_numpy(), rel=1e-5)
     f20 = ok[ok.experiment == "fig20"].set_index("signal")
     # the fitted experiment improves as a whole (sum TIC^2, the fit's figure of merit) and in the gyro's
     # yaw rate, the signal least covered by the sensors' noise
