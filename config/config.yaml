@@ -28,7 +28,8 @@ calibration:                      # fit parameters to the measurements (bunker.c
   model: reduced                  # reduced | full | reduced-then-full; the runs before/after: reduced for reduced, else full
   variant: as_published
   signals: null                   # null = the paper's TIC signals the measurement provides
-  overrides: []                   # extra "section.key=value" for the fit and its runs
+  overrides:                      # extra "section.key=value" for the fit and its runs
+    - reduced.min_step_size_s=1.25e-3  # the fit's fixed 10 ms reduced step may halve where Newton fails (soft soil)
   max_evaluations: 200            # a fit that reaches it unconverged fails and keeps the previous fit
 
 outputs:

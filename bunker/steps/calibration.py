@@ -110,7 +110,8 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
 
     Raises:
         ConfigError: some but not all of ``calibration.experiments`` have a measurement (a joint fit
-            that silently left one out would answer another question).
+            that silently left one out would answer another question), or ``input: commanded`` (the
+            fit's runs take the recorded inputs where published).
     """
     cal = config.get("calibration") or {}
     fit_exps = list(cal.get("experiments") or [])
@@ -131,6 +132,13 @@ def calibration_plan(config: Mapping[str, Any], measured: Mapping[str, Any | Non
             f"data.measured_dir/<experiment>/ = {', '.join(f'{where}/{e}/' for e in missing)}, none in "
             f"measured); {list(fitted)} have one. A joint fit needs all: record them or remove them "
             "from calibration.experiments"
+        )
+    if config.get("input", "auto") == "commanded":
+        raise ConfigError(
+            "input: 'commanded' with the calibration of calibration.experiments "
+            f"{list(fitted)}: the fit runs every experiment on its recorded sprocket speeds where they "
+            "are published (bunker.calibrate), its runs before and after would not; set input: auto or "
+            "calibration.experiments: []"
         )
     notes: list[str] = []
     held_ok = tuple(e for e in held if measured.get(e) is not None)

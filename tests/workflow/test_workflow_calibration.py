@@ -137,6 +137,8 @@ def test_plan_takes_the_experiments_with_measurements():
     ):
         calibration_plan(joint, {"fig20": rec, "fig18": None})  # a joint fit that would drop one
     assert calibration_plan(joint, {"fig20": None, "fig18": None}).notes  # none: off, with a note
+    with pytest.raises(ConfigError, match="input: 'commanded' with the calibration"):
+        calibration_plan(_validated(_config() | {"input": "commanded"}), {"fig20": rec, "fig18": rec})
     assert [run_model(m) for m in ("reduced", "full", "reduced-then-full")] == ["reduced", "full", "full"]
     with pytest.raises(ValueError, match="calibration model 'fast' unknown"):
         run_model("fast")

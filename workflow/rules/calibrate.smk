@@ -55,7 +55,6 @@ rule calibrate:
         overrides=CALIBRATION_OVERRIDES,
         max_evaluations=CALIBRATION["max_evaluations"],
         data_dir=lambda wildcards, input: os.path.dirname(input.published),
-        input_source=config["input"],
     script:
         "../scripts/calibrate.py"
 
