@@ -28,8 +28,9 @@ calibration:                      # fit parameters to the measurements (bunker.c
   model: reduced                  # reduced | full | reduced-then-full; the runs before/after: reduced for reduced, else full
   variant: as_published
   signals: null                   # null = the paper's TIC signals the measurement provides
-  overrides:                      # extra "section.key=value" for the fit and its runs
-    - reduced.min_step_size_s=1.25e-3  # the fit's fixed 10 ms reduced step may halve where Newton fails (soft soil)
+  overrides:                      # extra "section.key=value" for the fit and its runs; the fit's fixed
+    - reduced.step_size_s=5e-3    # reduced step at 5 ms instead of 10: Newton fails at 10 ms on the soft
+    - reduced.min_step_size_s=5e-3  # soils a fit tries (fig20, kphi x 0.5, K x 0.5), a step that may halve is not smooth
   max_evaluations: 200            # a fit that reaches it unconverged fails and keeps the previous fit
 
 outputs:
