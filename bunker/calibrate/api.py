@@ -21,6 +21,7 @@ import numpy as np
 from bunker.calibrate.evaluate import Cache, Case, Evaluation, Evaluator, context_hash
 from bunker.calibrate.fit import (
     FD_STEP,
+    FIT_REDUCED_FALLBACKS,
     FIT_REDUCED_OVERRIDES,
     Objective,
     Stage,
@@ -39,6 +40,10 @@ MODELS = ("reduced", "full", "reduced-then-full")
 
 DEFAULT_MAX_EVALUATIONS = 200
 """Evaluations of the reduced (or the only) stage, at most (cache hits included)."""
+
+MODEL_DEPENDENT_LIMIT = 2.0
+"""``reduced-then-full``: a parameter whose two optima differ by more than this many combined robust
+standard errors (``sqrt(se_reduced^2 + se_full^2)``) is flagged ``model_dependent``."""
 
 DEFAULT_FULL_EVALUATIONS = None
 """Full-model evaluations of ``reduced-then-full``: None = 2 (p + 1) + 1 for p parameters (a start,
@@ -248,6 +253,12 @@ def calibrate(
     _check_paths(experiments, params, variant, user_overrides, params_dir_s)
 
     stage_models = ["reduced", "full"] if model == "reduced-then-full" else [model]
+    free = {m: _free(params, m) for m in stage_models}
+    if not free[stage_models[0]].any():
+        raise ArgumentError(
+            f"calibrate: the reduced model reads none of {paths} (bunker.reduced.inputs.NOT_READ); "
+            "fit them with --model full"
+        )
     p = len(params)
     budgets = {stage_models[0]: int(max_evaluations)}
     if model == "reduced-then-full":
@@ -260,6 +271,8 @@ def calibrate(
         "signals": {m.experiment: list(m.signals) for m in meas},
         "overrides": user_overrides,
         "fit_settings": list(FIT_REDUCED_OVERRIDES) if fit_settings else [],
+        "fit_fallbacks": [list(f) for f in FIT_REDUCED_FALLBACKS] if fit_settings else [],
+        "free": {m: [q.path for q, f in zip(params, free[m], strict=True) if f] for m in stage_models},
         "params_dir": params_dir_s,
         "data_dir": data_dir_s,
         "workers": workers,
@@ -284,7 +297,14 @@ def calibrate(
         }
     )
     cache = Cache(context)
-    warnings: list[str] = []
+    warnings: list[str] = [
+        f"{m} model: {q.path}: the {m} model does not read it; kept at its start value {q.start:.6g} "
+        "and not fitted" + (" (the full stage fits it)" if len(stage_models) == 2 else "")
+        + " (rule not_in_model)"
+        for m in stage_models
+        for q, f in zip(params, free[m], strict=True)
+        if not f
+    ]  # fmt: skip
     cache_notes = []
     partial = None if out_dir is None else outputs.partial_path(out_dir)
     if out_dir is not None:
@@ -323,27 +343,35 @@ def calibrate(
     try:
         start = np.array([q.start for q in params])
         for stage_model in stage_models:
-            base = [*FIT_REDUCED_OVERRIDES] if (fit_settings and stage_model == "reduced") else []
+            fit_reduced = fit_settings and stage_model == "reduced"
+            base = [*FIT_REDUCED_OVERRIDES] if fit_reduced else []
             base += user_overrides
+            fallbacks = FIT_REDUCED_FALLBACKS if fit_reduced else ()
             cases = [
                 Case(m.experiment, variant, m.table["t"].to_numpy(float), m.signals, _stop_time(m))
                 for m in meas
             ]
             objective = Objective(meas)
-            with Evaluator(cases, paths, base, params_dir_s, data_dir_s, workers, cache) as ev:
+            with Evaluator(cases, paths, base, params_dir_s, data_dir_s, workers, cache, fallbacks) as ev:
                 stage = fit_stage(
                     stage_model, params, start, ev, objective, record, budgets[stage_model],
                     global_starts=int(global_starts) if not stages else 0, rng=rng, fd_step=fd_step,
                     speculative=workers > 1 if speculative is None else bool(speculative),
+                    free=free[stage_model],
                 )  # fmt: skip
             stages.append(stage)
             objectives[stage_model] = objective
-            uncertainty[stage_model] = determination(params, stage.optimum, stage.jacobian, stage.residual)
+            uncertainty[stage_model] = determination(
+                params, stage.optimum, stage.jacobian, stage.residual, objective.block_sizes(),
+                free[stage_model], stage_model,
+            )  # fmt: skip
             tic_before[stage_model] = _tic_table(objective, stage.start_eval)
             tic_after[stage_model] = _tic_table(objective, stage.best_eval)
             if stage.status == "evaluation_limit" and not (stage_model == "full" and len(stage_models) == 2):
                 warnings.append(f"{stage_model} model: {stage.message}")
             for w in uncertainty[stage_model]["warnings"]:
+                if w["rule"] == "not_in_model":  # reported before the fit
+                    continue
                 warnings.append(f"{stage_model} model: {w['message']} (rule {w['rule']})")
             start = stage.optimum.copy()
     except BaseException as exc:
@@ -351,6 +379,15 @@ def calibrate(
         raise
     last = stages[-1]
     comparison = _compare(params, stages, uncertainty, objectives) if len(stages) == 2 else None
+    if comparison is not None:
+        for row in comparison["parameters"]:
+            if row["model_dependent"]:
+                warnings.append(
+                    f"{row['path']}: the reduced and the full model's optima differ by "
+                    f"{row['difference_in_se']:.1f} combined standard errors (> {MODEL_DEPENDENT_LIMIT:g}): "
+                    "the reduced model's value carries its own difference to the full model "
+                    "(rule model_dependent)"
+                )
     result = CalibrationResult(
         parameters=params,
         optimum={q.path: float(v) for q, v in zip(params, last.optimum, strict=True)},
@@ -378,6 +415,14 @@ def calibrate(
     return result
 
 
+def _free(params: Sequence[FitParameter], model: str) -> np.ndarray:
+    """Per parameter whether ``model`` reads it (the full model reads every path; the reduced model
+    all but :data:`bunker.reduced.inputs.NOT_READ`)."""
+    from bunker.reduced.inputs import reads
+
+    return np.array([model != "reduced" or reads(q.path) for q in params], bool)
+
+
 def _stop_time(m: Measurement) -> float:
     """Simulated time [s] covering the measurement grid (its last time, rounded up to the 0.02 s grid)."""
     return float(math.ceil(m.t_end / m.dt - 1e-9) * m.dt)
@@ -399,14 +444,22 @@ def _compare(
 ) -> dict:
     """How far the full model's optimum is from the reduced model's (``reduced-then-full``).
 
-    Per parameter the two optima, their difference, relative and in units of the reduced fit's
-    standard error; the full model's figure of merit at both optima.
+    Per parameter the two optima, their difference, relative, in units of the reduced fit's robust
+    standard error and of both fits' combined one (``sqrt(se_r^2 + se_f^2)``), and ``model_dependent``:
+    more than :data:`MODEL_DEPENDENT_LIMIT` combined standard errors apart (never for a parameter the
+    reduced model does not read: its reduced value is the start); the full model's figure of merit at
+    both optima.
     """
     red, full = stages
     se = unc["reduced"]["standard_error"]
+    se_f = unc["full"]["standard_error"]
+    free_r = unc["reduced"].get("free") or [True] * len(params)
     rows = []
     for j, q in enumerate(params):
         a, b = float(red.optimum[j]), float(full.optimum[j])
+        both = math.hypot(se[j], se_f[j]) if se[j] is not None and se_f[j] is not None else None
+        in_se = (b - a) / both if both else None
+        dependent = bool(free_r[j] and in_se is not None and abs(in_se) > MODEL_DEPENDENT_LIMIT)
         rows.append(
             {
                 "path": q.path,
@@ -415,6 +468,9 @@ def _compare(
                 "difference": b - a,
                 "relative_difference": (b - a) / a if a != 0 else None,
                 "difference_in_reduced_se": (b - a) / se[j] if se[j] else None,
+                "difference_in_se": in_se,
+                "fitted_by_reduced": bool(free_r[j]),
+                "model_dependent": dependent,
             }
         )
     obj = objectives["full"]

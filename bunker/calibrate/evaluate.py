@@ -5,7 +5,11 @@ overrides on top of the base overrides) with the reduced or the full model, over
 span, and keeps the fitted signals on the measurement's grid (the alignment of scoring,
 :func:`bunker.metrics.align_on_common_time`). A simulation that fails (a parameter value the model or
 the spec rejects, Newton not converging, a non-finite state) is not an error of the fit: the
-evaluation is marked failed with the reason, and the objective gives it a penalty.
+evaluation is marked failed with the reason, and the objective gives it a penalty. Before that, a
+job with ``fallbacks`` (the reduced model's fixed fit step: 5 ms, then 2.5 ms, after 10 ms,
+:data:`bunker.calibrate.fit.FIT_REDUCED_FALLBACKS`) runs again with each set of overrides in turn
+until one succeeds: the outcome depends on the parameter vector only (deterministic), and the
+evaluation's ``note`` says which settings gave it.
 
 Evaluations run in a process pool of ``workers`` processes (``spawn``: nothing of the parent's state
 is shared); ``workers=1`` runs them in the calling process. They are cached in memory by the model and
@@ -45,6 +49,7 @@ class Job:
         data_dir: the published files (the recorded inputs), or None.
         stop_time: simulated time [s].
         signals: the columns kept.
+        fallbacks: override sets tried in turn (each after ``overrides``) when the run fails.
     """
 
     model: str
@@ -55,23 +60,38 @@ class Job:
     data_dir: str | None
     stop_time: float
     signals: tuple[str, ...]
+    fallbacks: tuple[tuple[str, ...], ...] = ()
 
 
-def simulate_job(job: Job) -> tuple[dict[str, np.ndarray] | None, str, float]:
-    """Run one simulation (in a worker process).
+def simulate_job(job: Job) -> tuple[dict[str, np.ndarray] | None, str, float, str]:
+    """Run one simulation (in a worker process), then its fallbacks while it fails.
 
     Returns:
-        (table, reason, wall time [s]): ``t`` and the signals as arrays, or None and why the run failed
-        (exception type and message).
+        (table, reason, wall time [s], note): ``t`` and the signals as arrays, or None and why the
+        run failed (exception type and message; every attempt's, joined by `` | ``, when the
+        fallbacks fail too); the note names the fallback that gave the table and why the settings
+        before it failed (empty without a fallback).
     """
     t0 = time.perf_counter()
+    reasons = []
+    for extra in ((), *job.fallbacks):
+        table, reason = _simulate_once(job, (*job.overrides, *extra))
+        if table is not None:
+            note = f"with {' '.join(extra)} ({' | '.join(reasons)})" if extra else ""
+            return table, "", time.perf_counter() - t0, note
+        reasons.append(f"{' '.join(extra) or 'the fit settings'}: {reason}" if job.fallbacks else reason)
+    return None, " | ".join(reasons), time.perf_counter() - t0, ""
+
+
+def _simulate_once(job: Job, overrides: tuple[str, ...]) -> tuple[dict[str, np.ndarray] | None, str]:
+    """One run of ``job`` with ``overrides``: (table, "") or (None, reason)."""
     try:
         import warnings
 
         from bunker.spec import load_setup
         from bunker.steps.metrics import with_derived
 
-        setup = load_setup(job.experiment, job.variant, list(job.overrides), job.params_dir)
+        setup = load_setup(job.experiment, job.variant, list(overrides), job.params_dir)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a run's own warnings (e.g. no recorded input) are in its info
             if job.model == "reduced":
@@ -85,13 +105,12 @@ def simulate_job(job: Job) -> tuple[dict[str, np.ndarray] | None, str, float]:
         sim = with_derived(res.signals)
         missing = [c for c in job.signals if c not in sim]
         if missing:
-            return None, f"the simulated table lacks {missing}", time.perf_counter() - t0
-        out = {c: sim[c].to_numpy(dtype=float) for c in ("t", *job.signals)}
-        return out, "", time.perf_counter() - t0
+            return None, f"the simulated table lacks {missing}"
+        return {c: sim[c].to_numpy(dtype=float) for c in ("t", *job.signals)}, ""
     except KeyboardInterrupt:
         raise
     except Exception as exc:  # noqa: BLE001 - any failure of a run is a failed evaluation with its reason
-        return None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
+        return None, f"{type(exc).__name__}: {exc}"
 
 
 def _worker_init(fast: bool) -> None:
@@ -112,6 +131,7 @@ class Evaluation:
             when not ok.
         wall_time: summed wall time of the simulations [s] (0 for a cache hit of an earlier run).
         cached: came from the cache (memory or disk) rather than a simulation of this call.
+        note: how the simulations ran when not as asked (a fallback's settings, per experiment).
     """
 
     model: str
@@ -121,6 +141,7 @@ class Evaluation:
     sims: list[dict[str, np.ndarray]] = field(default_factory=list)
     wall_time: float = 0.0
     cached: bool = False
+    note: str = ""
 
 
 def vector_key(model: str, x: Sequence[float]) -> tuple:
@@ -162,6 +183,7 @@ class Cache:
                     "ok": ev.ok,
                     "reason": ev.reason,
                     "wall_time_s": ev.wall_time,
+                    "note": ev.note,
                     "sims": [{k: _json_list(v) for k, v in s.items()} for s in ev.sims],
                 }
                 for ev in self.entries.values()
@@ -188,7 +210,14 @@ class Cache:
                     for s in e["sims"]
                 ]
                 ev = Evaluation(
-                    str(e["model"]), np.array(e["x"], float), bool(e["ok"]), str(e["reason"]), sims, 0.0, True
+                    str(e["model"]),
+                    np.array(e["x"], float),
+                    bool(e["ok"]),
+                    str(e["reason"]),
+                    sims,
+                    0.0,
+                    True,
+                    str(e.get("note", "")),
                 )
             except (KeyError, TypeError, ValueError):
                 continue
@@ -231,6 +260,7 @@ class Evaluator:
         params_dir, data_dir: as :class:`Job`.
         workers: processes (1: in this process).
         cache: the cache to use.
+        fallbacks: override sets tried in turn when a simulation fails (:class:`Job`).
     """
 
     def __init__(
@@ -242,6 +272,7 @@ class Evaluator:
         data_dir: str | None,
         workers: int,
         cache: Cache,
+        fallbacks: Sequence[Sequence[str]] = (),
     ):
         self.cases = list(cases)
         self.paths = list(paths)
@@ -250,6 +281,7 @@ class Evaluator:
         self.data_dir = data_dir
         self.workers = max(1, int(workers))
         self.cache = cache
+        self.fallbacks = tuple(tuple(f) for f in fallbacks)
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def __enter__(self) -> Evaluator:
@@ -291,6 +323,7 @@ class Evaluator:
                 self.data_dir,
                 c.stop_time,
                 c.signals,
+                self.fallbacks,
             )
             for c in self.cases
         ]
@@ -302,7 +335,8 @@ class Evaluator:
 
         sims = []
         wall = float(sum(r[2] for r in results))
-        for case, (table, reason, _) in zip(self.cases, results, strict=True):
+        note = "; ".join(f"{c.experiment}: {r[3]}" for c, r in zip(self.cases, results, strict=True) if r[3])
+        for case, (table, reason, _, _) in zip(self.cases, results, strict=True):
             if table is None:
                 return Evaluation(model, x, False, f"{case.experiment}: {reason}", [], wall)
             meas = pd.DataFrame({"t": case.grid, **{c: np.zeros_like(case.grid) for c in case.signals}})
@@ -324,7 +358,7 @@ class Evaluator:
             if bad:
                 return Evaluation(model, x, False, f"{case.experiment}: non-finite simulated {bad}", [], wall)
             sims.append(vals)
-        return Evaluation(model, x, True, "", sims, wall)
+        return Evaluation(model, x, True, "", sims, wall, note=note)
 
     def _run(self, jobs: list[Job]) -> list[tuple]:
         """The results of :func:`simulate_job` for ``jobs`` (in this process or the pool).
@@ -345,7 +379,7 @@ class Evaluator:
                 out.append(self._pool_of().submit(simulate_job, j).result())
             except cf.process.BrokenProcessPool:
                 self._reset()
-                out.append((None, "the worker process died during the simulation (crash or signal)", 0.0))
+                out.append((None, "the worker process died during the simulation (crash or signal)", 0.0, ""))
         return out
 
     def _reset(self) -> None:
@@ -364,7 +398,7 @@ class Evaluator:
         for i, x in enumerate(xs):
             hit = self.cache.get(model, x)
             if hit is not None:
-                out.append(Evaluation(hit.model, x, hit.ok, hit.reason, hit.sims, 0.0, True))
+                out.append(Evaluation(hit.model, x, hit.ok, hit.reason, hit.sims, 0.0, True, hit.note))
                 continue
             out.append(None)
             todo.setdefault(vector_key(model, x), (x, []))[1].append(i)

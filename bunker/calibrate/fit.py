@@ -22,12 +22,17 @@ global start evaluates a Latin hypercube of points in the bounds (one batch) and
 A failed evaluation (the simulation fails) gets the residuals of :data:`PENALTY_TIC` for every signal
 (worse than any TIC, which is at most 1) and its reason in the history.
 
-Uncertainty at the optimum: with the Jacobian ``J_u`` in the internal coordinates and
-``s^2 = sum r^2 / (m - p)`` (``m`` residuals, ``p`` parameters), ``cov_u = s^2 (J_u^T J_u)^+`` and in
-parameter units ``cov = D cov_u D`` with ``D = diag(dp/du)`` (the delta method: ``p`` for a log-scale
-parameter); standard errors are the square roots of its diagonal, the correlation matrix
-``cov_ij / (se_i se_j)``. :func:`determination` says which
-parameters the data do not determine and by which rule.
+Uncertainty at the optimum (:func:`determination`): the residuals of a recording are strongly
+autocorrelated (neighbouring samples share the model's error and the sensors' filtered noise), so the
+covariance is the autocorrelation-robust sandwich ``cov_u = B^+ S B^+`` with ``B = J_u^T J_u`` and
+``S`` the Newey-West (Bartlett kernel) long-run covariance of the scores ``g_i = J_u,i r_i``, summed
+over the (experiment, signal) blocks, each with the bandwidth of Andrews' AR(1) plug-in rule from
+the block's own lag-1 autocorrelation of the residuals (:func:`hac_bandwidth`). In parameter units
+``cov = D cov_u D`` with ``D = diag(dp/du)`` (the delta method: ``p`` for a log-scale parameter);
+standard errors are the square roots of its diagonal, the correlation matrix ``cov_ij / (se_i se_j)``.
+The textbook figure for independent residuals, ``s^2 (J_u^T J_u)^+`` with ``s^2 = sum r^2 / (m - p)``,
+is kept as ``standard_error_iid`` (a lower bound). A parameter the model does not read
+(:func:`bunker.reduced.inputs.reads`) is not fitted by it (``free``) and reported ``not_in_model``.
 """
 
 from __future__ import annotations
@@ -51,8 +56,10 @@ __all__ = [
     "CalibrationError",
     "Objective",
     "Stage",
+    "FIT_REDUCED_FALLBACKS",
     "determination",
     "fit_stage",
+    "hac_bandwidth",
 ]
 
 FD_STEP = 1.0e-2
@@ -74,6 +81,15 @@ FIT_REDUCED_OVERRIDES = (
 """Reduced-model settings of a fit (applied before the user's overrides, which may change them): a
 fixed 10 ms step and Newton tolerances 1e-4 instead of 3e-2, so that the objective is smooth in the
 parameters (module docstring of :data:`FD_STEP`); about twice the cost of the production settings."""
+
+FIT_REDUCED_FALLBACKS = (
+    ("reduced.step_size_s=5e-3", "reduced.min_step_size_s=5e-3"),
+    ("reduced.step_size_s=2.5e-3", "reduced.min_step_size_s=2.5e-3"),
+)
+"""Fixed steps a reduced-model simulation of a fit is run again with, in turn, when it fails with
+:data:`FIT_REDUCED_OVERRIDES` (Newton does not converge at 10 ms on a soft soil, e.g. fig20 at kphi x 0.6
+with the default K): the outcome is a function of the parameter vector alone, and the history's
+``note`` names the step that gave it. Applied after the user's overrides."""
 
 FTOL = 1.0e-4
 """Relative decrease of the least-squares cost below which a run stops: the objective's noise with
@@ -102,6 +118,9 @@ RELATIVE_SE_LIMIT = 0.5
 
 CORRELATION_LIMIT = 0.95
 """Two parameters with |correlation| above this are not determined separately."""
+
+HAC_MAX_RHO = 0.999
+"""Largest lag-1 autocorrelation of the residuals the bandwidth rule is given (it diverges at 1)."""
 
 RANK_TOLERANCE = 1.0e-8
 """Singular values of the column-scaled Jacobian below this times the largest mark a direction the data
@@ -136,6 +155,10 @@ class Objective:
         self.n_signals = sum(len(m.signals) for m in self.measurements)
         if not self.weights:
             self.set_weights(None)
+
+    def block_sizes(self) -> list[int]:
+        """Residuals per (experiment, signal), in residual order (the finite measured samples)."""
+        return [int(self.masks[i][c].sum()) for i, m in enumerate(self.measurements) for c in m.signals]
 
     def labels(self) -> list[tuple[str, str]]:
         """(experiment, signal) in residual order."""
@@ -215,6 +238,8 @@ class Stage:
         evaluations: evaluations requested in the stage (cache hits included).
         outer_runs: least-squares runs (re-weighting).
         optimizer_nfev: evaluations of the objective counted by least_squares (all runs).
+        free: per parameter whether the stage fitted it (False: kept at ``start``, the model does
+            not read it); the Jacobian has the columns of the free ones.
     """
 
     model: str
@@ -229,6 +254,7 @@ class Stage:
     evaluations: int
     outer_runs: int
     optimizer_nfev: int
+    free: np.ndarray | None = None
 
 
 class _Counter:
@@ -308,6 +334,7 @@ def fit_stage(
     fd_step: float = FD_STEP,
     tolerance: float = FTOL,
     speculative: bool = False,
+    free: Sequence[bool] | None = None,
 ) -> Stage:
     """Fit with one model from ``start`` (parameter units); see the module docstring.
 
@@ -328,6 +355,8 @@ def fit_stage(
             wasted evaluations per rejected step.
         tolerance: ``ftol`` of :func:`scipy.optimize.least_squares` (relative decrease of the cost
             below which a run stops; ``xtol`` and ``gtol`` are :data:`XTOL`, :data:`GTOL`).
+        free: per parameter whether to fit it (None: all); the others stay at ``start`` (a parameter
+            the model does not read).
 
     Raises:
         CalibrationError: the start and every global point fail (no weights, nothing to start
@@ -335,21 +364,29 @@ def fit_stage(
     """
     from scipy.optimize import least_squares
 
-    lo, hi = internal_bounds(params)
+    x0 = np.asarray(start, float)
+    mask = np.ones(len(params), bool) if free is None else np.asarray(free, bool)
+    fi = [int(j) for j in np.flatnonzero(mask)]
+    if not fi:
+        raise CalibrationError(f"calibrate ({model}): no parameter to fit with this model")
+    lo_all, hi_all = internal_bounds(params)
+    lo, hi = lo_all[fi], hi_all[fi]
 
     def to_x(u: np.ndarray) -> np.ndarray:
-        return np.array([p.from_internal(float(v)) for p, v in zip(params, u, strict=True)])
+        x = x0.copy()
+        for k, j in enumerate(fi):
+            x[j] = params[j].from_internal(float(u[k]))
+        return x
 
     def to_int(x: np.ndarray) -> np.ndarray:
-        return np.clip(np.array([p.to_internal(float(v)) for p, v in zip(params, x, strict=True)]), lo, hi)
+        return np.clip(np.array([params[j].to_internal(float(x[j])) for j in fi]), lo, hi)
 
     count = _Counter(evaluator, objective, model, max_evaluations, record)
-    x0 = np.asarray(start, float)
     starts = [x0]
     if global_starts > 0:
         from scipy.stats import qmc
 
-        sample = qmc.LatinHypercube(d=len(params), seed=rng if rng is not None else np.random.default_rng(0))
+        sample = qmc.LatinHypercube(d=len(fi), seed=rng if rng is not None else np.random.default_rng(0))
         starts += [to_x(lo + s * (hi - lo)) for s in sample.random(global_starts)]
     more = (
         []
@@ -431,7 +468,7 @@ def fit_stage(
     jac_u = None
     if best.ok:
         objective.set_weights(best)
-        u_opt = np.array([p.to_internal(float(v)) for p, v in zip(params, x_opt, strict=True)])
+        u_opt = np.array([params[j].to_internal(float(x_opt[j])) for j in fi])
         pts = _fd_points(u_opt, lo, hi, fd_step)
         from bunker.calibrate.evaluate import vector_key
 
@@ -440,7 +477,7 @@ def fit_stage(
         if fresh:
             record(fresh, "uncertainty", objective)
         r0 = objective.residual(best)
-        J = np.empty((r0.size, len(params)))
+        J = np.empty((r0.size, len(fi)))
         for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):
             J[:, j] = (objective.residual(ev) - r0) / h if ev.ok else np.nan
         jac_u = J
@@ -457,40 +494,169 @@ def fit_stage(
         evaluations=count.n,
         outer_runs=runs,
         optimizer_nfev=nfev,
+        free=mask,
     )
 
 
+def hac_bandwidth(r: np.ndarray) -> int:
+    """Newey-West bandwidth of one block of residuals: Andrews' (1991) AR(1) plug-in rule.
+
+    With the lag-1 autocorrelation ``rho`` of ``r`` (clipped to +-:data:`HAC_MAX_RHO`),
+    ``alpha = 4 rho^2 / ((1 - rho)^2 (1 + rho)^2)`` and ``L = ceil(1.1447 (alpha n)^(1/3))``, at most
+    ``n - 1``: white residuals give 0 to 2 lags, a slowly varying model error a good part of the block.
+
+    Args:
+        r: the block's residuals in time order (n,).
+
+    Returns:
+        The number of lags ``L`` (>= 0).
+    """
+    n = int(r.size)
+    if n < 2:
+        return 0
+    den = float(r @ r)
+    rho = float(r[1:] @ r[:-1]) / den if den > 0 else 0.0
+    rho = min(max(rho, -HAC_MAX_RHO), HAC_MAX_RHO)
+    alpha = 4.0 * rho * rho / ((1.0 - rho) ** 2 * (1.0 + rho) ** 2)
+    return int(min(n - 1, math.ceil(1.1447 * (alpha * n) ** (1.0 / 3.0))))
+
+
+def hac_meat(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[int]) -> tuple[np.ndarray, list[int]]:
+    """Long-run covariance ``S`` of the scores ``g_i = J_i r_i`` (Newey-West, Bartlett kernel).
+
+    ``S = sum_b [G_b^T G_b + sum_{l=1}^{L_b} (1 - l / (L_b + 1)) (G_b,l^T G_b,0 + G_b,0^T G_b,l)]`` over
+    the blocks ``b`` (rows of one experiment and signal, in time order; scores of different blocks are
+    taken as independent), ``G_b,l`` the block's scores shifted by ``l`` rows, ``L_b``
+    :func:`hac_bandwidth` of the block's residuals.
+
+    Args:
+        jac: the residuals' Jacobian (m, p).
+        residual: the residuals (m,).
+        blocks: the blocks' row counts, in residual order (summing to m).
+
+    Returns:
+        ``S`` (p, p) and the bandwidth of every block.
+    """
+    if sum(blocks) != residual.size:
+        raise ValueError(f"hac_meat: blocks {list(blocks)} do not add up to {residual.size} residuals")
+    g = jac * residual[:, None]
+    S = np.zeros((jac.shape[1], jac.shape[1]))
+    lags = []
+    start = 0
+    for n in blocks:
+        gb, rb = g[start : start + n], residual[start : start + n]
+        start += n
+        L = hac_bandwidth(rb)
+        lags.append(L)
+        S += gb.T @ gb
+        for lag in range(1, L + 1):
+            c = gb[lag:].T @ gb[:-lag]
+            S += (1.0 - lag / (L + 1.0)) * (c + c.T)
+    return S, lags
+
+
 def determination(
-    params: Sequence[FitParameter], x: np.ndarray, jac: np.ndarray | None, residual: np.ndarray
+    params: Sequence[FitParameter],
+    x: np.ndarray,
+    jac: np.ndarray | None,
+    residual: np.ndarray,
+    blocks: Sequence[int] | None = None,
+    free: Sequence[bool] | None = None,
+    model: str = "",
 ) -> dict[str, Any]:
     """Standard errors, correlations and the parameters the data do not determine (module docstring).
 
     Args:
-        params: the fitted parameters; x: their values at the optimum (parameter units).
-        jac: the residuals' Jacobian in the internal coordinates (m, p), or None.
+        params: the fitted parameters.
+        x: their values at the optimum (parameter units).
+        jac: the residuals' Jacobian in the internal coordinates (m, number of free parameters), or None.
         residual: the residual vector at the optimum (m,).
+        blocks: the row counts of the residual's (experiment, signal) blocks (None: one block).
+        free: per parameter whether the stage fitted it (None: all).
+        model: the stage's model (named in the ``not_in_model`` message).
 
     Rules, each reported by name for the parameters it flags:
+    ``not_in_model`` (the model does not read it: not fitted, kept at its start),
     ``no_effect`` (its Jacobian column is below :data:`RANK_TOLERANCE` times the largest),
     ``rank`` (a singular value of the column-scaled Jacobian below :data:`RANK_TOLERANCE` times the
     largest; the parameters with a weight above 0.1 in its right singular vector),
     ``correlation`` (|correlation| > :data:`CORRELATION_LIMIT` with another parameter),
-    ``relative_se`` (standard error > :data:`RELATIVE_SE_LIMIT` times |value|).
+    ``relative_se`` (robust standard error > :data:`RELATIVE_SE_LIMIT` times |value|).
 
     Returns:
-        ``standard_error`` (parameter units, None where undefined), ``correlation`` (p x p, None
-        entries where undefined), ``residual_variance`` (s^2), ``dof``, ``singular_values`` and
-        ``warnings``: one ``{"parameter", "rule", "message"}`` per finding.
+        ``standard_error`` (robust, parameter units, None where undefined), ``standard_error_iid``
+        (for independent residuals), ``correlation`` (p x p, None entries where undefined; from the
+        robust covariance), ``residual_variance`` (s^2), ``dof``, ``singular_values``,
+        ``hac_bandwidth`` (lags per block), ``free`` and ``warnings``: one ``{"parameter", "rule",
+        "message"}`` per finding.
+    """
+    p_all = len(params)
+    mask = np.ones(p_all, bool) if free is None else np.asarray(free, bool)
+    fi = [int(j) for j in np.flatnonzero(mask)]
+    names_all = [q.path for q in params]
+    warnings: list[dict] = []
+    for j in np.flatnonzero(~mask):
+        warnings.append(
+            {
+                "parameter": names_all[j],
+                "rule": "not_in_model",
+                "message": f"{names_all[j]}: the {model or 'stage'} model does not read it "
+                f"(bunker.reduced.inputs); kept at its start value {float(x[j]):.6g}, not fitted",
+            }
+        )
+    sub = determination_free([params[j] for j in fi], np.asarray(x, float)[fi], jac, residual, blocks)
+    warnings += sub.pop("warnings")
+
+    def spread(values: list | None) -> list:
+        out: list = [None] * p_all
+        for k, j in enumerate(fi):
+            out[j] = None if values is None else values[k]
+        return out
+
+    corr = sub["correlation"]
+    full_corr = None
+    if corr is not None:
+        full_corr = [[None] * p_all for _ in range(p_all)]
+        for a, i in enumerate(fi):
+            for b, j in enumerate(fi):
+                full_corr[i][j] = corr[a][b]
+    return {
+        **sub,
+        "standard_error": spread(sub["standard_error"]),
+        "standard_error_iid": spread(sub["standard_error_iid"]),
+        "correlation": full_corr,
+        "free": [bool(v) for v in mask],
+        "warnings": warnings,
+    }
+
+
+def determination_free(
+    params: Sequence[FitParameter],
+    x: np.ndarray,
+    jac: np.ndarray | None,
+    residual: np.ndarray,
+    blocks: Sequence[int] | None = None,
+) -> dict[str, Any]:
+    """:func:`determination` of the parameters a stage fitted (every column of ``jac`` is one).
+
+    Args:
+        params: the parameters of the columns of ``jac``.
+        x: their values at the optimum (parameter units).
+        jac: the residuals' Jacobian in the internal coordinates (m, p), or None.
+        residual: the residual vector at the optimum (m,).
+        blocks: the row counts of the residual's blocks (None: one block).
     """
     p = len(params)
     names = [q.path for q in params]
     warnings: list[dict] = []
     out: dict[str, Any] = {
         "standard_error": [None] * p,
+        "standard_error_iid": [None] * p,
         "correlation": None,
         "residual_variance": None,
         "dof": int(residual.size - p),
         "singular_values": None,
+        "hac_bandwidth": None,
         "warnings": warnings,
     }
 
@@ -521,16 +687,22 @@ def determination(
             others = ", ".join(names[i] for i in involved if i != j) or "the others"
             warn(j, "rank", f"only a combination with {others} is determined (rank-deficient Jacobian)")
     # in the internal coordinates (columns of similar size), then to parameter units: cov_p = D cov_u D
-    cov_u = s2 * np.linalg.pinv(jac.T @ jac)
+    bread = np.linalg.pinv(jac.T @ jac)
+    meat, lags = hac_meat(jac, residual, [residual.size] if blocks is None else list(blocks))
+    out["hac_bandwidth"] = lags
     d = np.array([q.dp_du(float(v)) for q, v in zip(params, x, strict=True)])
-    cov = cov_u * np.outer(d, d)
+    cov = (bread @ meat @ bread) * np.outer(d, d)
+    cov_iid = s2 * bread * np.outer(d, d)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    se_iid = np.sqrt(np.clip(np.diag(cov_iid), 0.0, None))
     se[dead] = np.nan
+    se_iid[dead] = np.nan
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(se, se)
     corr[~np.isfinite(corr)] = np.nan
     np.fill_diagonal(corr, np.where(np.isfinite(se) & (se > 0), 1.0, np.nan))
     out["standard_error"] = [None if not np.isfinite(v) else float(v) for v in se]
+    out["standard_error_iid"] = [None if not np.isfinite(v) else float(v) for v in se_iid]
     out["correlation"] = [[None if not np.isfinite(v) else float(v) for v in row] for row in corr]
     for i in range(p):
         for j in range(p):

@@ -89,6 +89,7 @@ def history_row(
         "tic": {f"{e}:{c}": _num(v) for (e, c), v in tics.items()} if ev.ok else {},
         "cached": ev.cached,
         "wall_time_s": ev.wall_time,
+        "note": ev.note,
         "elapsed_s": elapsed,
     }
 

@@ -14,6 +14,15 @@ Two sources (``params/reduced/default.yaml`` key ``belt_path``):
   SHA-256 of the vehicle parameter files, the vehicle overrides, the settle time, the package version
   and the settling experiment's name, or written where the caller says (the workflow keeps it in
   ``results/reduced/``).
+
+  The roller-track friction (:data:`SETTLE_FIXED`) is settled at the parameter files' values whatever
+  the overrides: the rest shape is a static equilibrium, and the regularised friction of
+  docs/model.md §7.2 (mu(0) = 0) carries no force at zero sliding speed, so it only shapes the
+  transient towards it. At the finite settle time that transient leaves residues (1.1 um of element
+  position, 3.7e-5 rad of angle for mu_k + 0.2 %, measured on fig20's vehicle) that made the reduced
+  model, which has no roller-track contact, depend on a parameter it does not model (and cost a
+  full-model settle per value). With the files' values the reduced model's signals do not depend on
+  the roller friction at all (:mod:`bunker.reduced.inputs`).
 """
 
 from __future__ import annotations
@@ -65,8 +74,19 @@ def layout_path(vehicle) -> BeltPath:
     return BeltPath(p, th, "layout")
 
 
+SETTLE_FIXED: tuple[str, ...] = ("vehicle.roller_contact.friction.",)
+"""Path prefixes whose overrides the settled belt path ignores (module docstring): they shape only the
+transient of the rest run, not its equilibrium."""
+
+
 def _vehicle_overrides(overrides) -> list[str]:
-    return [o for o in overrides if o.strip().startswith("vehicle.")]
+    """The overrides the settled belt path depends on: the vehicle's, but for :data:`SETTLE_FIXED`."""
+    out = []
+    for o in overrides:
+        path = o.strip().split("=", 1)[0].strip()
+        if path.startswith("vehicle.") and not path.startswith(SETTLE_FIXED):
+            out.append(o)
+    return out
 
 
 _KEYS: dict[tuple, tuple[tuple, str]] = {}

@@ -99,11 +99,11 @@ def test_rerun_hits_the_cache(fitted, measured, data_dir):
     assert any("evaluations loaded" in n for n in again.settings["cache"])
 
 
-def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, data_dir):
-    # kphi of a few 1e3 N/m^(n+2): the vehicle sinks and Newton fails (fig20 0-5 s: at 6.8e3, not at
-    # 955 or 8.9e4), a point of this 3-point Latin hypercube in ln(kphi)
-    out = tmp_path / "fit"
-    res = calibrate(
+def _kphi_hypercube(measured, data_dir, out, **kwargs):
+    """A fit of kphi from a 3-point Latin hypercube in ln(kphi) over 1e2..2e6 whose point at 6.8e3
+    N/m^(n+2) makes the vehicle sink: Newton fails there at the fixed 10 ms step (fig20 0-5 s; not at
+    955 or 8.9e4) and converges at 5 ms."""
+    return calibrate(
         ["fig20"],
         [measured],
         ["terrain.soils.sandy_loam.kphi"],
@@ -114,7 +114,14 @@ def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, dat
         workers=1,
         global_starts=3,
         max_evaluations=6,
+        **kwargs,
     )
+
+
+def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, data_dir):
+    # the fit's 10 ms step without its fallbacks (fit_settings off, the same settings as overrides)
+    out = tmp_path / "fit"
+    res = _kphi_hypercube(measured, data_dir, out, fit_settings=False, overrides=list(FIT_REDUCED_OVERRIDES))
     failed = [h for h in res.history if h["status"] == "failed"]
     assert failed and all("did not converge" in h["reason"] for h in failed)
     assert all(h["merit"] is None and h["tic"] == {} for h in failed)
@@ -122,6 +129,47 @@ def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, dat
     assert res.status == "evaluation_limit"
     assert any("evaluation limit (6)" in w for w in res.warnings)
     assert (out / "fitted.yaml").is_file()
+
+
+def test_a_failing_fixed_step_is_run_again_at_a_smaller_one(tmp_path, measured, data_dir):
+    """Item 4 of the twin: the point where 10 ms fails is an evaluation at 5 ms (deterministic: the
+    same vector gives the same signals again), its note in the history names the step and the failure;
+    the other points ran as asked."""
+    res = _kphi_hypercube(measured, data_dir, tmp_path / "fit")
+    assert all(h["status"] == "ok" for h in res.history)
+    rescued = [h for h in res.history if h["note"]]
+    assert len(rescued) == 1, [(h["x"], h["note"]) for h in res.history]
+    (h,) = rescued
+    assert 6e3 < h["x"]["terrain.soils.sandy_loam.kphi"] < 7e3
+    assert h["note"].startswith("fig20: with reduced.step_size_s=5e-3 reduced.min_step_size_s=5e-3 (")
+    assert "Newton did not converge" in h["note"] and "smallest step 0.01 s" in h["note"]
+    assert res.settings["fit_fallbacks"][0] == ["reduced.step_size_s=5e-3", "reduced.min_step_size_s=5e-3"]
+    again = _kphi_hypercube(measured, data_dir, None)  # a new fit, nothing cached: the same numbers
+    assert [g["x"] for g in again.history] == [g["x"] for g in res.history]
+    assert [g["merit"] for g in again.history] == [g["merit"] for g in res.history]
+    assert [g["note"] for g in again.history] == [g["note"] for g in res.history]
+
+
+def test_a_job_whose_fallbacks_fail_too_names_every_attempt(data_dir):
+    from bunker.calibrate.evaluate import Job, simulate_job
+
+    sink = (*FIT_REDUCED_OVERRIDES, "terrain.soils.sandy_loam.kphi=1e3")  # Newton fails at 10 ms
+    job = Job(
+        "reduced",
+        "fig20",
+        None,
+        sink,
+        None,
+        str(data_dir),
+        5.0,
+        ("yaw_rate",),
+        (("reduced.step_size_s=1e-2",),),
+    )
+    table, reason, wall, note = simulate_job(job)
+    assert table is None and note == "" and wall > 0
+    first, second = reason.split(" | ")
+    assert first.startswith("the fit settings: SimulationError") and "did not converge" in first
+    assert second.startswith("reduced.step_size_s=1e-2: SimulationError") and "did not converge" in second
 
 
 def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, data_dir):
@@ -133,7 +181,9 @@ def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, 
             ["fig20"],
             [measured],
             ["terrain.soils.sandy_loam.K"],
-            overrides=["terrain.soils.sandy_loam.kphi=1e3"],
+            # without the fallback steps (5 ms converges here): the fit's 10 ms step as overrides
+            overrides=[*FIT_REDUCED_OVERRIDES, "terrain.soils.sandy_loam.kphi=1e3"],
+            fit_settings=False,
             signals=SIGNALS,
             data_dir=data_dir,
             out=out,
