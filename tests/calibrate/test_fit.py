@@ -293,3 +293,47 @@ def test_reduced_then_full_reports_both_optima(tmp_path, measured, data_dir):
     assert {h["model"] for h in res.history} == {"reduced", "full"}
     doc = json.loads((tmp_path / "fit" / "calibration.json").read_text())
     assert doc["comparison"]["full_status"] in ("converged", "evaluation_limit")
+
+
+def test_robust_standard_errors_grow_with_the_residuals_autocorrelation():
+    """determination(): for white residuals the Newey-West sandwich agrees with the textbook
+    s^2 (J^T J)^-1; for AR(1) residuals (rho 0.95, like a recording's) it is about sqrt((1 + rho) /
+    (1 - rho)) = 6 times larger, the iid figure kept as standard_error_iid; a parameter outside the
+    stage (free False) is reported not_in_model with no standard error."""
+    from bunker.calibrate.fit import determination, hac_bandwidth
+    from bunker.calibrate.parameters import FitParameter
+
+    rng = np.random.default_rng(7)
+    n, blocks = 4000, [2000, 2000]
+    t = np.linspace(0.0, 1.0, n)
+    jac = np.column_stack([np.ones(n), np.sin(7.0 * t)])  # internal coordinates = linear, range 1
+    params = [FitParameter(f"a.b{j}", 0.5, 0.0, 1.0, False) for j in range(2)] + [
+        FitParameter("vehicle.roller_contact.friction.mu_k", 0.3, 0.0, 0.6, False)
+    ]
+    x = np.array([0.5, 0.5, 0.3])
+    free = [True, True, False]
+
+    def ratios(r):
+        d = determination(params, x, jac, r, blocks, free, "reduced")
+        se, iid = np.array(d["standard_error"][:2]), np.array(d["standard_error_iid"][:2])
+        return se / iid, d
+
+    white = rng.standard_normal(n)
+    ratio_w, d = ratios(white)
+    assert np.all(np.abs(ratio_w - 1.0) < 0.15), ratio_w
+    assert hac_bandwidth(white) <= 3
+    rho = 0.95
+    ar = np.empty(n)
+    ar[0] = rng.standard_normal()
+    for i in range(1, n):
+        ar[i] = rho * ar[i - 1] + math.sqrt(1 - rho**2) * rng.standard_normal()
+    ratio_a, d = ratios(ar)
+    expect = math.sqrt((1 + rho) / (1 - rho))
+    assert np.all((ratio_a > 0.6 * expect) & (ratio_a < 1.4 * expect)), (ratio_a, expect)
+    assert len(d["hac_bandwidth"]) == 2 and all(20 < lag < 400 for lag in d["hac_bandwidth"])
+    assert d["standard_error"][2] is None and d["free"] == free
+    assert d["correlation"][2] == [None, None, None] and d["correlation"][0][0] == 1.0
+    (w,) = [w for w in d["warnings"] if w["parameter"].endswith("mu_k")]
+    assert w["rule"] == "not_in_model" and "reduced model does not read it" in w["message"]
+    with pytest.raises(ValueError, match="do not add up"):
+        determination(params, x, jac, ar, [10, 20], free)
