@@ -165,6 +165,11 @@ def _stage_json(result: CalibrationResult, k: int) -> dict:
         "tic_before": result.tic_before[st.model],
         "tic_after": result.tic_after[st.model],
         "standard_error": dict(zip([p.path for p in result.parameters], unc["standard_error"], strict=True)),
+        "standard_error_iid": dict(
+            zip([p.path for p in result.parameters], unc["standard_error_iid"], strict=True)
+        ),
+        "fitted": [p.path for p, f in zip(result.parameters, unc["free"], strict=True) if f],
+        "hac_bandwidth": unc["hac_bandwidth"],
         "correlation": unc["correlation"],
         "residual_variance": unc["residual_variance"],
         "dof": unc["dof"],

@@ -49,8 +49,10 @@ from bunker.errors import ArgumentError
 
 __all__ = [
     "DEFAULT_SENSORS",
+    "MEANINGFUL_FLOOR",
     "TWIN_FILE",
     "MovedParameter",
+    "held_out_improvement",
     "make_twin",
     "parse_move",
     "read_twin",
@@ -388,3 +390,48 @@ def read_twin(path: str | Path) -> dict[str, Any]:
     if not isinstance(doc, dict) or doc.get("format") != "bunker-twin/1":
         raise ArgumentError(f"{f}: not a twin file (format bunker-twin/1)")
     return doc
+
+
+MEANINGFUL_FLOOR = 0.1
+"""A signal is meaningful for an experiment when its noise floor (the TIC of the twin's noise-free run
+against the measurement) is below this. fig18 turns on the spot at ~0.02 m/s: its ``vx``, ``vy`` and
+``speed`` are the GNSS noise (floor 0.4-0.6 on 15 s) and only its yaw rate (floor ~0.003) tells."""
+
+
+def held_out_improvement(
+    before: Mapping[str, float],
+    after: Mapping[str, float],
+    floor: Mapping[str, float],
+    limit: float = MEANINGFUL_FLOOR,
+) -> dict[str, Any]:
+    """Whether fitted values improve an experiment the fit did not see (docs/calibration.md).
+
+    Improved means: the sum of TIC^2 over the experiment's meaningful signals (noise floor below
+    ``limit``) is lower with the fitted values than with the defaults. The other signals are reported
+    but do not count: their TIC measures the sensor noise, not the model.
+
+    Args:
+        before: signal -> TIC at the defaults.
+        after: signal -> TIC at the fitted values.
+        floor: signal -> the noise floor (TIC of the noise-free truth against the measurement).
+        limit: the noise floor below which a signal is meaningful [-].
+
+    Returns:
+        ``meaningful`` (signals, in ``before``'s order), ``sum_tic2_before``, ``sum_tic2_after`` and
+        ``improved`` (False when no signal is meaningful).
+
+    Raises:
+        ArgumentError: a signal of ``before`` without a TIC after or a floor.
+    """
+    missing = [c for c in before if c not in after or c not in floor]
+    if missing:
+        raise ArgumentError(f"held-out improvement: no TIC after or no noise floor for {missing}")
+    meaningful = [c for c in before if float(floor[c]) < limit]
+    b = float(sum(float(before[c]) ** 2 for c in meaningful))
+    a = float(sum(float(after[c]) ** 2 for c in meaningful))
+    return {
+        "meaningful": meaningful,
+        "sum_tic2_before": b,
+        "sum_tic2_after": a,
+        "improved": bool(meaningful) and a < b,
+    }
