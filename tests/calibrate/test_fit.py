@@ -224,6 +224,11 @@ def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, 
         ({"model": "exact"}, ArgumentError, "reduced, full, reduced-then-full"),
         ({"measured": []}, ArgumentError, "one --measured per --experiment"),
         ({"max_evaluations": 0}, ArgumentError, "max_evaluations"),
+        (
+            {"fit": ["vehicle.roller_contact.friction.mu_k"], "model": "reduced-then-full"},
+            ArgumentError,
+            r"the reduced model reads none of \['vehicle.roller_contact.friction.mu_k'\].*--model full",
+        ),
     ],
 )
 def test_bad_input(tmp_path, measured, kwargs, error, match):
@@ -290,6 +295,8 @@ def test_reduced_then_full_reports_both_optima(tmp_path, measured, data_dir):
     assert row["path"] == "terrain.soils.sandy_loam.K" and row["reduced"] == res.stages[0].optimum[0]
     assert row["full"] == res.optimum["terrain.soils.sandy_loam.K"]
     assert cmp["full_evaluations"] <= 3 and cmp["full_sum_tic2_at_reduced_optimum"] is not None
+    assert row["fitted_by_reduced"] and isinstance(row["model_dependent"], bool)
+    assert row["difference_in_se"] is not None
     assert {h["model"] for h in res.history} == {"reduced", "full"}
     doc = json.loads((tmp_path / "fit" / "calibration.json").read_text())
     assert doc["comparison"]["full_status"] in ("converged", "evaluation_limit")

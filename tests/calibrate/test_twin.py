@@ -21,15 +21,14 @@ KPHI = "terrain.soils.sandy_loam.kphi"
 K = "terrain.soils.sandy_loam.K"
 MU = "vehicle.roller_contact.friction.mu_k"
 LAYOUT = ["reduced.belt_path=layout"]  # no full-model settling of the belt path in the tests
-FIT_SETTINGS = ["reduced.min_step_size_s=1.25e-3"]  # the fit's 10 ms step may halve where Newton fails
 TWIN_SETTINGS = [*FIT_REDUCED_OVERRIDES, "reduced.step_size_s=5e-3", "reduced.min_step_size_s=1.25e-3"]
 
 
 @pytest.fixture(scope="module")
 def twin20(tmp_path_factory, data_dir):
     """The reduced model's noisy twin of fig20, 0-12 s, at kphi = 789579 (x 0.7) and the roller friction
-    mu_k x 1.3 (which the reduced model, without rollers, does not feel); a step of at most 5 ms, so that
-    the twin is not the fit's own numerical model (10 ms)."""
+    mu_k x 1.3 (which the reduced model, without rollers, does not read: bunker.reduced.inputs); a step
+    of at most 5 ms, so that the twin is not the fit's own numerical model (10 ms)."""
     out = tmp_path_factory.mktemp("twin")
     doc = make_twin(
         "fig20",
@@ -161,19 +160,13 @@ def test_cli_twin_makes_the_directory_and_names_bad_moves(tmp_path, capsys, data
     assert not (tmp_path / "short" / "fig20").exists()
 
 
-@pytest.mark.slow  # 24 min under load 11-20 on the shared 2-core machine (2026-12-18); not measured idle
-@pytest.mark.xfail(
-    strict=True,
-    reason="mu_k is not reported as poorly determined: the reduced model's signals change with "
-    "vehicle.roller_contact.friction.mu_k (deterministic, but not smoothly: up to 2.4e-3 rad/s of yaw rate "
-    "for +0.2 %), so its difference column is noise that the determination rules take as information; "
-    "kphi is found within 1 % (2026-12-18 run)",
-)
 def test_calibration_recovers_what_the_twin_determines(twin20, tmp_path, data_dir):
     """Item 4, short: from the defaults, a fit of kphi and mu_k on the twin's recording (preprocessed as a
-    field recording) finds kphi within 15 %, reports mu_k (no rollers in the reduced model) as poorly
-    determined, brings the worst TIC of fig20 down by at least 3x, and improves the held-out fig18
-    (a turn on the spot on the same soil, its own twin) with the fitted values."""
+    field recording) finds kphi within 15 %, reports mu_k (the reduced model has no roller-track contact:
+    bunker.reduced.inputs) as not in the model and leaves it at its start, brings the worst TIC of fig20
+    down by at least 3x, and improves the held-out fig18 (a turn on the spot on the same soil, its own
+    twin) with the fitted values: the sum of TIC^2 over its meaningful signals (noise floor below 0.1)."""
+    from bunker.calibrate.twin import held_out_improvement
     from bunker.steps.calibration import simulate_calibrated
     from bunker.steps.metrics import score_experiment
 
@@ -187,16 +180,22 @@ def test_calibration_recovers_what_the_twin_determines(twin20, tmp_path, data_di
         [KPHI, MU],
         model="reduced",
         signals=signals,
-        overrides=FIT_SETTINGS,
         out=tmp_path / "fit",
         data_dir=data_dir,
         workers=2,
-        max_evaluations=40,
-        fd_step=1e-2,  # above the objective's noise: mu_k moves it only through the step sequence
+        max_evaluations=30,
     )
+    assert res.status == "converged", res.warnings
     assert res.optimum[KPHI] == pytest.approx(789579.0, rel=0.15), res.optimum
-    flagged = {w["parameter"] for w in res.uncertainty["reduced"]["warnings"]}
-    assert MU in flagged and KPHI not in flagged, res.uncertainty["reduced"]["warnings"]
+    assert res.optimum[MU] == 0.3  # kept at its start, not fitted
+    rules = {w["parameter"]: w["rule"] for w in res.uncertainty["reduced"]["warnings"]}
+    assert rules == {MU: "not_in_model"}, res.uncertainty["reduced"]["warnings"]
+    assert any(MU in w and "rule not_in_model" in w for w in res.warnings), res.warnings
+    assert all(h["x"][MU] == 0.3 for h in res.history)
+    # the robust standard error of the recording's autocorrelated residuals is the larger
+    unc = res.uncertainty["reduced"]
+    assert unc["standard_error"][0] > 2.0 * unc["standard_error_iid"][0], unc
+    assert unc["standard_error"][1] is None and unc["free"] == [True, False]
     before = res.tic_before["reduced"]["tic"]["fig20"]
     after = res.tic_after["reduced"]["tic"]["fig20"]
     assert max(before.values()) >= 3.0 * max(after.values()), (before, after)
@@ -208,15 +207,33 @@ def test_calibration_recovers_what_the_twin_determines(twin20, tmp_path, data_di
     held = tmp_path / "fig18"
     preprocess([out / "fig18" / "fig18_twin"], held, load_options(out / "fig18" / "preprocess.yaml"))
     tic = {}
+    runs = {"truth": out / "truth" / "fig18"}
     for stage, fitted in (("default", None), ("fitted", tmp_path / "fit" / "fitted.yaml")):
-        run = tmp_path / stage
+        runs[stage] = tmp_path / stage
         simulate_calibrated(
-            "fig18", run, held / "measured.csv", model="reduced", variant=None,
+            "fig18", runs[stage], held / "measured.csv", model="reduced", variant=None,
             overrides=TWIN_SETTINGS, fitted_yaml=fitted, data_dir=data_dir,
         )  # fmt: skip
+    for stage, run in runs.items():
         table = score_experiment(
-            run / "signals.csv", run / "scores.csv", "fig18", measured_csv=held / "measured.csv",
-            signals=["yaw_rate"],
+            run / "signals.csv", tmp_path / f"{stage}.csv", "fig18", measured_csv=held / "measured.csv",
+            signals=signals,
         )  # fmt: skip
-        tic[stage] = float(table.tic.iloc[0])
-    assert tic["fitted"] < tic["default"], tic  # fig18 turns on the spot: the yaw rate tells
+        tic[stage] = dict(zip(table.signal, table.tic.astype(float), strict=True))
+    verdict = held_out_improvement(tic["default"], tic["fitted"], tic["truth"])
+    assert verdict["meaningful"] == ["yaw_rate"], tic  # fig18 turns on the spot: the yaw rate tells
+    assert verdict["improved"], (verdict, tic)
+
+
+def test_held_out_improvement_counts_the_meaningful_signals_only():
+    from bunker.calibrate.twin import held_out_improvement
+
+    floor = {"yaw_rate": 0.003, "vx": 0.6}
+    better = held_out_improvement({"yaw_rate": 0.04, "vx": 0.56}, {"yaw_rate": 0.01, "vx": 0.62}, floor)
+    assert better == {"meaningful": ["yaw_rate"], "sum_tic2_before": pytest.approx(0.0016),
+                      "sum_tic2_after": pytest.approx(1e-4), "improved": True}  # fmt: skip
+    worse = held_out_improvement({"yaw_rate": 0.01, "vx": 0.9}, {"yaw_rate": 0.02, "vx": 0.6}, floor)
+    assert not worse["improved"]
+    assert not held_out_improvement({"vx": 0.9}, {"vx": 0.1}, floor)["improved"]  # nothing meaningful
+    with pytest.raises(ArgumentError, match=r"no noise floor for \['vy'\]"):
+        held_out_improvement({"vy": 0.1}, {"vy": 0.1}, floor)
