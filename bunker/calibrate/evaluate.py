@@ -8,8 +8,10 @@ the spec rejects, Newton not converging, a non-finite state) is not an error of 
 evaluation is marked failed with the reason, and the objective gives it a penalty. Before that, a
 job with ``fallbacks`` (the reduced model's fixed fit step: 5 ms, then 2.5 ms, after 10 ms,
 :data:`bunker.calibrate.fit.FIT_REDUCED_FALLBACKS`) runs again with each set of overrides in turn
-until one succeeds: the outcome depends on the parameter vector only (deterministic), and the
-evaluation's ``note`` says which settings gave it.
+until one succeeds; the evaluation's ``level`` says which (0: as asked) and its ``note`` why. The
+evaluator's own ``level`` is where its jobs start (the fit raises it when an evaluation needed a finer
+step, so that every evaluation of the rest of the stage has the same numerics); the cache is keyed by
+it, so an evaluation is a function of the parameter vector and that level.
 
 Evaluations run in a process pool of ``workers`` processes (``spawn``: nothing of the parent's state
 is shared); ``workers=1`` runs them in the calling process. They are cached in memory by the model and
@@ -63,24 +65,25 @@ class Job:
     fallbacks: tuple[tuple[str, ...], ...] = ()
 
 
-def simulate_job(job: Job) -> tuple[dict[str, np.ndarray] | None, str, float, str]:
+def simulate_job(job: Job) -> tuple[dict[str, np.ndarray] | None, str, float, str, int]:
     """Run one simulation (in a worker process), then its fallbacks while it fails.
 
     Returns:
-        (table, reason, wall time [s], note): ``t`` and the signals as arrays, or None and why the
-        run failed (exception type and message; every attempt's, joined by `` | ``, when the
+        (table, reason, wall time [s], note, attempt): ``t`` and the signals as arrays, or None and
+        why the run failed (exception type and message; every attempt's, joined by `` | ``, when the
         fallbacks fail too); the note names the fallback that gave the table and why the settings
-        before it failed (empty without a fallback).
+        before it failed (empty without a fallback); the attempt that gave the table (0: the job's
+        own overrides, k: ``fallbacks[k - 1]``).
     """
     t0 = time.perf_counter()
     reasons = []
-    for extra in ((), *job.fallbacks):
+    for attempt, extra in enumerate(((), *job.fallbacks)):
         table, reason = _simulate_once(job, (*job.overrides, *extra))
         if table is not None:
             note = f"with {' '.join(extra)} ({' | '.join(reasons)})" if extra else ""
-            return table, "", time.perf_counter() - t0, note
-        reasons.append(f"{' '.join(extra) or 'the fit settings'}: {reason}" if job.fallbacks else reason)
-    return None, " | ".join(reasons), time.perf_counter() - t0, ""
+            return table, "", time.perf_counter() - t0, note, attempt
+        reasons.append(f"{' '.join(extra) or 'the settings asked'}: {reason}" if job.fallbacks else reason)
+    return None, " | ".join(reasons), time.perf_counter() - t0, "", 0
 
 
 def _simulate_once(job: Job, overrides: tuple[str, ...]) -> tuple[dict[str, np.ndarray] | None, str]:
@@ -132,6 +135,8 @@ class Evaluation:
         wall_time: summed wall time of the simulations [s] (0 for a cache hit of an earlier run).
         cached: came from the cache (memory or disk) rather than a simulation of this call.
         note: how the simulations ran when not as asked (a fallback's settings, per experiment).
+        level: the fallback level that gave the simulations (0: the base settings; the finest of the
+            experiments').
     """
 
     model: str
@@ -142,6 +147,7 @@ class Evaluation:
     wall_time: float = 0.0
     cached: bool = False
     note: str = ""
+    level: int = 0
 
 
 def vector_key(model: str, x: Sequence[float]) -> tuple:
@@ -165,11 +171,13 @@ class Cache:
         self.context = context
         self.entries: dict[tuple, Evaluation] = {}
 
-    def get(self, model: str, x: Sequence[float]) -> Evaluation | None:
-        return self.entries.get(vector_key(model, x))
+    def get(self, model: str, x: Sequence[float], level: int = 0) -> Evaluation | None:
+        """The evaluation of ``x`` asked for at fallback level ``level``, or None."""
+        return self.entries.get((level, *vector_key(model, x)))
 
-    def put(self, ev: Evaluation) -> None:
-        self.entries[vector_key(ev.model, ev.x)] = ev
+    def put(self, ev: Evaluation, level: int = 0) -> None:
+        """Keep ``ev``, asked for at fallback level ``level``."""
+        self.entries[(level, *vector_key(ev.model, ev.x))] = ev
 
     def to_json(self) -> dict:
         """The cache as JSON-ready data."""
@@ -184,9 +192,11 @@ class Cache:
                     "reason": ev.reason,
                     "wall_time_s": ev.wall_time,
                     "note": ev.note,
+                    "asked_level": key[0],
+                    "level": ev.level,
                     "sims": [{k: _json_list(v) for k, v in s.items()} for s in ev.sims],
                 }
-                for ev in self.entries.values()
+                for key, ev in self.entries.items()
             ],
         }
 
@@ -218,11 +228,13 @@ class Cache:
                     0.0,
                     True,
                     str(e.get("note", "")),
+                    int(e.get("level", 0)),
                 )
+                asked = int(e.get("asked_level", 0))
             except (KeyError, TypeError, ValueError):
                 continue
-            if vector_key(ev.model, ev.x) not in self.entries:
-                self.entries[vector_key(ev.model, ev.x)] = ev
+            if (asked, *vector_key(ev.model, ev.x)) not in self.entries:
+                self.entries[(asked, *vector_key(ev.model, ev.x))] = ev
                 n += 1
         return f"{path}: {n} evaluations loaded"
 
@@ -261,6 +273,10 @@ class Evaluator:
         workers: processes (1: in this process).
         cache: the cache to use.
         fallbacks: override sets tried in turn when a simulation fails (:class:`Job`).
+
+    Attributes:
+        level: the fallback level the jobs start at (0: ``base_overrides`` alone; k: with
+            ``fallbacks[k - 1]``, the finer ones left to try).
     """
 
     def __init__(
@@ -282,6 +298,7 @@ class Evaluator:
         self.workers = max(1, int(workers))
         self.cache = cache
         self.fallbacks = tuple(tuple(f) for f in fallbacks)
+        self.level = 0
         self._pool: cf.ProcessPoolExecutor | None = None
 
     def __enter__(self) -> Evaluator:
@@ -313,17 +330,18 @@ class Evaluator:
 
         # format_override: a text that reads back as the same float (1e-05 would be a YAML 1.1 string)
         fitted = tuple(format_override(p, float(v)) for p, v in zip(self.paths, x, strict=True))
+        extra = self.fallbacks[self.level - 1] if self.level > 0 else ()
         return [
             Job(
                 model,
                 c.experiment,
                 c.variant,
-                self.base + fitted,
+                self.base + fitted + extra,
                 self.params_dir,
                 self.data_dir,
                 c.stop_time,
                 c.signals,
-                self.fallbacks,
+                self.fallbacks[self.level :],
             )
             for c in self.cases
         ]
@@ -336,7 +354,8 @@ class Evaluator:
         sims = []
         wall = float(sum(r[2] for r in results))
         note = "; ".join(f"{c.experiment}: {r[3]}" for c, r in zip(self.cases, results, strict=True) if r[3])
-        for case, (table, reason, _, _) in zip(self.cases, results, strict=True):
+        level = self.level + max(r[4] for r in results)
+        for case, (table, reason, *_) in zip(self.cases, results, strict=True):
             if table is None:
                 return Evaluation(model, x, False, f"{case.experiment}: {reason}", [], wall)
             meas = pd.DataFrame({"t": case.grid, **{c: np.zeros_like(case.grid) for c in case.signals}})
@@ -358,7 +377,7 @@ class Evaluator:
             if bad:
                 return Evaluation(model, x, False, f"{case.experiment}: non-finite simulated {bad}", [], wall)
             sims.append(vals)
-        return Evaluation(model, x, True, "", sims, wall, note=note)
+        return Evaluation(model, x, True, "", sims, wall, note=note, level=level)
 
     def _run(self, jobs: list[Job]) -> list[tuple]:
         """The results of :func:`simulate_job` for ``jobs`` (in this process or the pool).
@@ -379,7 +398,9 @@ class Evaluator:
                 out.append(self._pool_of().submit(simulate_job, j).result())
             except cf.process.BrokenProcessPool:
                 self._reset()
-                out.append((None, "the worker process died during the simulation (crash or signal)", 0.0, ""))
+                out.append(
+                    (None, "the worker process died during the simulation (crash or signal)", 0.0, "", 0)
+                )
         return out
 
     def _reset(self) -> None:
@@ -396,9 +417,11 @@ class Evaluator:
         out: list[Evaluation | None] = []
         todo: dict[tuple, tuple[np.ndarray, list[int]]] = {}
         for i, x in enumerate(xs):
-            hit = self.cache.get(model, x)
+            hit = self.cache.get(model, x, self.level)
             if hit is not None:
-                out.append(Evaluation(hit.model, x, hit.ok, hit.reason, hit.sims, 0.0, True, hit.note))
+                out.append(
+                    Evaluation(hit.model, x, hit.ok, hit.reason, hit.sims, 0.0, True, hit.note, hit.level)
+                )
                 continue
             out.append(None)
             todo.setdefault(vector_key(model, x), (x, []))[1].append(i)
@@ -409,7 +432,7 @@ class Evaluator:
             k = len(self.cases)
             for n, (x, idx) in enumerate(vecs):
                 ev = self._collect(model, x, results[n * k : (n + 1) * k])
-                self.cache.put(ev)
+                self.cache.put(ev, self.level)
                 for i in idx:
                     out[i] = ev
         return [ev for ev in out if ev is not None]

@@ -135,6 +135,14 @@ class EvaluationLimit(Exception):
     """Internal: the fit reached its evaluation limit."""
 
 
+class StepRefined(Exception):
+    """Internal: an evaluation needed a finer fallback level than the evaluator's (``level``)."""
+
+    def __init__(self, level: int):
+        super().__init__(level)
+        self.level = level
+
+
 @dataclass
 class Objective:
     """Residuals and TICs of evaluations against the measurements (module docstring).
@@ -240,6 +248,8 @@ class Stage:
         optimizer_nfev: evaluations of the objective counted by least_squares (all runs).
         free: per parameter whether the stage fitted it (False: kept at ``start``, the model does
             not read it); the Jacobian has the columns of the free ones.
+        level: the fallback level of the stage's final numerics (0: as asked; k: the evaluator's
+            ``fallbacks[k - 1]``); ``start_eval``, ``best_eval`` and the Jacobian are at it.
     """
 
     model: str
@@ -255,6 +265,7 @@ class Stage:
     outer_runs: int
     optimizer_nfev: int
     free: np.ndarray | None = None
+    level: int = 0
 
 
 class _Counter:
@@ -262,7 +273,9 @@ class _Counter:
 
     A vector already evaluated in the stage is returned again without counting or recording it (the
     optimiser asks for its last point again for the Jacobian); the limit and the history count the
-    distinct vectors of the stage, whether simulated or taken from the cache of an earlier run.
+    distinct vectors of the stage, whether simulated or taken from the cache of an earlier run
+    (a vector evaluated again at a finer fallback level counts again). An evaluation that needed a
+    finer level than the evaluator's raises :class:`StepRefined` once the batch is recorded.
     """
 
     def __init__(self, evaluator: Evaluator, objective: Objective, model: str, limit: int | None,
@@ -277,18 +290,25 @@ class _Counter:
         self.best: Evaluation | None = None
         self.best_merit = math.inf
 
-    def fits(self, xs: Sequence[np.ndarray]) -> bool:
-        """Whether evaluating ``xs`` stays within the limit."""
+    def key(self, x: np.ndarray) -> tuple:
+        """The vector's key at the evaluator's current fallback level."""
         from bunker.calibrate.evaluate import vector_key
 
-        new = {vector_key(self.model, x) for x in xs} - self.seen
+        return (self.evaluator.level, *vector_key(self.model, x))
+
+    def refine(self, level: int) -> None:
+        """Evaluate at the finer fallback ``level`` from now on (the best so far is of the old one)."""
+        self.evaluator.level = level
+        self.best, self.best_merit = None, math.inf
+
+    def fits(self, xs: Sequence[np.ndarray]) -> bool:
+        """Whether evaluating ``xs`` stays within the limit."""
+        new = {self.key(x) for x in xs} - self.seen
         return self.limit is None or self.n + len(new) <= self.limit
 
     def __call__(self, xs: Sequence[np.ndarray], phase: str | Sequence[str]) -> list[Evaluation]:
-        from bunker.calibrate.evaluate import vector_key
-
         phases = [phase] * len(xs) if isinstance(phase, str) else list(phase)
-        keys = [vector_key(self.model, x) for x in xs]
+        keys = [self.key(x) for x in xs]
         new = {k for k in keys if k not in self.seen}
         if self.limit is not None and self.n + len(new) > self.limit:
             raise EvaluationLimit
@@ -302,12 +322,23 @@ class _Counter:
         self.n += len(fresh)
         for ph in dict.fromkeys(ph for _, ph in fresh):
             self.record([ev for ev, q in fresh if q == ph], ph, self.objective)
+        finer = max((ev.level for ev in evs if ev.ok), default=0)
+        if finer > self.evaluator.level:
+            raise StepRefined(finer)
         for ev, _ in fresh:
             if ev.ok:
                 merit = self.objective.merit(ev)
                 if merit < self.best_merit:
                     self.best, self.best_merit = ev, merit
         return evs
+
+    def refining(self, xs: Sequence[np.ndarray], phase: str | Sequence[str]) -> list[Evaluation]:
+        """:meth:`__call__`, moving to the finer level (and evaluating again) as often as needed."""
+        while True:
+            try:
+                return self(xs, phase)
+            except StepRefined as sr:
+                self.refine(sr.level)
 
 
 def _fd_points(u: np.ndarray, lo: np.ndarray, hi: np.ndarray, step: float) -> list[tuple[np.ndarray, float]]:
@@ -396,7 +427,8 @@ def fit_stage(
     if more and not count.fits(starts + more):
         more = []
     try:
-        first = count(starts + more, ["start"] * len(starts) + ["jacobian"] * len(more))[: len(starts)]
+        first = count.refining(starts + more, ["start"] * len(starts) + ["jacobian"] * len(more))
+        first = first[: len(starts)]
     except EvaluationLimit:
         raise CalibrationError(
             f"calibrate ({model}): the evaluation limit {max_evaluations} is below the "
@@ -428,33 +460,42 @@ def fit_stage(
             J[:, j] = (objective.residual(ev) - r0) / h if ev.ok else 0.0
         return J
 
-    status, message, nfev, runs = "converged", "", 0, 0
+    status, message, nfev, runs, outer = "converged", "", 0, 0, 0
     try:
-        for runs in range(1, MAX_OUTER + 1):  # noqa: B007 - the count is reported
+        while outer < MAX_OUTER:
+            runs += 1
             try:
                 res = least_squares(
                     fun, u, jac=jac, bounds=(lo, hi), method="trf", ftol=tolerance, xtol=XTOL,
                     gtol=GTOL, x_scale=X_SCALE,
                 )  # fmt: skip
-            except EvaluationLimit:
+                outer += 1
+                nfev += int(res.nfev)
+                message = str(res.message)
+                if res.status == 0:  # least_squares' own limit of objective evaluations (100 p)
+                    u = res.x
+                    status = "evaluation_limit"
+                    message = f"the optimiser's own evaluation limit: {message}"
+                    break
+                if res.status < 0:
+                    raise CalibrationError(f"calibrate ({model}): the optimiser failed: {message}")
+                u = res.x
+                at = count([to_x(u)], "fit")[0]
+                if not at.ok or objective.set_weights(at) < WEIGHT_TOLERANCE:
+                    break
+            except StepRefined as sr:
+                # the rest of the stage at the finer step, from the best point so far (module docstring)
+                restart = count.best.x if count.best is not None else to_x(u)
+                count.refine(sr.level)
+                u = to_int(restart)
+                at = count.refining([to_x(u)], "fit")[0]
+                objective.set_weights(at if at.ok else None)
+            except (EvaluationLimit, CalibrationError):
                 raise
             except Exception as exc:  # noqa: BLE001 - the optimiser's failure, named
                 raise CalibrationError(
                     f"calibrate ({model}): the optimiser failed: {type(exc).__name__}: {exc}"
                 ) from exc
-            nfev += int(res.nfev)
-            message = str(res.message)
-            if res.status == 0:  # least_squares' own limit of objective evaluations (100 p)
-                u = res.x
-                status = "evaluation_limit"
-                message = f"the optimiser's own evaluation limit: {message}"
-                break
-            if res.status < 0:
-                raise CalibrationError(f"calibrate ({model}): the optimiser failed: {message}")
-            u = res.x
-            at = count([to_x(u)], "fit")[0]
-            if not at.ok or objective.set_weights(at) < WEIGHT_TOLERANCE:
-                break
     except EvaluationLimit:
         status = "evaluation_limit"
         message = (
@@ -462,25 +503,39 @@ def fit_stage(
         )
     best = count.best if count.best is not None else start_eval
     at = evaluator.evaluate(model, [to_x(u)])[0]  # evaluated already (the optimiser's last point)
-    if at.ok and objective.merit(at) <= count.best_merit * (1 + 1e-12):
+    if at.ok and at.level == evaluator.level and objective.merit(at) <= count.best_merit * (1 + 1e-12):
         best = at
     x_opt = best.x.copy()
     jac_u = None
     if best.ok:
-        objective.set_weights(best)
         u_opt = np.array([params[j].to_internal(float(x_opt[j])) for j in fi])
         pts = _fd_points(u_opt, lo, hi, fd_step)
-        from bunker.calibrate.evaluate import vector_key
-
-        evs = evaluator.evaluate(model, [to_x(p) for p, _ in pts])
-        fresh = [ev for ev in evs if vector_key(model, ev.x) not in count.seen]
+        while True:  # the difference points at the optimum, all at one fallback level
+            if best.level > evaluator.level:  # an optimum from before a refinement: evaluate it again
+                count.refine(best.level)
+            evs = evaluator.evaluate(model, [best.x] + [to_x(p) for p, _ in pts])
+            finer = max((ev.level for ev in evs if ev.ok), default=0)
+            if finer > evaluator.level:
+                count.refine(finer)
+                continue
+            best = evs[0] if evs[0].ok else best
+            evs = evs[1:]
+            break
+        fresh = [ev for ev in [best, *evs] if count.key(ev.x) not in count.seen]
         if fresh:
             record(fresh, "uncertainty", objective)
+        objective.set_weights(best)
         r0 = objective.residual(best)
         J = np.empty((r0.size, len(fi)))
         for j, ((_, h), ev) in enumerate(zip(pts, evs, strict=True)):
             J[:, j] = (objective.residual(ev) - r0) / h if ev.ok else np.nan
         jac_u = J
+    if evaluator.level > 0 and start_eval.level != evaluator.level:
+        # the TIC before at the numerics of the TIC after
+        again = evaluator.evaluate(model, [x0])[0]
+        if count.key(x0) not in count.seen:
+            record([again], "start", objective)
+        start_eval = again
     return Stage(
         model=model,
         start=x0,
@@ -495,6 +550,7 @@ def fit_stage(
         outer_runs=runs,
         optimizer_nfev=nfev,
         free=mask,
+        level=evaluator.level,
     )
 
 

@@ -90,6 +90,7 @@ def history_row(
         "cached": ev.cached,
         "wall_time_s": ev.wall_time,
         "note": ev.note,
+        "level": ev.level,
         "elapsed_s": elapsed,
     }
 
@@ -162,6 +163,7 @@ def _stage_json(result: CalibrationResult, k: int) -> dict:
         "evaluations": st.evaluations,
         "least_squares_runs": st.outer_runs,
         "least_squares_nfev": st.optimizer_nfev,
+        "fallback_level": st.level,
         "tic_before": result.tic_before[st.model],
         "tic_after": result.tic_after[st.model],
         "standard_error": dict(zip([p.path for p in result.parameters], unc["standard_error"], strict=True)),

@@ -113,8 +113,7 @@ def _kphi_hypercube(measured, data_dir, out, **kwargs):
         out=out,
         workers=1,
         global_starts=3,
-        max_evaluations=6,
-        **kwargs,
+        **{"max_evaluations": 6, **kwargs},
     )
 
 
@@ -132,22 +131,28 @@ def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, dat
 
 
 def test_a_failing_fixed_step_is_run_again_at_a_smaller_one(tmp_path, measured, data_dir):
-    """Item 4 of the twin: the point where 10 ms fails is an evaluation at 5 ms (deterministic: the
-    same vector gives the same signals again), its note in the history names the step and the failure;
-    the other points ran as asked."""
-    res = _kphi_hypercube(measured, data_dir, tmp_path / "fit")
-    assert all(h["status"] == "ok" for h in res.history)
-    rescued = [h for h in res.history if h["note"]]
-    assert len(rescued) == 1, [(h["x"], h["note"]) for h in res.history]
-    (h,) = rescued
+    """Item 4 of the twin: the point where 10 ms fails is simulated at 5 ms (its note names the step and
+    the failure); from then on the stage evaluates at 5 ms, the points seen so far again, so that the
+    optimiser compares evaluations of one numerical model; deterministic (a new fit, nothing cached,
+    gives the same history)."""
+    res = _kphi_hypercube(measured, data_dir, tmp_path / "fit", max_evaluations=12)
+    hist = res.history
+    assert all(h["status"] == "ok" for h in hist)
+    first = hist[:4]  # the start and the Latin hypercube at 10 ms
+    assert [h["level"] for h in first].count(1) == 1 and [h["level"] for h in first].count(0) == 3
+    (h,) = [h for h in first if h["level"] == 1]
     assert 6e3 < h["x"]["terrain.soils.sandy_loam.kphi"] < 7e3
     assert h["note"].startswith("fig20: with reduced.step_size_s=5e-3 reduced.min_step_size_s=5e-3 (")
     assert "Newton did not converge" in h["note"] and "smallest step 0.01 s" in h["note"]
-    assert res.settings["fit_fallbacks"][0] == ["reduced.step_size_s=5e-3", "reduced.min_step_size_s=5e-3"]
-    again = _kphi_hypercube(measured, data_dir, None)  # a new fit, nothing cached: the same numbers
-    assert [g["x"] for g in again.history] == [g["x"] for g in res.history]
-    assert [g["merit"] for g in again.history] == [g["merit"] for g in res.history]
-    assert [g["note"] for g in again.history] == [g["note"] for g in res.history]
+    assert [g["x"] for g in hist[4:8]] == [g["x"] for g in first]  # again, at 5 ms
+    assert all(g["level"] == 1 for g in hist[4:]) and res.stages[0].level == 1
+    assert res.stages[0].start_eval.level == 1 and res.stages[0].best_eval.level == 1
+    doc = json.loads((tmp_path / "fit" / "calibration.json").read_text())
+    assert doc["stages"][0]["fallback_level"] == 1
+    assert doc["settings"]["fit_fallbacks"][0] == ["reduced.step_size_s=5e-3", "reduced.min_step_size_s=5e-3"]
+    again = _kphi_hypercube(measured, data_dir, None, max_evaluations=12)
+    for key in ("x", "merit", "note", "level", "phase"):
+        assert [g[key] for g in again.history] == [g[key] for g in hist], key
 
 
 def test_a_job_whose_fallbacks_fail_too_names_every_attempt(data_dir):
@@ -165,10 +170,10 @@ def test_a_job_whose_fallbacks_fail_too_names_every_attempt(data_dir):
         ("yaw_rate",),
         (("reduced.step_size_s=1e-2",),),
     )
-    table, reason, wall, note = simulate_job(job)
-    assert table is None and note == "" and wall > 0
+    table, reason, wall, note, attempt = simulate_job(job)
+    assert table is None and note == "" and attempt == 0 and wall > 0
     first, second = reason.split(" | ")
-    assert first.startswith("the fit settings: SimulationError") and "did not converge" in first
+    assert first.startswith("the settings asked: SimulationError") and "did not converge" in first
     assert second.startswith("reduced.step_size_s=1e-2: SimulationError") and "did not converge" in second
 
 

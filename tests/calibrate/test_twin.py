@@ -183,7 +183,7 @@ def test_calibration_recovers_what_the_twin_determines(twin20, tmp_path, data_di
         out=tmp_path / "fit",
         data_dir=data_dir,
         workers=2,
-        max_evaluations=30,
+        max_evaluations=40,  # 32 on 2026-12-18: found in 10, then re-weighted runs within 0.05 %
     )
     assert res.status == "converged", res.warnings
     assert res.optimum[KPHI] == pytest.approx(789579.0, rel=0.15), res.optimum
