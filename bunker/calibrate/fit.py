@@ -20,7 +20,11 @@ of :mod:`bunker.calibrate.parameters`; its Jacobian is a forward difference with
 global start evaluates a Latin hypercube of points in the bounds (one batch) and starts from the best.
 
 A failed evaluation (the simulation fails) gets the residuals of :data:`PENALTY_TIC` for every signal
-(worse than any TIC, which is at most 1) and its reason in the history.
+(worse than any TIC, which is at most 1) and its reason in the history. Before that, a reduced-model
+simulation whose fixed step fails runs at the finer steps of :data:`FIT_REDUCED_FALLBACKS`; the first
+evaluation that needed one raises the stage's level (:class:`StepRefined`): from then on every
+evaluation is at that step, the least-squares run restarts from the best point so far, evaluated
+again, and the optimum's Jacobian and the TIC before and after are at that step too.
 
 Uncertainty at the optimum (:func:`determination`): the residuals of a recording are strongly
 autocorrelated (neighbouring samples share the model's error and the sensors' filtered noise), so the
