@@ -89,6 +89,8 @@ def history_row(
         "tic": {f"{e}:{c}": _num(v) for (e, c), v in tics.items()} if ev.ok else {},
         "cached": ev.cached,
         "wall_time_s": ev.wall_time,
+        "note": ev.note,
+        "level": ev.level,
         "elapsed_s": elapsed,
     }
 
@@ -161,9 +163,15 @@ def _stage_json(result: CalibrationResult, k: int) -> dict:
         "evaluations": st.evaluations,
         "least_squares_runs": st.outer_runs,
         "least_squares_nfev": st.optimizer_nfev,
+        "fallback_level": st.level,
         "tic_before": result.tic_before[st.model],
         "tic_after": result.tic_after[st.model],
         "standard_error": dict(zip([p.path for p in result.parameters], unc["standard_error"], strict=True)),
+        "standard_error_iid": dict(
+            zip([p.path for p in result.parameters], unc["standard_error_iid"], strict=True)
+        ),
+        "fitted": [p.path for p, f in zip(result.parameters, unc["free"], strict=True) if f],
+        "hac_bandwidth": unc["hac_bandwidth"],
         "correlation": unc["correlation"],
         "residual_variance": unc["residual_variance"],
         "dof": unc["dof"],

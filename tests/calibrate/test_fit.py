@@ -99,11 +99,11 @@ def test_rerun_hits_the_cache(fitted, measured, data_dir):
     assert any("evaluations loaded" in n for n in again.settings["cache"])
 
 
-def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, data_dir):
-    # kphi of a few 1e3 N/m^(n+2): the vehicle sinks and Newton fails (fig20 0-5 s: at 6.8e3, not at
-    # 955 or 8.9e4), a point of this 3-point Latin hypercube in ln(kphi)
-    out = tmp_path / "fit"
-    res = calibrate(
+def _kphi_hypercube(measured, data_dir, out, **kwargs):
+    """A fit of kphi from a 3-point Latin hypercube in ln(kphi) over 1e2..2e6 whose point at 6.8e3
+    N/m^(n+2) makes the vehicle sink: Newton fails there at the fixed 10 ms step (fig20 0-5 s; not at
+    955 or 8.9e4) and converges at 5 ms."""
+    return calibrate(
         ["fig20"],
         [measured],
         ["terrain.soils.sandy_loam.kphi"],
@@ -113,8 +113,14 @@ def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, dat
         out=out,
         workers=1,
         global_starts=3,
-        max_evaluations=6,
+        **{"max_evaluations": 6, **kwargs},
     )
+
+
+def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, data_dir):
+    # the fit's 10 ms step without its fallbacks (fit_settings off, the same settings as overrides)
+    out = tmp_path / "fit"
+    res = _kphi_hypercube(measured, data_dir, out, fit_settings=False, overrides=list(FIT_REDUCED_OVERRIDES))
     failed = [h for h in res.history if h["status"] == "failed"]
     assert failed and all("did not converge" in h["reason"] for h in failed)
     assert all(h["merit"] is None and h["tic"] == {} for h in failed)
@@ -122,6 +128,53 @@ def test_failing_evaluation_is_a_penalty_with_its_reason(tmp_path, measured, dat
     assert res.status == "evaluation_limit"
     assert any("evaluation limit (6)" in w for w in res.warnings)
     assert (out / "fitted.yaml").is_file()
+
+
+def test_a_failing_fixed_step_is_run_again_at_a_smaller_one(tmp_path, measured, data_dir):
+    """Item 4 of the twin: the point where 10 ms fails is simulated at 5 ms (its note names the step and
+    the failure); from then on the stage evaluates at 5 ms, the points seen so far again, so that the
+    optimiser compares evaluations of one numerical model; deterministic (a new fit, nothing cached,
+    gives the same history)."""
+    res = _kphi_hypercube(measured, data_dir, tmp_path / "fit", max_evaluations=12)
+    hist = res.history
+    assert all(h["status"] == "ok" for h in hist)
+    first = hist[:4]  # the start and the Latin hypercube at 10 ms
+    assert [h["level"] for h in first].count(1) == 1 and [h["level"] for h in first].count(0) == 3
+    (h,) = [h for h in first if h["level"] == 1]
+    assert 6e3 < h["x"]["terrain.soils.sandy_loam.kphi"] < 7e3
+    assert h["note"].startswith("fig20: with reduced.step_size_s=5e-3 reduced.min_step_size_s=5e-3 (")
+    assert "Newton did not converge" in h["note"] and "smallest step 0.01 s" in h["note"]
+    assert [g["x"] for g in hist[4:8]] == [g["x"] for g in first]  # again, at 5 ms
+    assert all(g["level"] == 1 for g in hist[4:]) and res.stages[0].level == 1
+    assert res.stages[0].start_eval.level == 1 and res.stages[0].best_eval.level == 1
+    doc = json.loads((tmp_path / "fit" / "calibration.json").read_text())
+    assert doc["stages"][0]["fallback_level"] == 1
+    assert doc["settings"]["fit_fallbacks"][0] == ["reduced.step_size_s=5e-3", "reduced.min_step_size_s=5e-3"]
+    again = _kphi_hypercube(measured, data_dir, None, max_evaluations=12)
+    for key in ("x", "merit", "note", "level", "phase"):
+        assert [g[key] for g in again.history] == [g[key] for g in hist], key
+
+
+def test_a_job_whose_fallbacks_fail_too_names_every_attempt(data_dir):
+    from bunker.calibrate.evaluate import Job, simulate_job
+
+    sink = (*FIT_REDUCED_OVERRIDES, "terrain.soils.sandy_loam.kphi=1e3")  # Newton fails at 10 ms
+    job = Job(
+        "reduced",
+        "fig20",
+        None,
+        sink,
+        None,
+        str(data_dir),
+        5.0,
+        ("yaw_rate",),
+        (("reduced.step_size_s=1e-2",),),
+    )
+    table, reason, wall, note, attempt = simulate_job(job)
+    assert table is None and note == "" and attempt == 0 and wall > 0
+    first, second = reason.split(" | ")
+    assert first.startswith("the settings asked: SimulationError") and "did not converge" in first
+    assert second.startswith("reduced.step_size_s=1e-2: SimulationError") and "did not converge" in second
 
 
 def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, data_dir):
@@ -133,7 +186,9 @@ def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, 
             ["fig20"],
             [measured],
             ["terrain.soils.sandy_loam.K"],
-            overrides=["terrain.soils.sandy_loam.kphi=1e3"],
+            # without the fallback steps (5 ms converges here): the fit's 10 ms step as overrides
+            overrides=[*FIT_REDUCED_OVERRIDES, "terrain.soils.sandy_loam.kphi=1e3"],
+            fit_settings=False,
             signals=SIGNALS,
             data_dir=data_dir,
             out=out,
@@ -174,6 +229,11 @@ def test_start_failing_everywhere_is_an_error_and_keeps_out(tmp_path, measured, 
         ({"model": "exact"}, ArgumentError, "reduced, full, reduced-then-full"),
         ({"measured": []}, ArgumentError, "one --measured per --experiment"),
         ({"max_evaluations": 0}, ArgumentError, "max_evaluations"),
+        (
+            {"fit": ["vehicle.roller_contact.friction.mu_k"], "model": "reduced-then-full"},
+            ArgumentError,
+            r"the reduced model reads none of \['vehicle.roller_contact.friction.mu_k'\].*--model full",
+        ),
     ],
 )
 def test_bad_input(tmp_path, measured, kwargs, error, match):
@@ -240,6 +300,52 @@ def test_reduced_then_full_reports_both_optima(tmp_path, measured, data_dir):
     assert row["path"] == "terrain.soils.sandy_loam.K" and row["reduced"] == res.stages[0].optimum[0]
     assert row["full"] == res.optimum["terrain.soils.sandy_loam.K"]
     assert cmp["full_evaluations"] <= 3 and cmp["full_sum_tic2_at_reduced_optimum"] is not None
+    assert row["fitted_by_reduced"] and isinstance(row["model_dependent"], bool)
+    assert row["difference_in_se"] is not None
     assert {h["model"] for h in res.history} == {"reduced", "full"}
     doc = json.loads((tmp_path / "fit" / "calibration.json").read_text())
     assert doc["comparison"]["full_status"] in ("converged", "evaluation_limit")
+
+
+def test_robust_standard_errors_grow_with_the_residuals_autocorrelation():
+    """determination(): for white residuals the Newey-West sandwich agrees with the textbook
+    s^2 (J^T J)^-1; for AR(1) residuals (rho 0.95, like a recording's) it is about sqrt((1 + rho) /
+    (1 - rho)) = 6 times larger, the iid figure kept as standard_error_iid; a parameter outside the
+    stage (free False) is reported not_in_model with no standard error."""
+    from bunker.calibrate.fit import determination, hac_bandwidth
+    from bunker.calibrate.parameters import FitParameter
+
+    rng = np.random.default_rng(7)
+    n, blocks = 4000, [2000, 2000]
+    t = np.linspace(0.0, 1.0, n)
+    jac = np.column_stack([np.ones(n), np.sin(7.0 * t)])  # internal coordinates = linear, range 1
+    params = [FitParameter(f"a.b{j}", 0.5, 0.0, 1.0, False) for j in range(2)] + [
+        FitParameter("vehicle.roller_contact.friction.mu_k", 0.3, 0.0, 0.6, False)
+    ]
+    x = np.array([0.5, 0.5, 0.3])
+    free = [True, True, False]
+
+    def ratios(r):
+        d = determination(params, x, jac, r, blocks, free, "reduced")
+        se, iid = np.array(d["standard_error"][:2]), np.array(d["standard_error_iid"][:2])
+        return se / iid, d
+
+    white = rng.standard_normal(n)
+    ratio_w, d = ratios(white)
+    assert np.all(np.abs(ratio_w - 1.0) < 0.15), ratio_w
+    assert hac_bandwidth(white) <= 3
+    rho = 0.95
+    ar = np.empty(n)
+    ar[0] = rng.standard_normal()
+    for i in range(1, n):
+        ar[i] = rho * ar[i - 1] + math.sqrt(1 - rho**2) * rng.standard_normal()
+    ratio_a, d = ratios(ar)
+    expect = math.sqrt((1 + rho) / (1 - rho))
+    assert np.all((ratio_a > 0.6 * expect) & (ratio_a < 1.4 * expect)), (ratio_a, expect)
+    assert len(d["hac_bandwidth"]) == 2 and all(20 < lag < 400 for lag in d["hac_bandwidth"])
+    assert d["standard_error"][2] is None and d["free"] == free
+    assert d["correlation"][2] == [None, None, None] and d["correlation"][0][0] == 1.0
+    (w,) = [w for w in d["warnings"] if w["parameter"].endswith("mu_k")]
+    assert w["rule"] == "not_in_model" and "reduced model does not read it" in w["message"]
+    with pytest.raises(ValueError, match="do not add up"):
+        determination(params, x, jac, ar, [10, 20], free)
