@@ -27,19 +27,14 @@ def commit() -> str:
     """The checkout's commit (with ``+dirty`` when tracked files other than this file and the figures
     have changes), or ``unknown``."""
     repo = Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str:
+        cmd = ["git", "-C", str(repo), *args]
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+
     try:
-        head = subprocess.run(
-            ["git", "-C", str(repo), "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
+        head = git("rev-parse", "--short", "HEAD")
+        dirty = git("status", "--porcelain", "--untracked-files=no")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     changed = [line for line in dirty.splitlines() if not line.endswith(("fidelity.json", ".png"))]
@@ -64,7 +59,7 @@ def record(
     rows: list[list],
     conditions: str,
     note: str = "",
-    path: Path = DEFAULT_FILE,
+    path: Path | None = None,
 ) -> Path:
     """Write one table into the fidelity file (other sections are kept).
 
@@ -75,16 +70,17 @@ def record(
         rows: the rows, each a list of ``len(columns)`` cells (numbers or strings).
         conditions: how the numbers were measured (machine, load, what the runs were).
         note: what to read from the table (shown under it).
-        path: the file (default :data:`DEFAULT_FILE`).
+        path: the file (None: :data:`DEFAULT_FILE`).
 
     Returns:
-        ``path``.
+        The file written.
 
     Raises:
         SystemExit: an unknown section or a row of the wrong length.
     """
     from bunker.atomic import atomic_write_text
 
+    path = DEFAULT_FILE if path is None else Path(path)
     if section not in SECTIONS:
         raise SystemExit(f"fidelity section {section!r} unknown; valid: {', '.join(SECTIONS)}")
     for r in rows:

@@ -618,7 +618,7 @@ def record_analysis(results: dict, conditions: str, path: Path | None = None) ->
         rows,
         conditions,
         note,
-        **({"path": path} if path else {}),
+        path,
     )
 
 
@@ -651,7 +651,7 @@ def record_transient(out: dict, conditions: str, path: Path | None = None) -> Pa
         rows,
         conditions,
         note,
-        **({"path": path} if path else {}),
+        path,
     )
 
 

@@ -22,6 +22,7 @@ from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import Writer as Writer2
 from scipy.integrate import cumulative_trapezoid
 from scipy.spatial.transform import Rotation
+from synth_recordings import _smoothstep as _smooth
 
 from bunker.conventions import G_N
 from bunker.data import bag_out
@@ -33,11 +34,6 @@ ORIGIN = (47.0, 8.0, 400.0)
 V = 0.9
 YAW0 = 0.7
 STRAIGHT = ((5.0, 13.5), (20.5, 28.5))  # straight driving at V [s]
-
-
-def _smooth(t: np.ndarray, a: float, b: float) -> np.ndarray:
-    s = np.clip((t - a) / (b - a), 0.0, 1.0)
-    return s * s * (3 - 2 * s)
 
 
 @dataclass(frozen=True)
