@@ -1,9 +1,12 @@
 """The benchmark tables the report's fidelity section shows: ``benchmarks/fidelity.json`` (issue 14).
 
 The report (``workflow/rules/fidelity.smk``, :mod:`bunker.steps.fidelity`) cannot rerun 120-element or
-h = 0.5 ms runs cheaply, so the benchmark scripts (``element_count.py``, ``pivot_drift.py``,
-``spectra.py``, each with ``--fidelity FILE``) write their measured tables into one committed file, one
-section per table, each with the command, the commit, the date and the conditions it was measured in.
+h = 0.5 ms runs cheaply, so the measured tables are kept in one committed file, one section per table,
+each with the command, the commit, the date and the conditions it was measured in. ``spectra.py``
+writes its sections itself (``analyse --fidelity FILE``: ``h_convergence``; ``transient --fidelity
+FILE``: ``climb``). The ``element_count`` and ``pivot_drift`` sections were transcribed with
+:func:`record` from the tables ``element_count.py`` and ``pivot_drift.py`` print (their ``conditions``
+say so); those scripts have no ``--fidelity`` option yet.
 A section is a table: ``columns`` (names) and ``rows`` (lists of cells, numbers or strings), plus
 ``title`` and ``note``.
 """
